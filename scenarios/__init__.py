@@ -1,0 +1,1 @@
+"""Scenario files shipped with visplan (installed as the package ``visplan._scenarios``)."""

@@ -1,0 +1,1 @@
+"""Scene files shipped with visplan (installed as the package ``visplan._scenes``)."""

@@ -1,0 +1,29 @@
+"""visplan: visibility-based planning of sensor control strategies.
+
+An implementation of Briggs & Donald, "Visibility-Based Planning of Sensor Control Strategies"
+(Algorithmica 26, 2000): where a sensor can stand so that a polygonal target is completely or
+partially visible, with sensor position and aim uncertainty, and the EDR placements from which
+goal and failure are recognizable and never confused.
+
+Units are metres and radians in a world frame with x right, y up (see DESIGN.md).
+"""
+
+from visplan.environment import Environment
+from visplan.errors import PlanningError, SceneError, VisplanError
+from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Door",
+    "Environment",
+    "Obstacle",
+    "PlanningError",
+    "Scene",
+    "SceneError",
+    "VisplanError",
+    "__version__",
+    "available_scenes",
+    "load_scene",
+    "scene_from_dict",
+]

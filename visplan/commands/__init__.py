@@ -1,0 +1,1 @@
+"""Subcommands of the ``visplan`` command line, one module each."""

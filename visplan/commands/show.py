@@ -1,0 +1,51 @@
+"""``visplan show SCENE``: draw a scene file."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+__all__ = ["register", "run"]
+
+
+def register(sub: Any) -> None:
+    """Add the ``show`` subcommand to the subparsers ``sub``."""
+    p = sub.add_parser(
+        "show",
+        help="draw a scene: furniture by kind, named regions and poses, in metres",
+        description=(
+            "Draw a scene file (a path, or the name of a shipped scene such as cornell_lab) "
+            "with its obstacles coloured by kind, doors, named regions and poses, a scale bar "
+            "and axes in metres. Needs no screen."
+        ),
+    )
+    p.add_argument("scene", help="scene file (scenes/cornell_lab.yaml) or shipped scene name")
+    p.add_argument(
+        "-o",
+        "--output",
+        default="map.png",
+        help="picture to write (.png, .svg or .pdf; default: map.png)",
+    )
+    p.add_argument("--no-labels", action="store_true", help="leave out the names")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load the scene, draw it, write the picture and print a one-line summary."""
+    from visplan.drawing.scene import draw_scene, new_figure, save_figure
+    from visplan.scene import load_scene
+
+    scene = load_scene(args.scene)
+    env = scene.environment
+    fig, ax = new_figure(env.bounds)
+    draw_scene(ax, scene, labels=not args.no_labels)
+    ax.set_title(f"{scene.name}: {len(scene.obstacles)} obstacles, {env.n_vertices} vertices")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    save_figure(fig, args.output)
+    x0, y0, x1, y1 = env.bounds
+    print(
+        f"{scene.name}: {x1 - x0:g} x {y1 - y0:g} m, {len(scene.obstacles)} obstacles "
+        f"({len(env.obstacles)} after merging), {env.n_vertices} vertices, "
+        f"{len(scene.regions)} regions, {len(scene.poses)} poses -> {args.output}"
+    )
+    return 0

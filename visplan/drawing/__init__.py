@@ -1,0 +1,1 @@
+"""Pictures of scenes, regions, plans and runs (matplotlib, Agg backend)."""

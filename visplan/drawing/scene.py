@@ -1,0 +1,212 @@
+"""Drawing a scene: boundary, furniture by kind, doors, named regions and poses, a scale bar.
+
+Matplotlib is imported lazily and always with the Agg backend, so drawing works without a screen
+and the geometry modules never import plotting.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from visplan.geometry import polygons_of
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from visplan.scene import Scene
+
+__all__ = [
+    "KIND_COLOURS",
+    "draw_polygon",
+    "draw_pose",
+    "draw_scene",
+    "frame",
+    "new_figure",
+    "outline",
+    "save_figure",
+]
+
+#: Fill colours of furniture by kind (also used by the simulator, as RGB in [0, 1]).
+KIND_COLOURS: dict[str, tuple[float, float, float]] = {
+    "desk": (0.55, 0.40, 0.26),
+    "table": (0.65, 0.50, 0.33),
+    "chair": (0.25, 0.35, 0.55),
+    "couch": (0.55, 0.22, 0.25),
+    "bookshelf": (0.40, 0.28, 0.18),
+    "cabinet": (0.45, 0.47, 0.50),
+    "shelf": (0.50, 0.45, 0.30),
+    "pallet": (0.70, 0.58, 0.35),
+    "column": (0.55, 0.55, 0.55),
+    "wall": (0.35, 0.35, 0.35),
+    "machine": (0.30, 0.30, 0.33),
+    "other": (0.45, 0.45, 0.45),
+}
+
+_REGION_COLOURS = ("#d62728", "#9467bd", "#ff7f0e", "#17becf", "#bcbd22")
+
+
+def new_figure(
+    scene_bounds: tuple[float, float, float, float], width_in: float = 9.0
+) -> tuple[Figure, Axes]:
+    """A figure sized to the scene's aspect ratio, drawn with the Agg backend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x0, y0, x1, y1 = scene_bounds
+    aspect = (y1 - y0) / max(x1 - x0, 1e-9)
+    fig, ax = plt.subplots(figsize=(width_in, max(3.0, width_in * aspect * 0.95 + 0.8)))
+    return fig, ax
+
+
+def save_figure(fig: Figure, path: str) -> None:
+    """Save and close a figure (PNG, SVG or PDF by the file's ending)."""
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+def draw_polygon(ax: Axes, geom: BaseGeometry, **style: Any) -> None:
+    """Fill a polygon or multipolygon (holes drawn as holes) on ``ax``."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path
+
+    for poly in polygons_of(geom):
+        verts: list[tuple[float, float]] = []
+        codes: list[Any] = []
+        for ring in (poly.exterior, *poly.interiors):
+            coords = list(ring.coords)
+            verts.extend(coords)
+            codes.extend([Path.MOVETO] + [Path.LINETO] * (len(coords) - 2) + [Path.CLOSEPOLY])
+        ax.add_patch(PathPatch(Path(verts, codes), **style))
+
+
+def _scale_bar(ax: Axes, bounds: tuple[float, float, float, float]) -> None:
+    x0, y0, x1, y1 = bounds
+    span = x1 - x0
+    length = 10 ** math.floor(math.log10(max(span / 4.0, 1e-9)))
+    for m in (5, 2):
+        if length * m <= span / 4.0:
+            length *= m
+            break
+    bx, by = x0 + 0.03 * span, y0 - 0.06 * (y1 - y0)
+    ax.plot([bx, bx + length], [by, by], color="black", linewidth=3, solid_capstyle="butt")
+    ax.text(
+        bx + length / 2,
+        by + 0.015 * (y1 - y0),
+        f"{length:g} m",
+        ha="center",
+        va="bottom",
+        fontsize=8,
+    )
+
+
+def draw_scene(
+    ax: Axes, scene: Scene, *, labels: bool = True, poses: bool = True, regions: bool = True
+) -> None:
+    """Draw ``scene`` on ``ax``: walls, doors, furniture coloured by kind, regions and poses."""
+    env = scene.environment
+    draw_polygon(ax, env.boundary, facecolor="#f7f7f2", edgecolor="black", linewidth=2.0, zorder=0)
+    for door in scene.doors:
+        ax.plot(
+            [door.a[0], door.b[0]], [door.a[1], door.b[1]], color="#f7f7f2", linewidth=4, zorder=1
+        )
+        ax.plot(
+            [door.a[0], door.b[0]],
+            [door.a[1], door.b[1]],
+            color="#2ca02c",
+            linewidth=1.5,
+            linestyle="--",
+            zorder=1,
+        )
+    seen_kinds: set[str] = set()
+    for ob in scene.obstacles:
+        colour = KIND_COLOURS.get(ob.kind, KIND_COLOURS["other"])
+        draw_polygon(
+            ax,
+            ob.polygon,
+            facecolor=colour,
+            edgecolor="black",
+            linewidth=0.6,
+            zorder=3,
+            label=ob.kind if ob.kind not in seen_kinds else None,
+        )
+        seen_kinds.add(ob.kind)
+        if labels and ob.polygon.area > 0.02 * env.boundary.area / max(len(scene.obstacles), 1):
+            c = ob.polygon.representative_point()
+            ax.text(
+                c.x, c.y, ob.name, fontsize=5.5, ha="center", va="center", color="white", zorder=4
+            )
+    if regions:
+        for i, (name, region) in enumerate(scene.regions.items()):
+            colour = _REGION_COLOURS[i % len(_REGION_COLOURS)]
+            draw_polygon(
+                ax, region, facecolor=colour, alpha=0.35, edgecolor=colour, linewidth=1.2, zorder=5
+            )
+            c = region.centroid
+            if labels:
+                ax.text(
+                    c.x,
+                    c.y,
+                    name,
+                    fontsize=7,
+                    ha="center",
+                    va="center",
+                    color=colour,
+                    zorder=6,
+                    fontweight="bold",
+                )
+    if poses:
+        for pose_name, pose in scene.poses.items():
+            draw_pose(ax, pose, colour="#1f77b4", label=pose_name if labels else None)
+    frame(ax, env.bounds)
+
+
+def draw_pose(
+    ax: Axes,
+    pose: tuple[float, float, float],
+    *,
+    colour: str = "#1f77b4",
+    label: str | None = None,
+    size: float = 0.35,
+    zorder: int = 8,
+) -> None:
+    """A pose as a dot with a heading arrow of ``size`` [m]."""
+    x, y, t = pose
+    ax.plot([x], [y], "o", color=colour, markersize=5, zorder=zorder)
+    ax.annotate(
+        "",
+        xy=(x + size * math.cos(t), y + size * math.sin(t)),
+        xytext=(x, y),
+        arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5},
+        zorder=zorder,
+    )
+    if label:
+        ax.text(x + 0.12, y - 0.25, label, fontsize=7, color=colour, zorder=zorder)
+
+
+def frame(ax: Axes, bounds: tuple[float, float, float, float]) -> None:
+    """Equal axes in metres around ``bounds`` with a scale bar."""
+    x0, y0, x1, y1 = bounds
+    pad = 0.04 * max(x1 - x0, y1 - y0)
+    ax.set_xlim(x0 - pad, x1 + pad)
+    ax.set_ylim(y0 - 2.2 * pad, y1 + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    _scale_bar(ax, bounds)
+
+
+def outline(ax: Axes, geom: BaseGeometry | Polygon, **style: Any) -> None:
+    """Draw the boundary lines of a polygonal geometry."""
+    for poly in polygons_of(geom):
+        for ring in (poly.exterior, *poly.interiors):
+            xs, ys = ring.xy
+            ax.plot(xs, ys, **style)

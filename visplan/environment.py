@@ -1,0 +1,182 @@
+"""The planar environment: a room boundary and polygonal obstacles (paper section 2).
+
+Free space is the closed set inside the boundary and outside every obstacle interior. Obstacles
+may be non-convex; obstacles that touch or overlap are merged into one (a merged obstacle may
+enclose a pocket of free space, which then appears as a hole of that obstacle).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.geometry.polygon import orient
+from shapely.ops import unary_union
+from shapely.prepared import PreparedGeometry, prep
+
+from visplan.errors import SceneError
+from visplan.geometry import Region, as_polygon, as_region, polygons_of, ring_edges
+
+__all__ = ["Environment"]
+
+
+class Environment:
+    """A validated 2-D environment.
+
+    Parameters
+    ----------
+    boundary
+        The room walls: a simple polygon, as a shapely ``Polygon`` or a sequence of ``(x, y)``
+        vertices [m] in the world frame, in either orientation.
+    obstacles
+        Polygon footprints [m], each inside the boundary (touching it is allowed).
+    names
+        Optional names of the obstacles, used in error messages (default ``obstacles[i]``).
+
+    Attributes
+    ----------
+    boundary : Polygon
+        The boundary, counter-clockwise.
+    obstacles : tuple of Polygon
+        The obstacles after merging touching and overlapping ones, counter-clockwise exteriors.
+        A merged obstacle may have holes (enclosed pockets of free space).
+    free_space : Polygon or MultiPolygon
+        ``boundary`` minus the obstacles.
+
+    Raises
+    ------
+    SceneError
+        A malformed polygon, or an obstacle that leaves the boundary.
+
+    Examples
+    --------
+    >>> env = Environment([[0, 0], [4, 0], [4, 3], [0, 3]],
+    ...                   [[[1, 1], [2, 1], [2, 2], [1, 2]], [[2, 1], [3, 1], [3, 2], [2, 2]]])
+    >>> len(env.obstacles)          # the two touching squares are merged
+    1
+    >>> env.free_space.area
+    10.0
+    """
+
+    def __init__(
+        self,
+        boundary: Any,
+        obstacles: Iterable[Any] = (),
+        *,
+        names: Iterable[str] | None = None,
+    ) -> None:
+        self.boundary: Polygon = as_polygon(boundary, "boundary")
+        if isinstance(obstacles, (str, bytes, dict)) or not isinstance(obstacles, Iterable):
+            raise SceneError(
+                f"obstacles: expected a list of polygons, got {type(obstacles).__name__}"
+            )
+        obstacles = list(obstacles)
+        labels = list(names) if names is not None else []
+        if len(labels) != len(obstacles):
+            labels = [f"obstacles[{i}]" for i in range(len(obstacles))]
+        raw = [as_polygon(o, label) for o, label in zip(obstacles, labels, strict=True)]
+        tol = self.tolerance
+        for poly, label in zip(raw, labels, strict=True):
+            outside = poly.difference(self.boundary).area
+            if outside > tol * max(poly.length, 1.0):
+                raise SceneError(f"{label}: lies outside the boundary ({outside:.3g} m^2 outside)")
+        self.raw_obstacles: tuple[Polygon, ...] = tuple(raw)
+        merged = unary_union(raw) if raw else Polygon()
+        # Obstacles are only meaningful inside the room: clip slivers that poke through a wall
+        # by less than the tolerance so that every obstacle edge lies in the closed boundary.
+        merged = merged.intersection(self.boundary) if raw else merged
+        self.obstacles: tuple[Polygon, ...] = tuple(
+            orient(p, sign=1.0) for p in polygons_of(merged) if p.area > 0.0
+        )
+        self.obstacle_union: BaseGeometry = (
+            unary_union(self.obstacles) if self.obstacles else (Polygon())
+        )
+        self.free_space: Region = as_region(self.boundary.difference(self.obstacle_union))
+
+    # -- sizes and tolerances -------------------------------------------------------------
+
+    @cached_property
+    def scale(self) -> float:
+        """The diagonal of the boundary's bounding box [m]; tolerances are relative to it."""
+        x0, y0, x1, y1 = self.boundary.bounds
+        return float(np.hypot(x1 - x0, y1 - y0))
+
+    @property
+    def tolerance(self) -> float:
+        """The length below which two points are treated as one [m]: 1e-9 of the scene size."""
+        return 1e-9 * self.scale
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` of the boundary [m]."""
+        b = self.boundary.bounds
+        return (float(b[0]), float(b[1]), float(b[2]), float(b[3]))
+
+    # -- combinatorics ---------------------------------------------------------------------
+
+    @cached_property
+    def edges(self) -> np.ndarray:
+        """Every edge of the boundary and of the merged obstacles, ``(N, 2, 2)`` [m]."""
+        return ring_edges([self.boundary, *self.obstacles])
+
+    @property
+    def n_vertices(self) -> int:
+        """The number of vertices of the boundary and the merged obstacles (n in the paper)."""
+        return len(self.edges)
+
+    # -- queries ---------------------------------------------------------------------------
+
+    @cached_property
+    def _prepared_free(self) -> PreparedGeometry:
+        return prep(self.free_space)
+
+    @cached_property
+    def _prepared_obstacles(self) -> PreparedGeometry:
+        return prep(self.obstacle_union)
+
+    def is_free(self, x: float, y: float) -> bool:
+        """Whether the point ``(x, y)`` [m] lies in closed free space."""
+        return bool(self._prepared_free.covers(Point(x, y)))
+
+    def disc_is_free(self, x: float, y: float, radius: float) -> bool:
+        """Whether a disc of ``radius`` [m] at ``(x, y)`` stays in free space (touching allowed)."""
+        c = Point(x, y)
+        if self.boundary.exterior.distance(c) < radius or not self.boundary.covers(c):
+            return False
+        return not self.obstacles or self.obstacle_union.distance(c) >= radius
+
+    def validate_target(self, target: Any, what: str = "target") -> Polygon:
+        """A target polygon that lies in free space (it may touch obstacles and walls).
+
+        Raises
+        ------
+        SceneError
+            If the target is malformed, overlaps an obstacle or leaves the boundary.
+        """
+        poly = as_polygon(target, what)
+        tol = self.tolerance * max(poly.length, 1.0)
+        try:
+            outside = poly.difference(self.boundary).area
+            inside_obstacles = poly.intersection(self.obstacle_union).area if self.obstacles else 0
+        except shapely.errors.ShapelyError as exc:  # pragma: no cover - defensive
+            raise SceneError(f"{what}: could not be placed in the environment ({exc})") from exc
+        if outside > tol:
+            raise SceneError(f"{what}: leaves the boundary ({outside:.3g} m^2 outside)")
+        if inside_obstacles > tol:
+            raise SceneError(f"{what}: overlaps an obstacle ({inside_obstacles:.3g} m^2)")
+        return poly
+
+    def with_obstacles(self, extra: Iterable[Any]) -> Environment:
+        """A new environment with ``extra`` obstacles added to this one's."""
+        return Environment(self.boundary, [*self.raw_obstacles, *extra])
+
+    def __repr__(self) -> str:
+        return (
+            f"Environment(boundary={len(self.boundary.exterior.coords) - 1} vertices, "
+            f"obstacles={len(self.obstacles)}, n={self.n_vertices})"
+        )
