@@ -146,9 +146,9 @@ def draw_scene(
             )
     if regions:
         for i, (name, region) in enumerate(scene.regions.items()):
-            colour = _REGION_COLOURS[i % len(_REGION_COLOURS)]
+            rcolour = _REGION_COLOURS[i % len(_REGION_COLOURS)]
             draw_polygon(
-                ax, region, facecolor=colour, alpha=0.35, edgecolor=colour, linewidth=1.2, zorder=5
+                ax, region, facecolor=rcolour, alpha=0.35, edgecolor=rcolour, linewidth=1.2, zorder=5
             )
             c = region.centroid
             if labels:
@@ -159,7 +159,7 @@ def draw_scene(
                     fontsize=7,
                     ha="center",
                     va="center",
-                    color=colour,
+                    color=rcolour,
                     zorder=6,
                     fontweight="bold",
                 )
