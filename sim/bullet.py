@@ -1,0 +1,677 @@
+"""The one module of :mod:`sim` that imports pybullet: a client wrapper with bodies by name.
+
+Everything else in ``sim/`` speaks in poses, images and scene objects and goes through
+:class:`BulletClient`. Each instance owns its own physics server, connected with ``p.DIRECT``
+(no GUI, the tiny CPU renderer), and passes ``physicsClientId`` on every call, so that many
+clients live side by side in one process; :meth:`BulletClient.close` disconnects it (a client
+that is never disconnected leaks about 30 MB, see NOTES.md).
+
+Frames and units: world frame (x east, y north, z up), metres, radians, kilograms, seconds.
+Orientations of bodies on the floor are given by a yaw angle about +z; 3-D orientations are
+quaternions ``(x, y, z, w)``, as pybullet returns them.
+
+Measured pitfalls handled here (NOTES.md):
+
+- ``connect`` prints a line to C-level stdout: it is silenced by redirecting file descriptor 1.
+- Deterministic overlapping pairs are switched on, so that a rebuilt world steps bit for bit
+  like the first one.
+- Every render argument is passed explicitly (the tiny renderer's ``shadow`` flag is sticky).
+- After ``loadURDF`` every revolute joint has a braking motor; :meth:`BulletClient.drive_joints`
+  always sets ``VELOCITY_CONTROL`` with an explicit force limit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import sys
+import tempfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+__all__ = ["BulletClient", "BulletError", "Contact", "Shape"]
+
+RGBA = tuple[float, float, float, float]
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+
+class BulletError(RuntimeError):
+    """A PyBullet call failed (the message names the body and the operation)."""
+
+
+@dataclass(frozen=True)
+class Shape:
+    """One rigid part of a compound body, in the body's frame.
+
+    Attributes
+    ----------
+    kind : str
+        ``"box"`` (``size`` = half extents), ``"cylinder"`` (``size`` = (radius, length),
+        axis +z), ``"sphere"`` (``size`` = (radius,)) or ``"prism"`` (``footprint`` = convex
+        polygon (k, 2) [m] extruded from ``size[0]`` to ``size[1]`` in z).
+    size : tuple of float
+        See ``kind`` [m].
+    offset : tuple of float
+        Position of the part in the body frame [m].
+    rgba : tuple of float
+        Colour, components in [0, 1].
+    footprint : tuple of (x, y), optional
+        Convex footprint of a prism, counter-clockwise [m].
+    """
+
+    kind: str
+    size: tuple[float, ...]
+    offset: Vec3 = (0.0, 0.0, 0.0)
+    rgba: RGBA = (0.5, 0.5, 0.5, 1.0)
+    footprint: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One contact point reported by Bullet.
+
+    Attributes
+    ----------
+    other : str
+        Name of the other body.
+    link : int
+        Link index on the queried body (-1 is the base).
+    other_link : int
+        Link index on the other body.
+    distance : float
+        Signed distance [m]; negative is penetration.
+    position : tuple of float
+        Contact point on the queried body, world frame [m].
+    """
+
+    other: str
+    link: int
+    other_link: int
+    distance: float
+    position: Vec3
+
+
+@contextlib.contextmanager
+def _quiet_stdout() -> Iterator[None]:
+    """Silence C-level stdout (pybullet prints on connect) without touching Python's streams."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        fd = 1
+    with contextlib.suppress(Exception):
+        sys.stdout.flush()
+    saved = os.dup(fd)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+        yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+        os.close(devnull)
+
+
+def _prism_mesh(
+    footprint: Sequence[tuple[float, float]],
+    z0: float,
+    z1: float,
+    *,
+    bottom: bool = True,
+    sides: bool = True,
+) -> tuple[list[list[float]], list[int], list[list[float]]]:
+    """Vertices, triangle indices and per-vertex normals of an extruded convex polygon.
+
+    Every face gets its own vertices so that the tiny renderer shades it flat (hard edges are
+    what the vision loop's Canny detector sees). The tiny renderer does not cull faces, so
+    faces that can never be seen (the bottom of a body standing on the floor) are best left
+    out: they cost fill time and z-fight with the floor.
+    """
+    pts = [(float(x), float(y)) for x, y in footprint]
+    k = len(pts)
+    verts: list[list[float]] = []
+    norms: list[list[float]] = []
+    idx: list[int] = []
+
+    def face(poly: list[list[float]], normal: list[float]) -> None:
+        base = len(verts)
+        verts.extend(poly)
+        norms.extend([normal] * len(poly))
+        for i in range(1, len(poly) - 1):
+            idx.extend((base, base + i, base + i + 1))
+
+    face([[x, y, z1] for x, y in pts], [0.0, 0.0, 1.0])
+    if bottom:
+        face([[x, y, z0] for x, y in reversed(pts)], [0.0, 0.0, -1.0])
+    if not sides:
+        return verts, idx, norms
+    for i in range(k):
+        (xa, ya), (xb, yb) = pts[i], pts[(i + 1) % k]
+        length = math.hypot(xb - xa, yb - ya)
+        if length <= 1e-12:
+            continue
+        n = [(yb - ya) / length, -(xb - xa) / length, 0.0]
+        face([[xa, ya, z0], [xb, yb, z0], [xb, yb, z1], [xa, ya, z1]], n)
+    return verts, idx, norms
+
+
+def _yaw_quat(yaw: float) -> Quat:
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+class BulletClient:
+    """A PyBullet physics server of its own, with bodies addressed by name.
+
+    Parameters
+    ----------
+    time_step : float
+        Physics time step [s].
+    gravity : float
+        Gravitational acceleration [m/s^2], along -z.
+    solver_iterations : int
+        Constraint solver iterations per step.
+
+    Notes
+    -----
+    Use as a context manager or call :meth:`close`; both are idempotent.
+    """
+
+    def __init__(
+        self, *, time_step: float = 1.0 / 240.0, gravity: float = 9.81, solver_iterations: int = 20
+    ) -> None:
+        with _quiet_stdout():
+            cid = p.connect(p.DIRECT)
+        if cid < 0:
+            raise BulletError("cannot connect to a PyBullet DIRECT server")
+        self.client: int = cid
+        self.time_step = float(time_step)
+        self.gravity = float(gravity)
+        self.solver_iterations = int(solver_iterations)
+        self.bodies: dict[str, int] = {}
+        self._names: dict[int, str] = {}
+        self._configure()
+
+    # -- lifecycle ---------------------------------------------------------------------------
+
+    def _configure(self) -> None:
+        c = self.client
+        p.setGravity(0.0, 0.0, -self.gravity, physicsClientId=c)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=self.time_step,
+            numSolverIterations=self.solver_iterations,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,
+            physicsClientId=c,
+        )
+
+    @property
+    def connected(self) -> bool:
+        """Whether the server is still connected."""
+        return self.client >= 0
+
+    def _cid(self) -> int:
+        if self.client < 0:
+            raise BulletError("the PyBullet client is closed")
+        return self.client
+
+    def reset(self) -> None:
+        """Remove every body (``resetSimulation``) and restore gravity and the time step."""
+        p.resetSimulation(physicsClientId=self._cid())
+        self.bodies.clear()
+        self._names.clear()
+        self._configure()
+
+    def close(self) -> None:
+        """Disconnect the server (idempotent)."""
+        if self.client >= 0:
+            with contextlib.suppress(p.error):
+                p.disconnect(physicsClientId=self.client)
+            self.client = -1
+            self.bodies.clear()
+            self._names.clear()
+
+    def __enter__(self) -> BulletClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` time steps."""
+        c = self._cid()
+        for _ in range(n):
+            p.stepSimulation(physicsClientId=c)
+
+    # -- bodies ------------------------------------------------------------------------------
+
+    def _register(self, name: str, body: int) -> int:
+        if body < 0:
+            raise BulletError(f"body {name!r}: PyBullet could not create it")
+        self.bodies[name] = body
+        self._names[body] = name
+        return body
+
+    def body(self, name: str) -> int:
+        """The unique id of the body called ``name``."""
+        try:
+            return self.bodies[name]
+        except KeyError:
+            raise BulletError(f"no body called {name!r}") from None
+
+    def name_of(self, body: int) -> str:
+        """The name of a body id (``"?<id>"`` for a body not created through this wrapper)."""
+        return self._names.get(body, f"?{body}")
+
+    def _shape(self, s: Shape) -> tuple[int, int]:
+        c = self._cid()
+        rgba = list(s.rgba)
+        if s.kind == "box":
+            he = list(s.size)
+            col = p.createCollisionShape(p.GEOM_BOX, halfExtents=he, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=he, rgbaColor=rgba, physicsClientId=c)
+        elif s.kind == "cylinder":
+            r, h = s.size
+            col = p.createCollisionShape(p.GEOM_CYLINDER, radius=r, height=h, physicsClientId=c)
+            vis = p.createVisualShape(
+                p.GEOM_CYLINDER, radius=r, length=h, rgbaColor=rgba, physicsClientId=c
+            )
+        elif s.kind == "sphere":
+            (r,) = s.size
+            col = p.createCollisionShape(p.GEOM_SPHERE, radius=r, physicsClientId=c)
+            vis = p.createVisualShape(p.GEOM_SPHERE, radius=r, rgbaColor=rgba, physicsClientId=c)
+        elif s.kind == "prism":
+            z0, z1 = s.size
+            verts, idx, norms = _prism_mesh(s.footprint, z0, z1)
+            hull = [[x, y, z] for x, y in s.footprint for z in (z0, z1)]
+            col = p.createCollisionShape(p.GEOM_MESH, vertices=hull, physicsClientId=c)
+            vis = p.createVisualShape(
+                p.GEOM_MESH,
+                vertices=verts,
+                indices=idx,
+                normals=norms,
+                rgbaColor=rgba,
+                physicsClientId=c,
+            )
+        else:
+            raise BulletError(f"unknown shape kind {s.kind!r} (box, cylinder, sphere, prism)")
+        if col < 0 or vis < 0:
+            raise BulletError(f"cannot create a {s.kind} shape of size {s.size}")
+        return col, vis
+
+    def add_compound(
+        self,
+        name: str,
+        shapes: Sequence[Shape],
+        position: Vec3 = (0.0, 0.0, 0.0),
+        yaw: float = 0.0,
+        mass: float = 0.0,
+        lateral_friction: float | None = None,
+    ) -> int:
+        """Create a rigid body from one or more shapes (the first is the base).
+
+        Parameters
+        ----------
+        name : str
+            Unique name of the body.
+        shapes : sequence of Shape
+            Parts in the body frame; parts after the first are fixed links.
+        position : tuple of float
+            Body origin in the world [m].
+        yaw : float
+            Rotation about +z [rad].
+        mass : float
+            Mass of the base [kg]; 0 makes the body static (fixed links weigh nothing then).
+        lateral_friction : float, optional
+            Coulomb friction coefficient of every part.
+
+        Returns
+        -------
+        int
+            The body id.
+        """
+        if name in self.bodies:
+            raise BulletError(f"a body called {name!r} exists already")
+        if not shapes:
+            raise BulletError(f"body {name!r}: no shapes")
+        c = self._cid()
+        made = [self._shape(s) for s in shapes]
+        rest = list(zip(shapes[1:], made[1:], strict=True))
+        link_mass = 0.0 if mass == 0.0 else 1e-3
+        o0 = np.asarray(shapes[0].offset, dtype=float)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        o0_world = np.array([cy * o0[0] - sy * o0[1], sy * o0[0] + cy * o0[1], o0[2]])
+        body = p.createMultiBody(
+            baseMass=mass,
+            baseCollisionShapeIndex=made[0][0],
+            baseVisualShapeIndex=made[0][1],
+            basePosition=list(np.asarray(position, dtype=float) + o0_world),
+            baseOrientation=list(_yaw_quat(yaw)),
+            linkMasses=[link_mass] * len(rest),
+            linkCollisionShapeIndices=[m[0] for _, m in rest],
+            linkVisualShapeIndices=[m[1] for _, m in rest],
+            linkPositions=[list(np.asarray(s.offset) - o0) for s, _ in rest],
+            linkOrientations=[[0, 0, 0, 1]] * len(rest),
+            linkInertialFramePositions=[[0, 0, 0]] * len(rest),
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * len(rest),
+            linkParentIndices=[0] * len(rest),
+            linkJointTypes=[p.JOINT_FIXED] * len(rest),
+            linkJointAxis=[[0, 0, 1]] * len(rest),
+            physicsClientId=c,
+        )
+        self._register(name, body)
+        if lateral_friction is not None:
+            for link in range(-1, len(rest)):
+                p.changeDynamics(body, link, lateralFriction=lateral_friction, physicsClientId=c)
+        return body
+
+    def add_static_prism(
+        self,
+        name: str,
+        footprint: Sequence[tuple[float, float]],
+        z0: float,
+        z1: float,
+        *,
+        lateral_friction: float = 0.5,
+    ) -> int:
+        """A static, invisible collision body: a convex footprint [m] extruded from z0 to z1.
+
+        Static geometry is drawn by :meth:`add_visual_prisms` (one mesh per colour renders much
+        faster in the tiny renderer than one body per piece).
+        """
+        if name in self.bodies:
+            raise BulletError(f"a body called {name!r} exists already")
+        c = self._cid()
+        hull = [[float(x), float(y), z] for x, y in footprint for z in (z0, z1)]
+        col = p.createCollisionShape(p.GEOM_MESH, vertices=hull, physicsClientId=c)
+        if col < 0:
+            raise BulletError(f"body {name!r}: cannot create its collision shape")
+        body = p.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=col,
+            baseVisualShapeIndex=-1,
+            basePosition=[0, 0, 0],
+            physicsClientId=c,
+        )
+        self._register(name, body)
+        p.changeDynamics(body, -1, lateralFriction=lateral_friction, physicsClientId=c)
+        return body
+
+    def add_visual_prisms(
+        self,
+        name: str,
+        prisms: Sequence[tuple[Sequence[tuple[float, float]], float, float]],
+        rgba: RGBA,
+        *,
+        bottom: bool = False,
+        sides: bool = True,
+    ) -> int:
+        """A static body without collision: convex prisms ``(footprint, z0, z1)`` as one mesh.
+
+        Without ``bottom`` faces by default (bodies stand on the floor); ``sides=False`` gives
+        flat polygons at ``z1`` (the floor).
+        """
+        if name in self.bodies:
+            raise BulletError(f"a body called {name!r} exists already")
+        c = self._cid()
+        verts: list[list[float]] = []
+        idx: list[int] = []
+        norms: list[list[float]] = []
+        for footprint, z0, z1 in prisms:
+            v, i, n = _prism_mesh(footprint, z0, z1, bottom=bottom, sides=sides)
+            idx.extend(k + len(verts) for k in i)
+            verts.extend(v)
+            norms.extend(n)
+        vis = p.createVisualShape(
+            p.GEOM_MESH,
+            vertices=verts,
+            indices=idx,
+            normals=norms,
+            rgbaColor=list(rgba),
+            physicsClientId=c,
+        )
+        if vis < 0:
+            raise BulletError(f"body {name!r}: cannot create its visual mesh")
+        body = p.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=-1,
+            baseVisualShapeIndex=vis,
+            basePosition=[0, 0, 0],
+            physicsClientId=c,
+        )
+        return self._register(name, body)
+
+    def load_urdf_text(
+        self,
+        name: str,
+        urdf: str,
+        position: Vec3,
+        yaw: float = 0.0,
+        *,
+        merge_fixed_links: bool = True,
+    ) -> int:
+        """Create a body from URDF text (written to a temporary file, loaded and deleted).
+
+        Inertias are taken from the file (``URDF_USE_INERTIA_FROM_FILE``). With
+        ``merge_fixed_links`` (the default), links on fixed joints are merged into their parent
+        (fewer bodies for the multibody solver: about 1.4 times faster stepping).
+        """
+        if name in self.bodies:
+            raise BulletError(f"a body called {name!r} exists already")
+        c = self._cid()
+        fd, path = tempfile.mkstemp(suffix=".urdf", prefix="visplan-")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(urdf)
+            flags = p.URDF_USE_INERTIA_FROM_FILE
+            if merge_fixed_links:
+                flags |= p.URDF_MERGE_FIXED_LINKS
+            try:
+                with _quiet_stdout():  # merging prints a line per link
+                    body = p.loadURDF(
+                        path,
+                        basePosition=list(position),
+                        baseOrientation=list(_yaw_quat(yaw)),
+                        flags=flags,
+                        physicsClientId=c,
+                    )
+            except p.error as exc:
+                raise BulletError(f"body {name!r}: PyBullet rejected the URDF ({exc})") from None
+        finally:
+            with contextlib.suppress(OSError):
+                os.unlink(path)
+        return self._register(name, body)
+
+    def remove(self, name: str) -> None:
+        """Remove a body."""
+        body = self.body(name)
+        p.removeBody(body, physicsClientId=self._cid())
+        del self.bodies[name]
+        del self._names[body]
+
+    def set_friction(
+        self,
+        name: str,
+        link: int,
+        *,
+        lateral: float,
+        rolling: float = 0.0,
+        spinning: float = 0.0,
+    ) -> None:
+        """Set the friction coefficients of one link (-1 is the base)."""
+        p.changeDynamics(
+            self.body(name),
+            link,
+            lateralFriction=lateral,
+            rollingFriction=rolling,
+            spinningFriction=spinning,
+            physicsClientId=self._cid(),
+        )
+
+    # -- state -------------------------------------------------------------------------------
+
+    def pose(self, name: str) -> tuple[Vec3, Quat]:
+        """Position [m] and orientation (quaternion x, y, z, w) of a body's base frame."""
+        pos, quat = p.getBasePositionAndOrientation(self.body(name), physicsClientId=self._cid())
+        return tuple(pos), tuple(quat)
+
+    def pose2d(self, name: str) -> tuple[float, float, float]:
+        """``(x, y, yaw)`` of a body's base frame [m, m, rad]."""
+        (x, y, _), (qx, qy, qz, qw) = self.pose(name)
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        return x, y, yaw
+
+    def velocity(self, name: str) -> tuple[Vec3, Vec3]:
+        """Linear [m/s] and angular [rad/s] velocity of a body's base, world frame."""
+        lin, ang = p.getBaseVelocity(self.body(name), physicsClientId=self._cid())
+        return tuple(lin), tuple(ang)
+
+    def reset_pose(self, name: str, position: Sequence[float], yaw: float) -> None:
+        """Teleport a body (and zero its velocity): for kinematic bodies and set-up only."""
+        c = self._cid()
+        body = self.body(name)
+        p.resetBasePositionAndOrientation(
+            body, list(position), list(_yaw_quat(yaw)), physicsClientId=c
+        )
+        p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def joints(self, name: str) -> dict[str, int]:
+        """Joint name -> joint index of a body."""
+        c = self._cid()
+        body = self.body(name)
+        out: dict[str, int] = {}
+        for j in range(p.getNumJoints(body, physicsClientId=c)):
+            info = p.getJointInfo(body, j, physicsClientId=c)
+            out[info[1].decode()] = j
+        return out
+
+    def links(self, name: str) -> dict[str, int]:
+        """Link name -> link index of a body (the base is not listed; it is -1)."""
+        c = self._cid()
+        body = self.body(name)
+        out: dict[str, int] = {}
+        for j in range(p.getNumJoints(body, physicsClientId=c)):
+            info = p.getJointInfo(body, j, physicsClientId=c)
+            out[info[12].decode()] = j
+        return out
+
+    def joint_positions(self, name: str, joints: Sequence[int]) -> list[float]:
+        """Joint angles [rad] of the given joints."""
+        states = p.getJointStates(self.body(name), list(joints), physicsClientId=self._cid())
+        return [s[0] for s in states]
+
+    def drive_joints(
+        self, name: str, joints: Sequence[int], velocities: Sequence[float], max_force: float
+    ) -> None:
+        """Velocity-control joints to target rates [rad/s] with a force (torque) limit [N m]."""
+        p.setJointMotorControlArray(
+            self.body(name),
+            list(joints),
+            p.VELOCITY_CONTROL,
+            targetVelocities=list(velocities),
+            forces=[max_force] * len(joints),
+            physicsClientId=self._cid(),
+        )
+
+    def mass(self, name: str, link: int = -1) -> float:
+        """Mass of one link [kg]."""
+        return float(p.getDynamicsInfo(self.body(name), link, physicsClientId=self._cid())[0])
+
+    def num_links(self, name: str) -> int:
+        """Number of links besides the base."""
+        return int(p.getNumJoints(self.body(name), physicsClientId=self._cid()))
+
+    # -- contacts ----------------------------------------------------------------------------
+
+    def contacts(self, name: str, link: int | None = None) -> list[Contact]:
+        """Contact points of a body from the last step (optionally of one of its links)."""
+        c = self._cid()
+        body = self.body(name)
+        if link is None:
+            pts = p.getContactPoints(bodyA=body, physicsClientId=c)
+        else:
+            pts = p.getContactPoints(bodyA=body, linkIndexA=link, physicsClientId=c)
+        return [Contact(self.name_of(q[2]), q[3], q[4], float(q[8]), tuple(q[5])) for q in pts]
+
+    def touching(
+        self, name: str, link: int = -1, exclude: Sequence[str] = (), threshold: float = 1e-3
+    ) -> str | None:
+        """The first body that one link of ``name`` touches in the last step, or None.
+
+        A contact counts when its distance is at most ``threshold`` [m]; bodies named in
+        ``exclude`` (the floor, say) are ignored. The fast path of a bump sensor.
+        """
+        c = self._cid()
+        skip = {self.bodies[n] for n in exclude if n in self.bodies}
+        for q in p.getContactPoints(bodyA=self.body(name), linkIndexA=link, physicsClientId=c):
+            if q[8] <= threshold and q[2] not in skip:
+                return self.name_of(q[2])
+        return None
+
+    def closest_distance(
+        self, a: str, b: str, max_distance: float = 1.0, link_a: int = -1
+    ) -> float:
+        """Smallest signed distance between two bodies [m] (``inf`` beyond ``max_distance``)."""
+        pts = p.getClosestPoints(
+            self.body(a),
+            self.body(b),
+            max_distance,
+            linkIndexA=link_a,
+            physicsClientId=self._cid(),
+        )
+        return min((float(q[8]) for q in pts), default=math.inf)
+
+    # -- rendering ---------------------------------------------------------------------------
+
+    def render(
+        self,
+        width: int,
+        height: int,
+        view: Sequence[float],
+        projection: Sequence[float],
+        *,
+        light_direction: Vec3 = (0.4, -0.3, 1.0),
+        light_colour: Vec3 = (1.0, 1.0, 1.0),
+        light_distance: float = 10.0,
+        ambient: float = 0.6,
+        diffuse: float = 0.4,
+        specular: float = 0.0,
+    ) -> np.ndarray:
+        """An RGB image from the tiny CPU renderer.
+
+        Parameters
+        ----------
+        width, height : int
+            Image size [px].
+        view, projection : sequence of 16 float
+            Column-major OpenGL view and projection matrices.
+        light_direction, light_colour, light_distance, ambient, diffuse, specular
+            Lighting, always passed explicitly; shadows are always off.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(height, width, 3)`` uint8, row 0 at the top of the image.
+        """
+        out: Any = p.getCameraImage(
+            int(width),
+            int(height),
+            viewMatrix=list(view),
+            projectionMatrix=list(projection),
+            lightDirection=list(light_direction),
+            lightColor=list(light_colour),
+            lightDistance=float(light_distance),
+            shadow=0,
+            lightAmbientCoeff=float(ambient),
+            lightDiffuseCoeff=float(diffuse),
+            lightSpecularCoeff=float(specular),
+            renderer=p.ER_TINY_RENDERER,
+            flags=p.ER_NO_SEGMENTATION_MASK,
+            physicsClientId=self._cid(),
+        )
+        rgba = np.asarray(out[2], dtype=np.uint8).reshape(int(height), int(width), 4)
+        return np.ascontiguousarray(rgba[:, :, :3])
