@@ -8,13 +8,20 @@ goal and failure are recognizable and never confused.
 Units are metres and radians in a world frame with x right, y up (see DESIGN.md).
 """
 
+from visplan.complete_visibility import (
+    CompleteVisibility,
+    complete_visibility,
+    complete_visibility_details,
+)
 from visplan.environment import Environment
 from visplan.errors import PlanningError, SceneError, VisplanError
 from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
+from visplan.uncertainty import shrink
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "CompleteVisibility",
     "Door",
     "Environment",
     "Obstacle",
@@ -24,6 +31,9 @@ __all__ = [
     "VisplanError",
     "__version__",
     "available_scenes",
+    "complete_visibility",
+    "complete_visibility_details",
     "load_scene",
     "scene_from_dict",
+    "shrink",
 ]
