@@ -68,8 +68,9 @@ def shrink(region: Any, position_uncertainty: float) -> Region:
     Examples
     --------
     >>> from shapely.geometry import box
-    >>> shrink(box(0, 0, 4, 2), 0.5).bounds
-    (0.5, 0.5, 3.5, 1.5)
+    >>> s = shrink(box(0, 0, 4, 2), 0.5)      # inside the exact erosion, barely smaller
+    >>> box(0.5, 0.5, 3.5, 1.5).contains(s), round(s.area, 2)
+    (True, 2.99)
     >>> shrink(box(0, 0, 4, 2), 1.5).is_empty
     True
     """
