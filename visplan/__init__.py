@@ -15,7 +15,18 @@ from visplan.complete_visibility import (
 )
 from visplan.environment import Environment
 from visplan.errors import PlanningError, SceneError, VisplanError
+from visplan.partial_visibility import (
+    PartialVisibility,
+    partial_visibility,
+    partial_visibility_details,
+    visibility_triangles,
+)
 from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
+from visplan.swept_partial import (
+    PartialBounds,
+    partial_visibility_bounds,
+    partial_visibility_bounds_details,
+)
 from visplan.uncertainty import shrink
 
 __version__ = "0.1.0"
@@ -25,6 +36,8 @@ __all__ = [
     "Door",
     "Environment",
     "Obstacle",
+    "PartialBounds",
+    "PartialVisibility",
     "PlanningError",
     "Scene",
     "SceneError",
@@ -34,6 +47,11 @@ __all__ = [
     "complete_visibility",
     "complete_visibility_details",
     "load_scene",
+    "partial_visibility",
+    "partial_visibility_bounds",
+    "partial_visibility_bounds_details",
+    "partial_visibility_details",
     "scene_from_dict",
     "shrink",
+    "visibility_triangles",
 ]

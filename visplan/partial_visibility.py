@@ -1,0 +1,233 @@
+"""Partial visibility regions (paper section 3.2) with sensor aim uncertainty (section 4).
+
+A target ``A`` is *partially visible* from a placement ``p`` if at least one point of ``A``'s
+closure is visible from ``p``: the segment from ``p`` to it meets no obstacle interior and stays
+inside the room's boundary (paper 3.2.1). The placements form the partial visibility region,
+computed here exactly as a union of visibility triangles
+(:func:`visplan.visibility_graph.sweep_visibility_triangles`), then clipped to free space minus
+the target.
+
+For a target translating through a goal at a fixed orientation (3.2.2, 3.2.3) the region is the
+set of placements that see part of the target wherever it is in the goal; see
+:mod:`visplan.swept_partial` for the certified inner and the outer bound that bracket it.
+
+Units: metres and radians, world frame; a target with a goal is in its body frame (reference
+point at the origin) and the goal is the world region of the reference point (DESIGN.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from visplan.environment import Environment
+from visplan.errors import SceneError
+from visplan.geometry import Region, as_polygon, as_region
+from visplan.visibility_graph import VisibilityTriangles, sweep_visibility_triangles
+
+__all__ = [
+    "PartialVisibility",
+    "partial_visibility",
+    "partial_visibility_details",
+    "visibility_triangles",
+]
+
+
+@dataclass(frozen=True)
+class PartialVisibility:
+    """A stationary target's partial visibility region and what it is made of (paper 3.2.1, 4).
+
+    Attributes
+    ----------
+    region : Polygon or MultiPolygon
+        The placements from which part of the target is visible (aim-filtered if
+        ``aim_uncertainty > 0``) [m], world frame.
+    unfiltered : Polygon or MultiPolygon
+        The exact region without the aim filter (equal to ``region`` when the filter is off).
+    target : Polygon
+        The target, world frame.
+    triangles : VisibilityTriangles
+        The visibility triangles and rays (paper Figure 8).
+    shadows : Polygon or MultiPolygon
+        Free space minus the target minus ``unfiltered``: the places from which the target is
+        completely hidden (paper Figure 9).
+    fat_triangles : ndarray of Polygon
+        The core triangles kept by the aim filter (empty when it is off; paper Figure 10).
+    aim_uncertainty : float
+        The aim uncertainty used [rad].
+    """
+
+    region: Region
+    unfiltered: Region
+    target: Polygon
+    triangles: VisibilityTriangles
+    shadows: Region
+    fat_triangles: np.ndarray
+    aim_uncertainty: float
+
+
+def check_environment(env: Any) -> Environment:
+    """``env`` if it is an :class:`~visplan.environment.Environment`, else a SceneError."""
+    if not isinstance(env, Environment):
+        raise SceneError(f"env: expected a visplan.Environment, got {type(env).__name__}")
+    return env
+
+
+def check_aim_uncertainty(value: Any) -> float:
+    """A validated aim uncertainty [rad]: a finite number >= 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SceneError(f"aim_uncertainty: expected a number of radians, got {value!r:.60}")
+    eps = float(value)
+    if math.isnan(eps) or eps < 0.0 or math.isinf(eps):
+        raise SceneError(f"aim_uncertainty: must be a finite angle >= 0 rad, got {eps}")
+    return eps
+
+
+def _clip(env: Environment, geom: BaseGeometry, target: BaseGeometry) -> Region:
+    try:
+        return as_region(geom.intersection(env.free_space).difference(target))
+    except shapely.errors.GEOSException:  # pragma: no cover - defensive against GEOS failures
+        clean = shapely.make_valid(geom)
+        return as_region(clean.intersection(env.free_space).difference(target))
+
+
+def _union(polys: list[Polygon] | np.ndarray) -> BaseGeometry:
+    arr = np.asarray(polys, dtype=object)
+    if len(arr) == 0:
+        return Polygon()
+    bad = ~shapely.is_valid(arr)
+    if bad.any():
+        arr = arr.copy()
+        arr[bad] = shapely.make_valid(arr[bad])
+    return shapely.union_all(arr)
+
+
+def stationary_details(
+    env: Environment, target: Polygon, aim_uncertainty: float
+) -> PartialVisibility:
+    """The computation behind :func:`partial_visibility_details`, on validated input."""
+    tri = sweep_visibility_triangles(env, target)
+    unfiltered = _clip(env, _union(tri.fans), target)
+    if aim_uncertainty > 0.0:
+        from visplan.aim_uncertainty import aim_filtered_triangles
+
+        fat = aim_filtered_triangles(tri, aim_uncertainty)
+        region = _clip(env, _union(fat), target)
+    else:
+        fat = np.empty(0, dtype=object)
+        region = unfiltered
+    shadows = _clip(env, env.free_space.difference(unfiltered), target)
+    return PartialVisibility(region, unfiltered, target, tri, shadows, fat, aim_uncertainty)
+
+
+def partial_visibility_details(
+    env: Environment, target: Any, *, aim_uncertainty: float = 0.0
+) -> PartialVisibility:
+    """A stationary target's partial visibility region with its triangles, rays and shadows.
+
+    Parameters
+    ----------
+    env
+        The environment.
+    target
+        The target polygon in world coordinates [m] (a shapely Polygon or ``(x, y)`` vertices).
+    aim_uncertainty
+        The sensor's maximum aim error [rad], >= 0 (paper section 4).
+
+    Returns
+    -------
+    PartialVisibility
+
+    Raises
+    ------
+    SceneError
+        A malformed target, a target that overlaps an obstacle or leaves the room, or a NaN or
+        negative aim uncertainty.
+    """
+    env = check_environment(env)
+    eps = check_aim_uncertainty(aim_uncertainty)
+    poly = env.validate_target(as_polygon(target, "target"), "target")
+    return stationary_details(env, poly, eps)
+
+
+def visibility_triangles(env: Environment, target: Any) -> VisibilityTriangles:
+    """The visibility triangles and visibility rays of a stationary target (paper 3.2.1).
+
+    Their union, intersected with free space and minus the target, is the partial visibility
+    region; see :class:`~visplan.visibility_graph.VisibilityTriangles`.
+
+    Examples
+    --------
+    >>> import visplan
+    >>> env = visplan.Environment([[0, 0], [4, 0], [4, 3], [0, 3]], [])
+    >>> tri = visibility_triangles(env, [[1, 1], [2, 1], [2, 2], [1, 2]])
+    >>> len(tri) > 0
+    True
+    """
+    env = check_environment(env)
+    poly = env.validate_target(as_polygon(target, "target"), "target")
+    return sweep_visibility_triangles(env, poly)
+
+
+def partial_visibility(
+    env: Environment,
+    target: Any,
+    goal: Any = None,
+    *,
+    aim_uncertainty: float = 0.0,
+) -> Region:
+    """The placements from which the target is partially visible (paper 3.2 and 4).
+
+    Parameters
+    ----------
+    env
+        The environment.
+    target
+        Without ``goal``: the stationary target polygon in world coordinates [m]. With ``goal``:
+        the target in its body frame, its reference point at the origin [m].
+    goal
+        The world region [m] that the target's reference point may occupy, the orientation
+        fixed as given (paper 3.2.2-3.2.3), or None for a stationary target.
+    aim_uncertainty
+        The sensor's maximum aim error [rad], >= 0. Visibility wedges narrower than this are
+        dropped (paper section 4); 0 keeps the exact region.
+
+    Returns
+    -------
+    Polygon or MultiPolygon
+        Without a goal: exactly the placements in free space, outside the target, from which some
+        point of the target's closure is visible (aim-filtered if asked). With a goal: the
+        certified inner bound of :func:`visplan.partial_visibility_bounds` (every placement in
+        it sees part of the target wherever the target is in the goal), conservative as the
+        paper's section 4 asks.
+
+    Raises
+    ------
+    SceneError
+        A malformed target or goal, a target (or its sweep through the goal) that overlaps an
+        obstacle or leaves the room, or a NaN or negative aim uncertainty.
+
+    Examples
+    --------
+    >>> import visplan
+    >>> env = visplan.Environment([[0, 0], [6, 0], [6, 4], [0, 4]],
+    ...                           [[[2.5, 0], [3.5, 0], [3.5, 2], [2.5, 2]]])
+    >>> region = partial_visibility(env, [[0.5, 0.5], [1.0, 0.5], [1.0, 1.0], [0.5, 1.0]])
+    >>> from shapely.geometry import Point
+    >>> region.covers(Point(5, 3.5)), region.covers(Point(5, 0.2))
+    (True, False)
+    """
+    env = check_environment(env)
+    eps = check_aim_uncertainty(aim_uncertainty)
+    if goal is None:
+        poly = env.validate_target(as_polygon(target, "target"), "target")
+        return stationary_details(env, poly, eps).region
+    from visplan.swept_partial import partial_visibility_bounds_details
+
+    return partial_visibility_bounds_details(env, target, goal, aim_uncertainty=eps).inner

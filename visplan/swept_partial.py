@@ -1,0 +1,357 @@
+"""Partial visibility of a target translating through a goal (paper sections 3.2.2 and 3.2.3).
+
+The wanted region is ``P(G) = {p : for every g in G, p sees part of A + g}`` minus the swept
+area ``A (+) G``, for a target ``A`` given in its body frame at a fixed orientation and a goal
+``G`` (the world region of its reference point). The paper's exact construction sweeps shadows
+whose boundaries are conics; this module brackets ``P(G)`` between two polygonal bounds built
+from the exact stationary algorithm:
+
+* **inner (certified)**: split ``G`` into cells ``C`` of side at most ``resolution``. The part of
+  the target common to every placement in a cell, ``K(C) = intersection of A + c over c in C``
+  (the erosion of ``A`` by ``-C``), lies inside the target wherever it is in the cell, so whoever
+  sees some point of ``K(C)`` sees the target anywhere in the cell. The inner bound is the
+  intersection over cells of ``partial_visibility(K(C)) - A (+) C``. A cell whose common part is
+  empty is split in four until it is not.
+* **outer**: the intersection of the stationary regions ``partial_visibility(A + g)`` over a
+  sample of placements ``g`` in ``G`` (the cells' corners and the goal's vertices), minus the
+  swept area. Every placement of ``P(G)`` is in each of them.
+
+Halving the resolution refines the cells (every new common part contains its parent's) and adds
+samples, so the inner bound grows, the outer bound shrinks and their gap shrinks.
+
+Rotating targets are not handled: the paper gives the partial-visibility sweep for a known
+orientation only.
+
+Units: metres, world frame; the target in its body frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely import affinity
+from shapely.geometry import Polygon, box
+from shapely.geometry.base import BaseGeometry
+from shapely.geometry.polygon import orient
+
+from visplan.environment import Environment
+from visplan.errors import SceneError
+from visplan.geometry import Region, as_polygon, as_region, polygons_of
+from visplan.partial_visibility import (
+    check_aim_uncertainty,
+    check_environment,
+    stationary_details,
+)
+
+__all__ = [
+    "PartialBounds",
+    "common_part",
+    "minkowski_sum",
+    "partial_visibility_bounds",
+    "partial_visibility_bounds_details",
+]
+
+#: At most this many cells by default (the default resolution grows for large goals).
+_MAX_DEFAULT_CELLS = 256
+#: How often a cell with an empty common part is split in four before it is given up.
+_MAX_SPLITS = 6
+
+
+@dataclass(frozen=True)
+class PartialBounds:
+    """The inner and outer bound of a translating target's partial visibility region.
+
+    Attributes
+    ----------
+    inner : Polygon or MultiPolygon
+        Certified: every placement in it sees part of the target wherever it is in the goal [m].
+    outer : Polygon or MultiPolygon
+        Every placement that sees part of the target anywhere in the goal lies in it [m].
+    gap_area : float
+        ``area(outer) - area(inner)`` [m^2].
+    resolution : float
+        The largest cell side used [m].
+    cells : list of Polygon
+        The goal's cells (convex hulls of the goal's parts in the grid squares) [m].
+    common_parts : list of BaseGeometry
+        For each cell, the target's part common to all its placements in the cell, world frame.
+    samples : ndarray, shape (S, 2)
+        The placements of the reference point intersected for the outer bound [m].
+    swept : Polygon or MultiPolygon
+        The area the target sweeps through the goal, ``A (+) G`` [m].
+    uncertified_area : float
+        Goal area of cells given up because no common part was found even after splitting
+        [m^2]; when positive the inner bound is empty.
+    """
+
+    inner: Region
+    outer: Region
+    gap_area: float
+    resolution: float
+    cells: list[Polygon] = field(default_factory=list)
+    common_parts: list[BaseGeometry] = field(default_factory=list)
+    samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    swept: Region = field(default_factory=Polygon)
+    uncertified_area: float = 0.0
+
+
+def _coords(p: Polygon) -> np.ndarray:
+    return np.asarray(p.exterior.coords, dtype=float)[:-1]
+
+
+def minkowski_sum(a: Polygon, b: Polygon) -> Region:
+    """``a (+) b`` for two simple polygons [m].
+
+    Uses ``a (+) b = (a + b0) u (a0 + b) u (edge (+) edge for all edge pairs)``: for connected
+    sets a point ``x`` of the sum has ``x - b`` either inside ``a`` or crossing its boundary.
+    """
+    ca, cb = _coords(a), _coords(b)
+    ea = np.stack([ca, np.roll(ca, -1, axis=0)], axis=1)
+    eb = np.stack([cb, np.roll(cb, -1, axis=0)], axis=1)
+    p0 = ea[:, None, 0] + eb[None, :, 0]
+    p1 = ea[:, None, 1] + eb[None, :, 0]
+    p2 = ea[:, None, 1] + eb[None, :, 1]
+    p3 = ea[:, None, 0] + eb[None, :, 1]
+    quads = np.stack([p0, p1, p2, p3], axis=2).reshape(-1, 4, 2)
+    hulls = shapely.convex_hull(shapely.multipoints(quads))
+    pieces = [
+        affinity.translate(a, *cb[0]),
+        affinity.translate(b, *ca[0]),
+        *[h for h in hulls if isinstance(h, Polygon) and h.area > 0.0],
+    ]
+    return as_region(shapely.union_all(pieces))
+
+
+def common_part(a: Polygon, cell: Polygon) -> Region:
+    """``K = intersection of a + c over c in cell``, for a convex ``cell`` [m].
+
+    ``x`` is in ``K`` iff ``x - cell`` lies inside ``a``: iff ``x - c0`` is in ``a`` for one
+    corner ``c0`` and ``x - cell`` does not meet ``a``'s boundary, i.e. ``x`` is outside
+    ``boundary(a) (+) cell``, the union of the hulls of each edge moved over the cell's corners.
+    """
+    ca = _coords(a)
+    cc = _coords(cell)
+    ea = np.stack([ca, np.roll(ca, -1, axis=0)], axis=1)
+    pts = (ea[:, :, None, :] + cc[None, None, :, :]).reshape(len(ea), -1, 2)
+    band = shapely.union_all(shapely.convex_hull(shapely.multipoints(pts)))
+    return as_region(affinity.translate(a, *cc[0]).difference(band))
+
+
+def _check_resolution(value: Any) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SceneError(f"resolution: expected a cell size in metres, got {value!r:.60}")
+    r = float(value)
+    if not math.isfinite(r) or r <= 0.0:
+        raise SceneError(f"resolution: must be a finite cell size > 0 m, got {r}")
+    return r
+
+
+def _default_resolution(a: Polygon, g: Polygon) -> float:
+    """Small enough that a square cell fits in the target's largest inscribed disc."""
+    circle = shapely.maximum_inscribed_circle(a)
+    rho = float(circle.length)
+    x0, y0, x1, y1 = g.bounds
+    r = min(rho, max(x1 - x0, y1 - y0) / 4.0)
+    return max(r, math.sqrt(g.area / _MAX_DEFAULT_CELLS), 1e-6)
+
+
+def _grid(g: Polygon, r: float) -> tuple[list[tuple[Polygon, Polygon]], np.ndarray]:
+    """Squares of side ``r`` aligned at the goal's lower-left corner, clipped to the goal."""
+    x0, y0, x1, y1 = g.bounds
+    nx = max(1, math.ceil((x1 - x0) / r - 1e-9))
+    ny = max(1, math.ceil((y1 - y0) / r - 1e-9))
+    squares = [
+        box(x0 + i * r, y0 + j * r, x0 + (i + 1) * r, y0 + (j + 1) * r)
+        for i in range(nx)
+        for j in range(ny)
+    ]
+    cells = []
+    for sq in squares:
+        part = as_region(g.intersection(sq))
+        if part.area > 1e-12 * g.area:
+            cells.append((sq, part))
+    gx, gy = np.meshgrid(x0 + r * np.arange(nx + 1), y0 + r * np.arange(ny + 1))
+    corners = np.column_stack([gx.ravel(), gy.ravel()])
+    inside = shapely.covers(g, shapely.points(corners))
+    samples = np.vstack([corners[inside], _coords(g)])
+    return cells, np.unique(samples, axis=0)
+
+
+def _hull(geom: BaseGeometry) -> Polygon:
+    h = geom.convex_hull
+    return orient(h, sign=1.0) if isinstance(h, Polygon) else Polygon()
+
+
+def _sees_some(env: Environment, k: Region, eps: float) -> Region:
+    """Placements that see some point of ``k`` (any of its parts; holes filled: see module)."""
+    regions = []
+    for part in polygons_of(k):
+        if part.area <= 0.0:
+            continue
+        filled = orient(Polygon(part.exterior), sign=1.0)
+        regions.append(stationary_details(env, filled, eps).region)
+    if not regions:
+        return Polygon()
+    return as_region(shapely.union_all(regions))
+
+
+def _validate(env: Environment, target: Any, goal: Any) -> tuple[Polygon, Polygon, Region]:
+    a = as_polygon(target, "target")
+    g = as_polygon(goal, "goal")
+    rp = g.representative_point()
+    env.validate_target(affinity.translate(a, rp.x, rp.y), "target (placed in the goal)")
+    swept = minkowski_sum(a, g)
+    tol = env.tolerance * max(swept.length, 1.0)
+    outside = swept.difference(env.boundary).area
+    if outside > tol:
+        raise SceneError(
+            f"target: swept through the goal it leaves the boundary ({outside:.3g} m^2 outside)"
+        )
+    if env.obstacles:
+        overlap = swept.intersection(env.obstacle_union).area
+        if overlap > tol:
+            raise SceneError(
+                f"target: swept through the goal it overlaps an obstacle ({overlap:.3g} m^2)"
+            )
+    return a, g, swept
+
+
+def partial_visibility_bounds_details(
+    env: Environment,
+    target: Any,
+    goal: Any,
+    *,
+    resolution: float | None = None,
+    aim_uncertainty: float = 0.0,
+) -> PartialBounds:
+    """Inner and outer bounds of a translating target's partial visibility region, with detail.
+
+    Parameters
+    ----------
+    env
+        The environment.
+    target
+        The target polygon in its body frame, reference point at the origin [m].
+    goal
+        The world region of the reference point [m]; the orientation is fixed as given.
+    resolution
+        The largest cell side [m]; None picks one that fits in the target's largest inscribed
+        disc (and gives at most a few hundred cells).
+    aim_uncertainty
+        Applied to the inner bound's stationary regions [rad] (paper 4; keeps it certified).
+
+    Returns
+    -------
+    PartialBounds
+
+    Raises
+    ------
+    SceneError
+        A malformed target, goal or resolution, or a target whose sweep through the goal
+        overlaps an obstacle or leaves the room.
+    """
+    env = check_environment(env)
+    eps = check_aim_uncertainty(aim_uncertainty)
+    r = _check_resolution(resolution)
+    a, g, swept = _validate(env, target, goal)
+    if r is None:
+        r = _default_resolution(a, g)
+    squares, samples = _grid(g, r)
+
+    cells: list[Polygon] = []
+    commons: list[BaseGeometry] = []
+    inner_parts: list[BaseGeometry] = []
+    uncertified = 0.0
+    todo = [(part, 0) for _, part in squares]
+    while todo:
+        part, depth = todo.pop()
+        cell = _hull(part)
+        k = common_part(a, cell)
+        if k.area <= 1e-12 * a.area:
+            if depth >= _MAX_SPLITS:
+                uncertified += part.area
+                continue
+            x0, y0, x1, y1 = part.bounds
+            xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+            for sub in (
+                box(x0, y0, xm, ym),
+                box(xm, y0, x1, ym),
+                box(x0, ym, xm, y1),
+                box(xm, ym, x1, y1),
+            ):
+                piece = as_region(part.intersection(sub))
+                if piece.area > 1e-12 * g.area:
+                    todo.append((piece, depth + 1))
+            continue
+        cells.append(cell)
+        commons.append(k)
+        seen = _sees_some(env, k, eps)
+        inner_parts.append(seen.difference(minkowski_sum(a, cell)))
+    if uncertified > 0.0 or not inner_parts:
+        inner: Region = Polygon()
+    else:
+        inner = as_region(shapely.intersection_all(inner_parts))
+
+    outer_parts = [
+        stationary_details(env, affinity.translate(a, float(x), float(y)), 0.0).region
+        for x, y in samples
+    ]
+    outer = as_region(shapely.intersection_all(outer_parts).difference(swept))
+    # The inner bound is inside each sampled stationary region up to rounding; make it exact.
+    inner = as_region(inner.intersection(outer)) if not inner.is_empty else inner
+    return PartialBounds(
+        inner=inner,
+        outer=outer,
+        gap_area=float(outer.area - inner.area),
+        resolution=r,
+        cells=cells,
+        common_parts=commons,
+        samples=samples,
+        swept=swept,
+        uncertified_area=uncertified,
+    )
+
+
+def partial_visibility_bounds(
+    env: Environment, target: Any, goal: Any, *, resolution: float | None = None
+) -> tuple[Region, Region]:
+    """Certified inner and outer bounds of the partial visibility region over a goal (3.2.2).
+
+    Parameters
+    ----------
+    env
+        The environment.
+    target
+        The target polygon in its body frame, reference point at the origin [m].
+    goal
+        The world region of the reference point [m]; fixed orientation.
+    resolution
+        The largest cell side [m] (None: automatic). The gap between the bounds shrinks as it
+        shrinks.
+
+    Returns
+    -------
+    (inner, outer)
+        Polygons or MultiPolygons [m], ``inner`` inside ``outer``: every placement in ``inner``
+        sees part of the target wherever it is in the goal; every placement that does lies in
+        ``outer``. See :func:`partial_visibility_bounds_details` for the gap and the cells.
+
+    Examples
+    --------
+    >>> import visplan
+    >>> env = visplan.Environment([[0, 0], [6, 0], [6, 4], [0, 4]],
+    ...                           [[[2.5, 0], [3.5, 0], [3.5, 2], [2.5, 2]]])
+    >>> square = [[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]
+    >>> goal = [[1, 1], [1.5, 1], [1.5, 1.5], [1, 1.5]]
+    >>> inner, outer = partial_visibility_bounds(env, square, goal, resolution=0.25)
+    >>> inner.difference(outer).area < 1e-9 and inner.area > 0
+    True
+    """
+    b = partial_visibility_bounds_details(env, target, goal, resolution=resolution)
+    return b.inner, b.outer
