@@ -1,0 +1,266 @@
+"""Partial visibility of a stationary target (paper 3.2.1): oracle, invariants, hand-made cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from oracles_partial import sees_partially
+from shapely.geometry import Point, Polygon, box
+
+import visplan
+from visplan.errors import SceneError
+from visplan.testing import random_environment, random_polygon
+
+
+def random_scene(seed: int) -> tuple[visplan.Environment, Polygon]:
+    """A seeded random room (rect or L) with convex and non-convex obstacles, and a target."""
+    rng = np.random.default_rng(seed)
+    room = "L" if seed % 2 else "rect"
+    for _ in range(50):
+        w, h = rng.uniform(8.0, 20.0), rng.uniform(6.0, 15.0)
+        centre = (rng.uniform(1.0, w - 1.0), rng.uniform(1.0, h - 1.0))
+        target = random_polygon(
+            rng, centre, rng.uniform(0.2, 0.8), int(rng.integers(3, 7)), convex=rng.random() < 0.6
+        )
+        if not target.is_valid:
+            continue
+        try:
+            env = random_environment(
+                rng,
+                n_obstacles=int(rng.integers(3, 25)),
+                vertices_per_obstacle=int(rng.integers(3, 8)),
+                room=room,
+                size=(w, h),
+                nonconvex_fraction=0.4,
+                keep_clear=target,
+            )
+        except SceneError:
+            continue  # random_polygon can make a self-intersecting non-convex obstacle
+        if env.free_space.buffer(-1e-6).contains(target):
+            return env, target
+    raise AssertionError(f"no random scene for seed {seed}")
+
+
+def check_against_oracle(seed: int, n_points: int = 25) -> int:
+    env, target = random_scene(seed)
+    region = visplan.partial_visibility(env, target)
+    rng = np.random.default_rng(10_000 + seed)
+    x0, y0, x1, y1 = env.bounds
+    margin = 1e-6 * env.scale
+    checked = 0
+    edge = region.boundary
+    for p in rng.uniform([x0, y0], [x1, y1], size=(4 * n_points, 2)):
+        pt = Point(p)
+        if not env.free_space.covers(pt) or target.covers(pt) or edge.distance(pt) <= margin:
+            continue
+        expected = sees_partially(env, target, (float(p[0]), float(p[1])))
+        assert region.covers(pt) == expected, f"seed {seed}: point {tuple(p)} expected {expected}"
+        checked += 1
+        if checked == n_points:
+            break
+    return checked
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_agrees_with_point_light_oracle(seed: int) -> None:
+    assert check_against_oracle(seed) > 10
+
+
+@pytest.mark.slow
+def test_agrees_with_point_light_oracle_on_240_scenes() -> None:
+    total = sum(check_against_oracle(seed, n_points=30) for seed in range(1000, 1240))
+    assert total > 240 * 15
+
+
+def test_region_in_free_space_outside_target() -> None:
+    for seed in range(5):
+        env, target = random_scene(seed)
+        region = visplan.partial_visibility(env, target)
+        assert region.difference(env.free_space).area < 1e-9
+        assert region.intersection(target).area < 1e-9
+        assert region.area > 0
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_adding_an_obstacle_never_enlarges(seed: int) -> None:
+    env, target = random_scene(seed)
+    before = visplan.partial_visibility(env, target)
+    rng = np.random.default_rng(seed + 77)
+    x0, y0, x1, y1 = env.bounds
+    for _ in range(200):
+        ob = random_polygon(
+            rng, (rng.uniform(x0, x1), rng.uniform(y0, y1)), 0.6, 5, convex=rng.random() < 0.5
+        )
+        if ob.is_valid and env.free_space.contains(ob) and ob.distance(target) > 0.05:
+            break
+    else:
+        pytest.skip("no room for another obstacle")
+    after = visplan.partial_visibility(env.with_obstacles([ob]), target)
+    assert after.difference(before).area < 1e-7
+
+
+def test_complete_visibility_inside_partial() -> None:
+    complete = getattr(visplan, "complete_visibility", None)
+    if complete is None:  # pragma: no cover - issue 3 not merged yet
+        pytest.skip("visplan.complete_visibility is not available")
+    for seed in range(6):
+        env, target = random_scene(seed)
+        full = complete(env, target)
+        part = visplan.partial_visibility(env, target)
+        assert full.difference(part).area < 1e-7 * max(full.area, 1.0)
+        # Partial visibility is the weaker requirement: usually strictly larger.
+        assert part.area >= full.area - 1e-9
+
+
+def test_empty_room_sees_everywhere() -> None:
+    env = visplan.Environment([[0, 0], [5, 0], [5, 4], [0, 4]], [])
+    target = box(2, 1.5, 3, 2.5)
+    region = visplan.partial_visibility(env, target)
+    assert region.symmetric_difference(env.boundary.difference(target)).area < 1e-9
+
+
+def test_l_room_hides_the_far_arm() -> None:
+    # L-shaped room: the arm around the reflex corner (4, 3) is seen only past that corner.
+    env = visplan.Environment([[0, 0], [8, 0], [8, 3], [4, 3], [4, 8], [0, 8]], [])
+    target = box(6.5, 0.5, 7.5, 1.0)
+    region = visplan.partial_visibility(env, target)
+    # The shadow is bounded by the line from the target's corner (6.5, 0.5) through (4, 3):
+    # of the target's points that one passes the corner lowest. Below the line (left of it)
+    # the target is seen, above it not.
+    for y in (3.5, 4.0, 4.5, 6.0):
+        x_line = 4.0 + (y - 3.0) * (4.0 - 6.5) / (3.0 - 0.5)
+        assert region.covers(Point(x_line - 0.02, y))
+        assert not region.covers(Point(x_line + 0.02, y))
+        assert sees_partially(env, target, (x_line - 0.02, y))
+        assert not sees_partially(env, target, (x_line + 0.02, y))
+        assert region.boundary.distance(Point(x_line, y)) < 1e-9
+    assert not region.covers(Point(0.5, 7.5))
+
+
+def test_figure_9_shadow_bounded_by_obstacle_obstacle_tangent() -> None:
+    """Paper Figure 9: a shadow edge on the line through two obstacles' vertices.
+
+    Two thin walls, B1 low and near the target, B2 high and farther: beyond B2 the target is
+    seen through the slanted window between B1's top and B2's bottom. The upper side of that
+    visible wedge is the internal tangent of B1 and B2 through (2.1, 2.5) and (4, 1.5), which
+    meets the target's edge x = 0 at y = 2.5 + 2.1 / 1.9, between the target's vertices: it is
+    not a tangent between an obstacle and the target.
+    """
+    b1 = box(2.0, -3.0, 2.1, 2.5)
+    b2 = box(4.0, 1.5, 4.1, 7.0)
+    env = visplan.Environment([[-2, -4], [10, -4], [10, 8], [-2, 8]], [b1, b2])
+    target = box(-1.0, 0.0, 0.0, 4.0)
+    region = visplan.partial_visibility(env, target)
+    slope = (1.5 - 2.5) / (4.0 - 2.1)
+    y_at_target = 2.5 - 2.1 * slope
+    assert 0.0 < y_at_target < 4.0  # the tangent ends inside the target's edge, not at a vertex
+
+    def line(x: float) -> float:
+        return 2.5 + slope * (x - 2.1)
+
+    for x in (5.0, 6.5, 8.0, 9.5):
+        assert region.covers(Point(x, line(x) - 0.02)), x
+        assert not region.covers(Point(x, line(x) + 0.02)), x
+        assert region.boundary.distance(Point(x, line(x))) < 1e-7
+    # The oracle agrees on both sides.
+    assert sees_partially(env, target, (6.5, line(6.5) - 0.02))
+    assert not sees_partially(env, target, (6.5, line(6.5) + 0.02))
+    # The triangles behind B2's bottom corner carry this side: a visibility ray lies on the line.
+    rays = visplan.visibility_triangles(env, target).rays
+    d = rays[:, 1] - rays[:, 0]
+    on = []
+    for (a, _), dd in zip(rays, d, strict=True):
+        if np.hypot(*dd) < 1e-9:
+            continue
+        c1 = abs(a[1] - line(a[0]))
+        c2 = abs(dd[1] / dd[0] - slope) if abs(dd[0]) > 1e-12 else 1.0
+        on.append(c1 < 1e-7 and c2 < 1e-7)
+    assert any(on)
+
+
+def _agrees_on_samples(env: visplan.Environment, target: Polygon, n: int = 200) -> int:
+    region = visplan.partial_visibility(env, target)
+    rng = np.random.default_rng(5)
+    x0, y0, x1, y1 = env.bounds
+    checked = 0
+    for p in rng.uniform([x0, y0], [x1, y1], size=(n, 2)):
+        pt = Point(p)
+        if not env.free_space.covers(pt) or target.covers(pt):
+            continue
+        if region.boundary.distance(pt) < 1e-6 * env.scale:
+            continue
+        assert region.covers(pt) == sees_partially(env, target, tuple(p)), tuple(p)
+        checked += 1
+    return checked
+
+
+def test_target_touching_an_obstacle_and_the_walls() -> None:
+    env = visplan.Environment(
+        [[0, 0], [6, 0], [6, 4], [0, 4]],
+        [[[2, 1], [3, 1], [3, 2], [2, 2]], [[4.5, 2.5], [6, 2.5], [6, 2.8], [4.5, 2.8]]],
+    )
+    assert _agrees_on_samples(env, Polygon([[3, 1.2], [3.6, 1.2], [3.6, 1.8], [3, 1.8]])) > 50
+    assert _agrees_on_samples(env, Polygon([[5.5, 0], [6, 0], [6, 0.5], [5.5, 0.5]])) > 50
+    # A target sharing a corner with an obstacle, and one on a wall next to a shelf on the wall.
+    assert _agrees_on_samples(env, Polygon([[1.5, 0.5], [2, 0.5], [2, 1], [1.5, 1]])) > 50
+    assert _agrees_on_samples(env, Polygon([[5.0, 2.8], [6, 2.8], [6, 3.3], [5.0, 3.3]])) > 50
+
+
+def test_lab_doorway() -> None:
+    scene = visplan.load_scene("cornell_lab")
+    env = scene.environment
+    door = scene.region("doorway")
+    details = visplan.partial_visibility_details(env, door)
+    region = details.region
+    assert region.area > 1.0
+    assert details.shadows.area > 1.0
+    assert abs(region.area + details.shadows.area + door.area - env.free_space.area) < 1e-6
+    # Just in front of the doorway one sees it; behind the east bookshelf one does not.
+    assert region.covers(Point(9.5, 6.0))
+    assert not region.covers(Point(10.5, 3.5))
+    for name in ("tommy-west", "tommy-east"):
+        x, y, _ = scene.pose(name)
+        assert region.covers(Point(x, y)) == sees_partially(env, door, (x, y))
+
+
+@pytest.mark.parametrize(
+    ("target", "message"),
+    [
+        ([[0, 0], [1, 1]], "target"),
+        ([[0, 0], [1, 1], [1, 0], [0, 1]], "target: the polygon intersects itself"),
+        ([[2.2, 1.2], [2.8, 1.2], [2.8, 1.8]], "target: overlaps an obstacle"),
+        ([[5.5, 3.5], [7, 3.5], [7, 3.9]], "target: leaves the boundary"),
+        ([[float("nan"), 0], [1, 0], [1, 1]], "target"),
+    ],
+)
+def test_bad_targets(target: object, message: str) -> None:
+    env = visplan.Environment([[0, 0], [6, 0], [6, 4], [0, 4]], [[[2, 1], [3, 1], [3, 2], [2, 2]]])
+    with pytest.raises(SceneError, match=message):
+        visplan.partial_visibility(env, target)
+
+
+@pytest.mark.parametrize("eps", [float("nan"), -0.1, float("inf"), "wide", None])
+def test_bad_aim_uncertainty(eps: object) -> None:
+    env = visplan.Environment([[0, 0], [6, 0], [6, 4], [0, 4]], [])
+    with pytest.raises(SceneError, match="aim_uncertainty"):
+        visplan.partial_visibility(env, box(1, 1, 2, 2), aim_uncertainty=eps)  # type: ignore[arg-type]
+
+
+def test_bad_environment() -> None:
+    with pytest.raises(SceneError, match="env"):
+        visplan.partial_visibility("lab", box(1, 1, 2, 2))  # type: ignore[arg-type]
+
+
+def test_triangles_cover_exactly_the_region() -> None:
+    env, target = random_scene(3)
+    tri = visplan.visibility_triangles(env, target)
+    union = shapely.union_all(tri.polygons())
+    region = visplan.partial_visibility(env, target)
+    clipped = union.intersection(env.free_space).difference(target)
+    assert clipped.symmetric_difference(region).area < 1e-7
+    assert set(np.unique(tri.kind)) <= {0, 1, 2}
+    assert np.all(tri.angle1 > tri.angle0)
+    assert math.isfinite(float(tri.rays.sum()))
