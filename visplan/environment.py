@@ -90,6 +90,8 @@ class Environment:
         # Obstacles are only meaningful inside the room: clip slivers that poke through a wall
         # by less than the tolerance so that every obstacle edge lies in the closed boundary.
         merged = merged.intersection(self.boundary) if raw else merged
+        # Merging leaves collinear vertices along the seams; they are no corners of the map.
+        merged = merged.simplify(0.0) if raw else merged
         self.obstacles: tuple[Polygon, ...] = tuple(
             orient(p, sign=1.0) for p in polygons_of(merged) if p.area > 0.0
         )

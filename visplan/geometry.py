@@ -119,15 +119,20 @@ def as_polygon(value: Any, what: str = "polygon") -> Polygon:
         simple = ring.is_simple
         poly = Polygon(ring)
         area = poly.area
+        hull_area = poly.convex_hull.area
     except (shapely.errors.ShapelyError, ValueError, FloatingPointError) as exc:  # pragma: no cover
         raise SceneError(f"{what}: not a valid polygon ({exc})") from exc
     xs = [p[0] for p in dedup]
     ys = [p[1] for p in dedup]
     size = max(max(xs) - min(xs), max(ys) - min(ys))
-    if not math.isfinite(area) or area <= 1e-12 * size * size or size == 0.0:
+    tiny = 1e-12 * size * size
+    # Collinear vertices first (their ring also self-overlaps), then crossings, then slivers.
+    if not math.isfinite(hull_area) or hull_area <= tiny or size == 0.0:
         raise SceneError(f"{what}: the polygon has zero area")
     if not simple or not poly.is_valid:
         raise SceneError(f"{what}: the polygon intersects itself")
+    if not math.isfinite(area) or area <= tiny:  # pragma: no cover - simple rings have area
+        raise SceneError(f"{what}: the polygon has zero area")
     return orient(poly, sign=1.0)
 
 

@@ -389,10 +389,11 @@ def scene_from_dict(data: Any, source: str = "<dict>") -> Scene:
 def _packaged(kind: str) -> Path | None:
     """The folder of shipped scene or scenario files (inside the installed package)."""
     try:
-        root = resources.files(f"visplan._{kind}")
-    except ModuleNotFoundError:  # pragma: no cover - broken install
-        return None
-    return Path(str(root))
+        return Path(str(resources.files(f"visplan._{kind}")))
+    except ModuleNotFoundError:
+        # Running from a source checkout without installing: the folder sits beside visplan/.
+        folder = Path(__file__).resolve().parent.parent / kind
+        return folder if folder.is_dir() else None
 
 
 def available_scenes() -> list[str]:
