@@ -23,6 +23,7 @@ Measured pitfalls handled here (NOTES.md):
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import math
 import os
 import sys
@@ -97,13 +98,15 @@ class Contact:
     position: Vec3
 
 
+def _flush_c_stdio() -> None:
+    with contextlib.suppress(Exception):
+        ctypes.CDLL(None).fflush(None)
+
+
 @contextlib.contextmanager
 def _quiet_stdout() -> Iterator[None]:
     """Silence C-level stdout (pybullet prints on connect) without touching Python's streams."""
-    try:
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):
-        fd = 1
+    fd = 1  # C's stdout, whatever Python's sys.stdout is now
     with contextlib.suppress(Exception):
         sys.stdout.flush()
     saved = os.dup(fd)
@@ -112,6 +115,7 @@ def _quiet_stdout() -> Iterator[None]:
         os.dup2(devnull, fd)
         yield
     finally:
+        _flush_c_stdio()  # C stdout is block-buffered when not a terminal
         os.dup2(saved, fd)
         os.close(saved)
         os.close(devnull)
@@ -538,6 +542,14 @@ class BulletClient:
             body, list(position), list(_yaw_quat(yaw)), physicsClientId=c
         )
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
+
+    def set_velocity(
+        self, name: str, linear: Sequence[float], angular: Sequence[float] = (0.0, 0.0, 0.0)
+    ) -> None:
+        """Set a body's base velocity [m/s, rad/s] (world frame): to push something."""
+        p.resetBaseVelocity(
+            self.body(name), list(linear), list(angular), physicsClientId=self._cid()
+        )
 
     def joints(self, name: str) -> dict[str, int]:
         """Joint name -> joint index of a body."""

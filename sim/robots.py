@@ -68,7 +68,8 @@ class RobotSpec:
     name : str
         Name of the robot, also its body's name in the world.
     radius : float
-        Radius of the round base [m] (the disc the motion planner keeps clear).
+        Radius of the round base [m]. Parts on top may overhang it (LILY's disc): see
+        :attr:`footprint_radius` for the disc that covers the whole robot.
     base_height : float
         Height of the base cylinder [m].
     clearance : float
@@ -125,6 +126,20 @@ class RobotSpec:
             half = part.size[2] / 2 if part.kind == "box" else part.size[1] / 2
             top = max(top, part.z + half)
         return top
+
+    @property
+    def footprint_radius(self) -> float:
+        """Radius of the smallest disc about the axle centre covering every part [m].
+
+        LILY's top disc overhangs her base (0.21 m against 0.17 m): that is what makes her "T".
+        """
+        out = self.radius
+        for part in self.parts:
+            if part.kind == "cylinder":
+                out = max(out, abs(part.x) + part.size[0])
+            else:
+                out = max(out, math.hypot(abs(part.x) + part.size[0] / 2, part.size[1] / 2))
+        return out
 
     def with_camera(self, camera: CameraSpec | None) -> RobotSpec:
         """The same robot with another camera (or none)."""
