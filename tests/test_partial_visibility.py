@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
+import json
 import math
 
 import numpy as np
 import pytest
 import shapely
+import shapely.geometry
 from oracles_partial import sees_partially
 from shapely.geometry import Point, Polygon, box
 
@@ -264,3 +267,84 @@ def test_triangles_cover_exactly_the_region() -> None:
     assert set(np.unique(tri.kind)) <= {0, 1, 2}
     assert np.all(tri.angle1 > tri.angle0)
     assert math.isfinite(float(tri.rays.sum()))
+
+
+# -- command line ---------------------------------------------------------------------------
+
+
+def _namespace(output: str | None, **kw: object) -> argparse.Namespace:
+    base: dict[str, object] = {
+        "aim_uncertainty": None,
+        "resolution": None,
+        "shrink": None,
+        "output": output,
+        "rotating": False,
+    }
+    base.update(kw)
+    return argparse.Namespace(**base)
+
+
+def test_run_partial_writes_geojson_and_pictures(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from visplan.commands.region_partial import run_partial
+
+    scene = visplan.load_scene("cornell_lab")
+    door = scene.region("doorway")
+    out = tmp_path / "region.geojson"
+    assert run_partial(_namespace(str(out)), scene, door, None) == 0
+    doc = json.loads(out.read_text())
+    assert doc["type"] == "FeatureCollection"
+    region = shapely.geometry.shape(doc["features"][0]["geometry"])
+    assert (
+        region.symmetric_difference(visplan.partial_visibility(scene.environment, door)).area < 1e-9
+    )
+    printed = capsys.readouterr().out
+    assert "m^2" in printed and "vertices" in printed and "ms" in printed
+    png = tmp_path / "aim.png"
+    assert run_partial(_namespace(str(png), aim_uncertainty=3.0), scene, door, None) == 0
+    assert png.stat().st_size > 10_000
+    robot = Point(0, 0).buffer(0.2, quad_segs=4)
+    js = tmp_path / "bounds.json"
+    assert run_partial(_namespace(str(js), resolution=0.3), scene, robot, door) == 0
+    summary = json.loads(js.read_text())
+    assert summary["gap_area_m2"] >= 0.0 and summary["inner_area_m2"] > 1.0
+    assert "gap" in capsys.readouterr().out
+    assert run_partial(_namespace(str(tmp_path / "b.png"), resolution=0.3), scene, robot, door) == 0
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"rotating": True}, "--rotating"),
+        ({"aim_uncertainty": -1.0}, "--aim-uncertainty"),
+        ({"aim_uncertainty": float("nan")}, "--aim-uncertainty"),
+        ({"output": "region.bmp"}, "unknown output type"),
+    ],
+)
+def test_run_partial_rejects_bad_options(kw: dict[str, object], message: str) -> None:
+    from visplan.commands.region_partial import run_partial
+
+    scene = visplan.load_scene("cornell_lab")
+    args = _namespace(None)
+    for key, value in kw.items():
+        setattr(args, key, value)
+    with pytest.raises(SceneError, match=message):
+        run_partial(args, scene, scene.region("doorway"), None)
+
+
+def test_region_command_partial_model(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from visplan import cli
+
+    if "region" not in cli.COMMANDS:  # pragma: no cover - issue 3's command not merged yet
+        pytest.skip("the region command is not available yet")
+    out = tmp_path / "partial.geojson"
+    code = cli.main(
+        ["region", "cornell_lab", "--target", "doorway", "--model", "partial", "-o", str(out)]
+    )
+    assert code == 0 and out.exists()
+    code = cli.main(
+        [
+            "region", "cornell_lab", "--target", "doorway", "--model", "partial",
+            "--aim-uncertainty", "-3", "-o", str(out),
+        ]
+    )  # fmt: skip
+    assert code == 2

@@ -1,0 +1,188 @@
+"""``visplan region ... --model partial``: partial visibility regions (paper 3.2 and 4).
+
+The ``region`` command (:mod:`visplan.commands.region`) parses the arguments, loads the scene
+and the target, and hands over to :func:`run_partial` for the partial visibility model. This
+prints the area [m^2], the number of vertices and the time, and for a goal the certified inner
+and the outer bound and their gap; it writes a picture like the paper's Figures 8 to 10 (rays,
+triangles, shadows, the region), GeoJSON or a JSON summary, chosen by the output's suffix.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from shapely.geometry import Polygon, mapping
+from shapely.geometry.base import BaseGeometry
+
+from visplan.errors import SceneError
+from visplan.geometry import Region, polygons_of
+from visplan.scene import Scene
+
+__all__ = ["n_vertices", "run_partial"]
+
+_PICTURES = (".png", ".svg", ".pdf")
+
+
+def n_vertices(geom: BaseGeometry) -> int:
+    """Distinct vertices of a polygonal region (closing points not counted)."""
+    return sum(
+        len(ring.coords) - 1 for p in polygons_of(geom) for ring in (p.exterior, *p.interiors)
+    )
+
+
+def _aim_radians(args: argparse.Namespace) -> float:
+    deg = getattr(args, "aim_uncertainty", None)
+    if deg is None:
+        return 0.0
+    value = float(deg)
+    if math.isnan(value) or value < 0.0 or math.isinf(value):
+        raise SceneError(f"--aim-uncertainty: must be a finite angle >= 0 degrees, got {deg}")
+    return math.radians(value)
+
+
+def _shrink(region: Region, args: argparse.Namespace) -> Region | None:
+    eps = getattr(args, "shrink", None)
+    if eps is None:
+        return None
+    from visplan import shrink
+
+    return shrink(region, float(eps))
+
+
+def _feature(name: str, geom: BaseGeometry, **props: Any) -> dict[str, Any]:
+    return {
+        "type": "Feature",
+        "properties": {"name": name, "area_m2": float(geom.area), **props},
+        "geometry": mapping(geom) if not geom.is_empty else None,
+    }
+
+
+def _write(path: str, features: list[dict[str, Any]], summary: dict[str, Any]) -> None:
+    suffix = Path(path).suffix.lower()
+    if suffix == ".geojson":
+        doc: dict[str, Any] = {"type": "FeatureCollection", "features": features}
+    else:
+        doc = {**summary, "features": features}
+    Path(path).write_text(json.dumps(doc, indent=1))
+
+
+def run_partial(
+    args: argparse.Namespace, scene: Scene, target: Polygon, goal: Polygon | None
+) -> int:
+    """Compute and report a partial visibility region; returns the exit code.
+
+    Parameters
+    ----------
+    args
+        The parsed ``region`` arguments: ``aim_uncertainty`` [deg] or None, ``resolution`` [m]
+        or None, ``shrink`` [m] or None, ``output`` (a path ending in .png, .svg, .pdf,
+        .geojson or .json, or None), ``rotating`` (rejected: not supported in this model).
+    scene
+        The loaded scene.
+    target
+        The target: world frame if ``goal`` is None, else body frame (reference point at the
+        origin) [m].
+    goal
+        The goal region of the reference point [m], or None for a stationary target.
+    """
+    from visplan.partial_visibility import partial_visibility_details
+    from visplan.swept_partial import partial_visibility_bounds_details
+
+    if getattr(args, "rotating", False):
+        raise SceneError(
+            "--rotating: the partial visibility model handles a stationary target or one "
+            "translating through the goal at a fixed orientation (paper 3.2); use --model complete"
+        )
+    output = getattr(args, "output", None)
+    if output is not None:
+        suffix = Path(output).suffix.lower()
+        if suffix not in (*_PICTURES, ".geojson", ".json"):
+            raise SceneError(
+                f"-o {output}: unknown output type {suffix!r} "
+                "(valid: .png, .svg, .pdf, .geojson, .json)"
+            )
+    eps = _aim_radians(args)
+    env = scene.environment
+    t0 = time.perf_counter()
+    if goal is None:
+        result = partial_visibility_details(env, target, aim_uncertainty=eps)
+        region = result.region
+        bounds = None
+    else:
+        bounds = partial_visibility_bounds_details(
+            env, target, goal, resolution=getattr(args, "resolution", None), aim_uncertainty=eps
+        )
+        region = bounds.inner
+        result = None
+    elapsed = time.perf_counter() - t0
+    shrunk = _shrink(region, args)
+
+    aim_txt = f", aim uncertainty {math.degrees(eps):g} deg" if eps > 0 else ""
+    print(
+        f"{scene.name}: partial visibility region {region.area:.3f} m^2, "
+        f"{n_vertices(region)} vertices, {len(polygons_of(region))} parts{aim_txt}, "
+        f"{elapsed * 1000:.1f} ms"
+    )
+    summary: dict[str, Any] = {
+        "scene": scene.name,
+        "model": "partial",
+        "area_m2": float(region.area),
+        "vertices": n_vertices(region),
+        "time_s": elapsed,
+        "aim_uncertainty_deg": math.degrees(eps),
+    }
+    features = [_feature("region", region)]
+    if result is not None:
+        print(
+            f"  {len(result.triangles)} visibility triangles, {len(result.triangles.rays)} rays, "
+            f"shadows {result.shadows.area:.3f} m^2"
+        )
+        summary["triangles"] = len(result.triangles)
+        summary["shadows_area_m2"] = float(result.shadows.area)
+        if eps > 0:
+            print(f"  unfiltered region {result.unfiltered.area:.3f} m^2")
+            summary["unfiltered_area_m2"] = float(result.unfiltered.area)
+            features.append(_feature("unfiltered", result.unfiltered))
+        features.append(_feature("shadows", result.shadows))
+        features.append(_feature("target", result.target))
+    if bounds is not None:
+        print(
+            f"  inner bound {bounds.inner.area:.3f} m^2 (certified), outer bound "
+            f"{bounds.outer.area:.3f} m^2, gap {bounds.gap_area:.4f} m^2 at resolution "
+            f"{bounds.resolution:g} m ({len(bounds.cells)} cells, {len(bounds.samples)} samples)"
+        )
+        summary.update(
+            inner_area_m2=float(bounds.inner.area),
+            outer_area_m2=float(bounds.outer.area),
+            gap_area_m2=float(bounds.gap_area),
+            resolution_m=float(bounds.resolution),
+        )
+        features.append(_feature("outer", bounds.outer))
+        features.append(_feature("swept", bounds.swept))
+    if shrunk is not None:
+        print(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
+        summary["shrunk_area_m2"] = float(shrunk.area)
+        features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
+
+    if output is not None:
+        if Path(output).suffix.lower() in _PICTURES:
+            from visplan.drawing.partial import partial_figure
+
+            what = "translating through the goal" if goal is not None else "stationary"
+            title = (
+                f"{scene.name}: partial visibility, target {what}{aim_txt}: {region.area:.2f} m^2"
+            )
+            if bounds is not None and goal is not None:
+                title += f", gap {bounds.gap_area:.3f} m^2"
+            partial_figure(
+                scene, output, title, result=result, bounds=bounds, goal=goal, shrunk=shrunk
+            )
+        else:
+            _write(output, features, summary)
+        print(f"  -> {output}")
+    return 0
