@@ -1,0 +1,157 @@
+"""Benchmark: partial visibility regions (paper 3.2.1), the aim filter (4) and the goal bounds.
+
+Prints, in one run:
+
+* the median time of the exact stationary region for the lab's doorway and for random scenes of
+  about 100, 300 and 1,000 vertices (cold: the per-environment index is rebuilt every run);
+* a baseline a user would otherwise write, on the lab: a 5 cm grid where each free point casts
+  rays to 64 samples of the target's boundary and sees it if one ray is unobstructed (numpy,
+  vectorised over rays and edges); its agreement with the exact region; the speed ratio;
+* the aim filter's time at 3 degrees;
+* the bounds of a 0.2 m robot footprint translating through the doorway: inner and outer area,
+  gap and time at three resolutions.
+
+Run: ``python benchmarks/bench_partial.py`` (about a minute on 2 cores).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+
+import visplan
+from visplan.environment import Environment
+from visplan.errors import SceneError
+from visplan.geometry import ring_edges
+from visplan.testing import random_environment, random_target
+from visplan.visibility_graph import _CACHE
+
+
+def timed(fn, repeat: int) -> tuple[float, object]:  # type: ignore[no-untyped-def]
+    times = []
+    out = None
+    for _ in range(repeat):
+        _CACHE.clear()
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def scene_of_size(n: int, seed: int) -> tuple[Environment, Polygon]:
+    """A random rectangular room with about ``n`` vertices and a target in free space."""
+    side = 8.0 * math.sqrt(n / 50.0)
+    for attempt in range(40):
+        try:
+            env = random_environment(
+                seed * 100 + attempt,
+                n_obstacles=max(1, round((n - 4) / 5)),
+                vertices_per_obstacle=5,
+                size=(side * 1.3, side),
+                # testing.random_polygon can make self-intersecting non-convex obstacles, which
+                # Environment rejects; with 200 obstacles a few non-convex ones still get through.
+                nonconvex_fraction=0.1,
+            )
+        except SceneError:
+            continue
+        target = random_target(np.random.default_rng(seed), env, radius=0.4)
+        if target is not None and abs(env.n_vertices - n) < 0.15 * n:
+            return env, target
+    raise RuntimeError(f"no random scene of {n} vertices")
+
+
+def grid_baseline(
+    env: Environment, target: Polygon, step: float = 0.05
+) -> tuple[np.ndarray, np.ndarray]:
+    """5 cm grid; a free point sees the target if one of 64 rays to its boundary is clear."""
+    x0, y0, x1, y1 = env.bounds
+    xs = np.arange(x0 + step / 2, x1, step)
+    ys = np.arange(y0 + step / 2, y1, step)
+    gx, gy = np.meshgrid(xs, ys)
+    pts = np.column_stack([gx.ravel(), gy.ravel()])
+    free = shapely.covers(env.free_space, shapely.points(pts)) & ~shapely.covers(
+        target, shapely.points(pts)
+    )
+    pts = pts[free]
+    ring = target.exterior
+    samples = np.array([ring.interpolate(f, normalized=True).coords[0] for f in np.arange(64) / 64])
+    edges = ring_edges([env.boundary, *env.obstacles])
+    a, e = edges[:, 0], edges[:, 1] - edges[:, 0]
+    seen = np.zeros(len(pts), dtype=bool)
+    for chunk in range(0, len(pts), 256):
+        p = pts[chunk : chunk + 256]
+        d = samples[None, :, :] - p[:, None, :]  # (P, 64, 2) rays from p to samples
+        w = a[None, None, :, :] - p[:, None, None, :]  # (P, 1, E, 2)
+        den = d[..., None, 0] * e[None, None, :, 1] - d[..., None, 1] * e[None, None, :, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[..., 0] * e[None, None, :, 1] - w[..., 1] * e[None, None, :, 0]) / den
+            s = (w[..., 0] * d[..., None, 1] - w[..., 1] * d[..., None, 0]) / den
+        blocked = ((t > 1e-9) & (t < 1 - 1e-9) & (s > 1e-9) & (s < 1 - 1e-9)).any(axis=2)
+        seen[chunk : chunk + 256] = (~blocked).any(axis=1)
+    return pts, seen
+
+
+def main() -> None:
+    scene = visplan.load_scene("cornell_lab")
+    env = scene.environment
+    door = scene.region("doorway")
+    print("partial visibility of a stationary target (paper 3.2.1), exact")
+    t_lab, region = timed(lambda: visplan.partial_visibility(env, door), 9)
+    assert isinstance(region, (shapely.Polygon, shapely.MultiPolygon))
+    print(
+        f"  lab doorway        n = {env.n_vertices:5d}   median {t_lab * 1e3:8.1f} ms   "
+        f"region {region.area:.2f} m^2"
+    )
+    for n in (100, 300, 1000):
+        renv, rtarget = scene_of_size(n, seed=n)
+        t, rregion = timed(
+            lambda e=renv, g=rtarget: visplan.partial_visibility(e, g), 5 if n < 1000 else 3
+        )
+        assert isinstance(rregion, (shapely.Polygon, shapely.MultiPolygon))
+        print(
+            f"  random scene       n = {renv.n_vertices:5d}   median {t * 1e3:8.1f} ms   "
+            f"region {rregion.area:.2f} m^2"
+        )
+
+    print("baseline: 5 cm grid, 64 rays to the target's boundary per point (numpy), lab")
+    t0 = time.perf_counter()
+    pts, seen = grid_baseline(env, door)
+    t_base = time.perf_counter() - t0
+    inside = shapely.covers(region, shapely.points(pts))
+    far = shapely.distance(region.boundary, shapely.points(pts)) > 1e-6 * env.scale
+    agree = float(np.mean(inside[far] == seen[far]))
+    print(
+        f"  {len(pts)} free grid points   {t_base * 1e3:8.1f} ms   agrees with the exact region "
+        f"on {100 * agree:.2f}% of them (the grid misses gaps narrower than its rays)"
+    )
+    print(f"  ratio baseline / exact: {t_base / t_lab:.0f}x")
+
+    t_aim, filtered = timed(
+        lambda: visplan.partial_visibility(env, door, aim_uncertainty=math.radians(3.0)), 5
+    )
+    assert isinstance(filtered, (shapely.Polygon, shapely.MultiPolygon))
+    print(
+        f"aim filter at 3 deg (paper 4), lab: median {t_aim * 1e3:.1f} ms, region "
+        f"{filtered.area:.2f} m^2 of {region.area:.2f}"
+    )
+
+    print("bounds for a 0.2 m robot translating through the doorway (paper 3.2.2)")
+    robot = Point(0, 0).buffer(0.2, quad_segs=4)
+    for r in (0.2, 0.1, 0.05):
+        _CACHE.clear()
+        t0 = time.perf_counter()
+        b = visplan.partial_visibility_bounds_details(env, robot, door, resolution=r)
+        dt = time.perf_counter() - t0
+        print(
+            f"  resolution {r:5.3f} m   inner {b.inner.area:8.4f} m^2   outer {b.outer.area:8.4f}"
+            f" m^2   gap {b.gap_area:.5f} m^2   {len(b.cells):4d} cells   {dt:6.2f} s"
+        )
+
+
+if __name__ == "__main__":
+    main()
