@@ -178,7 +178,8 @@ class BulletClient:
     gravity : float
         Gravitational acceleration [m/s^2], along -z.
     solver_iterations : int
-        Constraint solver iterations per step.
+        Constraint solver iterations per step (10 keeps wheel tracking within millimetres and
+        steps about 1.2 times faster than 20; see benchmarks/bench_sim.py).
 
     Notes
     -----
@@ -186,7 +187,7 @@ class BulletClient:
     """
 
     def __init__(
-        self, *, time_step: float = 1.0 / 240.0, gravity: float = 9.81, solver_iterations: int = 20
+        self, *, time_step: float = 1.0 / 240.0, gravity: float = 9.81, solver_iterations: int = 10
     ) -> None:
         with _quiet_stdout():
             cid = p.connect(p.DIRECT)
@@ -210,6 +211,7 @@ class BulletClient:
             numSolverIterations=self.solver_iterations,
             numSubSteps=0,
             deterministicOverlappingPairs=1,
+            enableConeFriction=0,  # pyramid friction: about 10 % faster, ample for wheels
             physicsClientId=c,
         )
 
@@ -315,6 +317,7 @@ class BulletClient:
         yaw: float = 0.0,
         mass: float = 0.0,
         lateral_friction: float | None = None,
+        visible: bool = True,
     ) -> int:
         """Create a rigid body from one or more shapes (the first is the base).
 
@@ -332,6 +335,8 @@ class BulletClient:
             Mass of the base [kg]; 0 makes the body static (fixed links weigh nothing then).
         lateral_friction : float, optional
             Coulomb friction coefficient of every part.
+        visible : bool
+            False: collision only, nothing rendered.
 
         Returns
         -------
@@ -344,6 +349,8 @@ class BulletClient:
             raise BulletError(f"body {name!r}: no shapes")
         c = self._cid()
         made = [self._shape(s) for s in shapes]
+        if not visible:
+            made = [(col, -1) for col, _ in made]
         rest = list(zip(shapes[1:], made[1:], strict=True))
         link_mass = 0.0 if mass == 0.0 else 1e-3
         o0 = np.asarray(shapes[0].offset, dtype=float)
