@@ -21,6 +21,7 @@ from visplan.partial_visibility import (
     partial_visibility_details,
     visibility_triangles,
 )
+from visplan.placement import ViewingPlan, plan_viewpoint
 from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
 from visplan.swept_partial import (
     PartialBounds,
@@ -41,6 +42,7 @@ __all__ = [
     "PlanningError",
     "Scene",
     "SceneError",
+    "ViewingPlan",
     "VisplanError",
     "__version__",
     "available_scenes",
@@ -51,6 +53,7 @@ __all__ = [
     "partial_visibility_bounds",
     "partial_visibility_bounds_details",
     "partial_visibility_details",
+    "plan_viewpoint",
     "scene_from_dict",
     "shrink",
     "visibility_triangles",
