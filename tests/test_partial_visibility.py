@@ -348,3 +348,65 @@ def test_region_command_partial_model(tmp_path) -> None:  # type: ignore[no-unty
         ]
     )  # fmt: skip
     assert code == 2
+
+
+def test_sight_line_through_a_pinch_point() -> None:
+    """Two obstacles touching at one corner: a segment through that point meets no interior.
+
+    By the definition (paper 3.2.1, DESIGN.md) such a sight line counts, so the region reaches
+    through the pinch; the point-light oracle, which needs some length of boundary lit, cannot
+    see a zero-width gap, so this case is checked against the segment itself.
+    """
+    env = visplan.Environment(box(0, 0, 10, 10), [box(4, 3, 6, 5), box(2, 5, 4, 8)])
+    assert len(env.obstacles) == 2  # touching at (4, 5) only: not merged
+    target = box(4.5, 8.5, 5.0, 9.0)
+    region = visplan.partial_visibility(env, target)
+    p = (3.25, 1.5)
+    t = (4.0 + (4.0 - p[0]) * (8.5 - 5.0) / (5.0 - p[1]), 8.5)  # on the line p -> (4, 5)
+    assert target.covers(Point(t))
+    seg = shapely.geometry.LineString([p, t])
+    assert not any(shapely.relate_pattern(seg, ob, "T********") for ob in env.obstacles)
+    assert region.covers(Point(p))
+    # A little to the side the line enters an obstacle: hidden.
+    assert not region.covers(Point(2.8, 1.5)) and not region.covers(Point(3.7, 1.5))
+    assert not sees_partially(env, target, (2.8, 1.5))
+    assert not sees_partially(env, target, (3.7, 1.5))
+
+
+def test_pocket_inside_a_merged_obstacle() -> None:
+    # Four walls merge into one obstacle with a hole: a pocket of free space.
+    walls = [box(3, 3, 7, 3.5), box(3, 6.5, 7, 7), box(3, 3, 3.5, 7), box(6.5, 3, 7, 7)]
+    env = visplan.Environment(box(0, 0, 10, 10), walls)
+    assert [len(ob.interiors) for ob in env.obstacles] == [1]
+    pocket = box(3.5, 3.5, 6.5, 6.5)
+    inside = box(4.5, 4.5, 5.5, 5.5)
+    region = visplan.partial_visibility(env, inside)
+    assert region.symmetric_difference(pocket.difference(inside)).area < 1e-9
+    outside = visplan.partial_visibility(env, box(8, 8, 9, 9))
+    assert outside.intersection(pocket).area < 1e-12
+    assert outside.area > 50.0
+    # With a door in the east wall the pocket sees out through it.
+    walls[3] = box(6.5, 3, 7, 4.8)
+    walls.append(box(6.5, 5.2, 7, 7))
+    env = visplan.Environment(box(0, 0, 10, 10), walls)
+    assert _agrees_on_samples(env, box(8, 4.5, 9, 5.5), 800) > 300
+    assert _agrees_on_samples(env, inside, 800) > 300
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_axis_aligned_boxes_with_collinear_vertices(seed: int) -> None:
+    # Integer boxes: many vertices on one line with each other and with the target's edges.
+    rng = np.random.default_rng(seed)
+    boxes: list[Polygon] = []
+    while len(boxes) < 10:
+        x, y = int(rng.integers(1, 18)), int(rng.integers(1, 13))
+        b = box(x, y, x + 1, y + int(rng.integers(1, 3)))
+        if all(b.distance(o) >= 1.0 for o in boxes):
+            boxes.append(b)
+    env = visplan.Environment(box(0, 0, 20, 15), boxes)
+    for _ in range(100):
+        x, y = int(rng.integers(1, 18)), int(rng.integers(1, 13))
+        target = box(x, y + 0.25, x + 1, y + 0.75)
+        if env.free_space.contains(target) and target.distance(env.obstacle_union) > 0:
+            break
+    assert _agrees_on_samples(env, target, 500) > 200
