@@ -18,6 +18,7 @@ import math
 from typing import TYPE_CHECKING
 
 from sim.motion import Behaviour, Rotate, Sequence, Status, Translate, WaitForBump
+from visplan.errors import SceneError
 
 if TYPE_CHECKING:
     from sim.robots import Robot
@@ -84,7 +85,11 @@ class LilyScript(Sequence):
         if step.status is not Status.SUCCEEDED:
             self._event(now, "failed", phase=step.name, reason=step.reason)
             return
-        self._event(now, self._PHASES[index])
+        data: dict[str, object] = {}
+        if self._PHASES[index] == "bumped":
+            assert self.robot is not None
+            data["by"] = self.robot.bumper.last_contact
+        self._event(now, self._PHASES[index], **data)
         following = self._next[index]
         if following is not None:
             self._event(now, following)
@@ -108,7 +113,7 @@ def lily_script(
     x, y, th = robot.start
     enter = (c.x - x) * math.cos(th) + (c.y - y) * math.sin(th)
     if enter <= 0:
-        raise ValueError(f"lily_script: region {region!r} is behind LILY's start pose")
+        raise SceneError(f"lily_script: region {region!r} is behind LILY's start pose")
     return LilyScript(
         robot, enter, back_distance=back_distance, leave_distance=leave_distance, speed=speed
     )

@@ -31,6 +31,7 @@ from collections.abc import Callable
 from collections.abc import Sequence as Seq
 from typing import TYPE_CHECKING
 
+from visplan.errors import PlanningError
 from visplan.geometry import wrap_angle
 
 if TYPE_CHECKING:
@@ -154,6 +155,7 @@ class _Settling(Behaviour):
 
     @property
     def settling(self) -> bool:
+        """Whether the motion is over and the robot is coming to rest."""
         return self._settling_since is not None
 
 
@@ -193,7 +195,7 @@ class Translate(_Settling):
     ) -> None:
         super().__init__(robot)
         if not math.isfinite(distance):
-            raise ValueError(f"Translate: distance {distance} is not finite")
+            raise PlanningError(f"Translate: distance {distance} is not finite")
         self.distance = float(distance)
         self.speed = float(speed)
         self.accel = float(accel)
@@ -248,7 +250,7 @@ class GuardedMove(Translate):
         accel: float = 0.5,
     ) -> None:
         if not (math.isfinite(max_distance) and max_distance > 0):
-            raise ValueError(f"GuardedMove: max_distance {max_distance} must be positive")
+            raise PlanningError(f"GuardedMove: max_distance {max_distance} must be positive")
         super().__init__(robot, max_distance, speed=speed, accel=accel, tolerance=0.002)
         self._presses = 0
 
@@ -301,7 +303,7 @@ class Rotate(_Settling):
     ) -> None:
         super().__init__(robot)
         if not math.isfinite(angle):
-            raise ValueError(f"Rotate: angle {angle} is not finite")
+            raise PlanningError(f"Rotate: angle {angle} is not finite")
         self.angle = float(angle)
         self.rate = float(rate)
         self.accel = float(accel)
@@ -364,7 +366,7 @@ class FollowPath(_Settling):
         super().__init__(robot)
         pts = [(float(w[0]), float(w[1])) for w in waypoints]
         if not pts or not all(math.isfinite(c) for q in pts for c in q):
-            raise ValueError("FollowPath: need at least one finite waypoint")
+            raise PlanningError("FollowPath: need at least one finite waypoint")
         if final_heading is None and len(waypoints[-1]) >= 3:
             final_heading = float(waypoints[-1][2])
         self.waypoints = pts
@@ -464,9 +466,6 @@ class FollowPath(_Settling):
         v = _profile(remaining, now - self.started_at, self.speed, self.accel, 0.03)
         self._robot.command(v, v * 2.0 * math.sin(alpha) / ld)
         return Status.RUNNING
-
-    def halt(self) -> None:
-        super().halt()
 
 
 class Wait(Behaviour):

@@ -19,6 +19,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from visplan.errors import SceneError
+
 if TYPE_CHECKING:
     from sim.bullet import BulletClient
     from visplan.scene import Door, Scene
@@ -55,9 +57,9 @@ class PersonPath:
 
     def __post_init__(self) -> None:
         if len(self.waypoints) < 1:
-            raise ValueError("PersonPath: need at least one waypoint")
+            raise SceneError("PersonPath: need at least one waypoint")
         if not (self.speed > 0 and math.isfinite(self.speed)):
-            raise ValueError(f"PersonPath: speed {self.speed} must be positive")
+            raise SceneError(f"PersonPath: speed {self.speed} must be positive")
 
     def _timeline(self) -> list[tuple[float, float, tuple[float, float], tuple[float, float]]]:
         """Segments ``(t0, t1, from, to)``; pauses are segments with from == to."""
@@ -147,13 +149,13 @@ class Person:
 
 def _door(scene: Scene, door: str | None) -> Door:
     if not scene.doors:
-        raise ValueError(f"scene {scene.name!r} has no doors")
+        raise SceneError(f"scene {scene.name!r} has no doors")
     if door is None:
         return scene.doors[0]
     for d in scene.doors:
         if d.name == door:
             return d
-    raise ValueError(f"scene {scene.name!r} has no door {door!r}")
+    raise SceneError(f"scene {scene.name!r} has no door {door!r}")
 
 
 def _along(scene: Scene, d: Door, depth: float) -> tuple[float, float]:

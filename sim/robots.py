@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from sim.sensors import Bumper, Camera, CameraSpec, Odometry, OdometryNoise
+from visplan.errors import SceneError
 
 if TYPE_CHECKING:
     from sim.bullet import BulletClient
@@ -116,7 +117,7 @@ class RobotSpec:
         if self.track <= 0.0:
             object.__setattr__(self, "track", 2.0 * (self.radius - 0.02) - self.wheel_width)
         if not (0 < self.track < 2 * self.radius and 0 < self.wheel_radius < self.radius):
-            raise ValueError(f"RobotSpec {self.name!r}: inconsistent wheel geometry")
+            raise SceneError(f"RobotSpec {self.name!r}: inconsistent wheel geometry")
 
     @property
     def height(self) -> float:
@@ -190,7 +191,7 @@ def _geometry(kind: str, size: tuple[float, ...]) -> str:
         return f'<cylinder radius="{_fmt(size[0])}" length="{_fmt(size[1])}"/>'
     if kind == "sphere":
         return f'<sphere radius="{_fmt(size[0])}"/>'
-    raise ValueError(f"unknown part kind {kind!r} (box, cylinder)")
+    raise SceneError(f"unknown part kind {kind!r} (box, cylinder)")
 
 
 def _material(name: str, rgba: RGBA) -> str:
@@ -220,8 +221,10 @@ def urdf(spec: RobotSpec) -> str:
     """The URDF text of a robot (base frame at the middle of the wheel axle).
 
     Links: ``base`` (the body and its parts: what the bumper senses), ``left_wheel``,
-    ``right_wheel`` (continuous joints about the base's y axis), ``front_caster`` and
-    ``back_caster`` (fixed, frictionless spheres).
+    ``right_wheel`` (continuous joints about the base's y axis; drawn as cylinders, colliding
+    as spheres, which roll on a single smooth contact), ``front_caster`` and ``back_caster``
+    (fixed, frictionless spheres; :meth:`sim.bullet.BulletClient.load_urdf_text` merges them
+    into the base, which is frictionless too, so they slide).
     """
     r_w = spec.wheel_radius
     z_body = spec.clearance + spec.base_height / 2.0 - r_w
@@ -383,8 +386,8 @@ class Robot:
         """Drive at forward speed ``v`` [m/s] and turn rate ``omega`` [rad/s] (clipped)."""
         assert self._client is not None, "robot is not in a world"
         s = self.spec
-        v = float(np.clip(v, -s.max_speed, s.max_speed))
-        omega = float(np.clip(omega, -s.max_turn_rate, s.max_turn_rate))
+        v = max(-s.max_speed, min(s.max_speed, float(v)))
+        omega = max(-s.max_turn_rate, min(s.max_turn_rate, float(omega)))
         if (v, omega) == self._target:
             return
         self._target = (v, omega)

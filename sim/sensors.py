@@ -28,6 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from visplan.errors import SceneError
+
 __all__ = ["Bumper", "Camera", "CameraSpec", "Odometry", "OdometryNoise"]
 
 
@@ -54,7 +56,7 @@ class OdometryNoise:
     def __post_init__(self) -> None:
         values = (self.slip, *self.wheel_radius_error, self.track_error)
         if not all(math.isfinite(v) for v in values) or self.slip < 0:
-            raise ValueError(f"OdometryNoise: invalid values {self!r}")
+            raise SceneError(f"OdometryNoise: invalid values {self!r}")
 
 
 class Odometry:
@@ -201,11 +203,11 @@ class CameraSpec:
 
     def __post_init__(self) -> None:
         if self.width < 1 or self.height < 1:
-            raise ValueError(f"CameraSpec: bad image size {self.width}x{self.height}")
+            raise SceneError(f"CameraSpec: bad image size {self.width}x{self.height}")
         if not 0.0 < self.hfov < math.pi:
-            raise ValueError(f"CameraSpec: hfov {self.hfov} must be in (0, pi) rad")
+            raise SceneError(f"CameraSpec: hfov {self.hfov} must be in (0, pi) rad")
         if not 0.0 < self.near < self.far:
-            raise ValueError("CameraSpec: need 0 < near < far")
+            raise SceneError("CameraSpec: need 0 < near < far")
 
     @property
     def focal(self) -> float:

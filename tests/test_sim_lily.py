@@ -71,6 +71,8 @@ def test_lily_enters_waits_is_bumped_by_tommy_and_leaves():
         assert [k for _, k in script.events] == PHASES
         times = [t for t, _ in script.events]
         assert times == sorted(times)
+        bumped = next(e for e in w.events if e.kind == "bumped")
+        assert bumped.robot == "lily" and bumped.data == {"by": "tommy"}
         kinds = [(e.robot, e.kind) for e in w.events]
         assert ("lily", "bumper") in kinds and ("tommy", "bumper") in kinds
 

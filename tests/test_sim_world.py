@@ -203,3 +203,35 @@ def test_bad_arguments_raise_scene_errors():
             w.add_robot(TOMMY, (5.0, 6.2, 0.0))
         with pytest.raises(SceneError, match="not finite"):
             w.add_robot(LILY, (math.nan, 6.2, 0.0))
+
+
+def test_bad_behaviour_and_spec_arguments_raise_errors_naming_them():
+    from sim.motion import FollowPath, Rotate
+    from sim.people import PersonPath
+    from sim.sensors import CameraSpec, OdometryNoise
+    from visplan import PlanningError
+
+    with World(LAB) as w:
+        tommy = w.add_robot(TOMMY, (3.5, 6.2, 0.0))
+        with pytest.raises(PlanningError, match="Translate"):
+            Translate(tommy, math.inf)
+        with pytest.raises(PlanningError, match="Rotate"):
+            Rotate(tommy, math.nan)
+        with pytest.raises(PlanningError, match="GuardedMove"):
+            GuardedMove(tommy, -1.0)
+        with pytest.raises(PlanningError, match="FollowPath"):
+            FollowPath(tommy, [])
+    with pytest.raises(SceneError, match="hfov"):
+        CameraSpec(hfov=4.0)
+    with pytest.raises(SceneError, match="OdometryNoise"):
+        OdometryNoise(slip=-0.1)
+    with pytest.raises(SceneError, match="speed"):
+        PersonPath(((0.0, 0.0),), speed=0.0)
+
+
+def test_the_world_module_example_runs():
+    import doctest
+
+    import sim.world
+
+    assert doctest.testmod(sim.world).failed == 0
