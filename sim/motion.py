@@ -12,8 +12,10 @@ The primitives:
 - :class:`Translate`: drive a signed distance along the current heading (reverse if negative),
   holding the line with a heading and cross-track correction, with a trapezoidal speed profile.
 - :class:`Rotate`: turn in place by a signed angle.
-- :class:`FollowPath`: pure pursuit along a polyline of waypoints, turning in place first when
-  the next stretch lies far off the heading; optionally a final heading.
+- :class:`FollowPath`: pure pursuit along a polyline of waypoints; at sharp corners it drives
+  into the corner and turns on the spot instead of cutting it (a planned path hugs obstacles
+  there); turns in place first when the path starts far off the heading; optionally a final
+  heading.
 - :class:`GuardedMove`: drive straight until the bumper fires (success) or a range limit is
   reached (failure, reason ``"range limit"``).
 - :class:`Wait`, :class:`WaitForBump`, :class:`WaitUntil`, :class:`Sequence`: for scripts.
@@ -347,6 +349,10 @@ class FollowPath(_Settling):
     turn_in_place : float
         Turn on the spot first when the look-ahead point lies more than this far off the
         heading [rad].
+    corner : float
+        Waypoints where the path turns by more than this [rad] are *corners*: the look-ahead
+        point never passes the next corner, so the robot drives into it (slowing down), turns
+        on the spot, and goes on; it does not cut it (planned paths hug obstacles there).
     """
 
     name = "follow-path"
@@ -361,6 +367,7 @@ class FollowPath(_Settling):
         tolerance: float = 0.02,
         final_heading: float | None = None,
         turn_in_place: float = math.radians(45.0),
+        corner: float = math.radians(25.0),
         accel: float = 0.5,
     ) -> None:
         super().__init__(robot)
@@ -376,11 +383,15 @@ class FollowPath(_Settling):
         self.final_heading = final_heading
         self.turn_in_place = float(turn_in_place)
         self.accel = float(accel)
+        self.corner = float(corner)
         self._path: list[tuple[float, float]] = []
         self._cum: list[float] = []
+        self._corners: list[float] = []
+        self._ci = 0
         self._s = 0.0
         self._turn: Rotate | None = None
         self._spinning = False
+        self._driving_since: float | None = None
 
     def on_start(self, now: float) -> None:
         x, y, _ = self._robot.odometry.pose
@@ -393,6 +404,14 @@ class FollowPath(_Settling):
         for a, b in itertools.pairwise(path):
             self._cum.append(self._cum[-1] + math.hypot(b[0] - a[0], b[1] - a[1]))
         self._s = 0.0
+        self._corners = []
+        for i in range(1, len(path) - 1):
+            (ax, ay), (bx, by), (cx, cy) = path[i - 1], path[i], path[i + 1]
+            turn = wrap_angle(math.atan2(cy - by, cx - bx) - math.atan2(by - ay, bx - ax))
+            if abs(turn) > self.corner:
+                self._corners.append(self._cum[i])
+        self._corners.append(self._cum[-1])
+        self._ci = 0
 
     @property
     def length(self) -> float:
@@ -444,26 +463,38 @@ class FollowPath(_Settling):
         x, y, th = self._robot.odometry.pose
         gx, gy = self._path[-1]
         to_goal = math.hypot(gx - x, gy - y)
-        self._s = self._project(x, y)
-        remaining = max(self._cum[-1] - self._s, to_goal)
-        if to_goal <= self.tolerance or (self._s >= self._cum[-1] - 1e-9 and to_goal < 0.1):
+        limit = self._corners[self._ci]
+        self._s = min(self._project(x, y), limit)
+        if self._ci < len(self._corners) - 1:
+            kx, ky = self._point_at(limit)
+            if math.hypot(kx - x, ky - y) <= max(self.tolerance, 0.03):
+                self._ci += 1  # corner reached: turn on the spot, go on along the next stretch
+                self._s = limit
+                self._spinning = True
+                limit = self._corners[self._ci]
+        kx, ky = self._point_at(limit)
+        remaining = max(limit - self._s, math.hypot(kx - x, ky - y))
+        behind = abs(wrap_angle(math.atan2(gy - y, gx - x) - th)) > math.pi / 2
+        at_end = self._ci == len(self._corners) - 1 and self._s >= self._cum[-1] - 1e-9
+        if to_goal <= self.tolerance or (at_end and behind and to_goal < 0.1):
             self._begin_settle(now)
             return Status.RUNNING
-        tx, ty = self._point_at(self._s + self.lookahead)
+        tx, ty = self._point_at(min(self._s + self.lookahead, limit))
         if math.hypot(tx - x, ty - y) < 1e-6:
-            tx, ty = gx, gy
+            tx, ty = kx, ky
         alpha = wrap_angle(math.atan2(ty - y, tx - x) - th)
-        # Hysteresis: once turning on the spot, turn until well aligned.
-        limit = self.turn_in_place * (0.3 if self._spinning else 1.0)
-        if abs(alpha) > limit:
+        # Hysteresis: once turning on the spot, turn until aligned (within 3 degrees).
+        aligned = math.radians(3.0) if self._spinning else self.turn_in_place
+        if abs(alpha) > aligned:
             self._spinning = True
-            w = max(0.15, min(1.0, 2.0 * abs(alpha)))
+            w = max(0.1, min(1.0, 2.0 * abs(alpha)))
             self._robot.command(0.0, math.copysign(w, alpha))
             return Status.RUNNING
-        self._spinning = False
+        if self._spinning or self._driving_since is None:
+            self._spinning = False
+            self._driving_since = now
         ld = max(math.hypot(tx - x, ty - y), 1e-3)
-        assert self.started_at is not None
-        v = _profile(remaining, now - self.started_at, self.speed, self.accel, 0.03)
+        v = _profile(remaining, now - self._driving_since, self.speed, self.accel, 0.03)
         self._robot.command(v, v * 2.0 * math.sin(alpha) / ld)
         return Status.RUNNING
 

@@ -193,3 +193,26 @@ def test_odometry_error_grows_with_slip_and_is_zero_mean_ish():
             spread = float(np.std(e[:, col], ddof=1))
             assert spread > 0
             assert abs(float(np.mean(e[:, col]))) < 3.0 * spread / math.sqrt(len(seeds))
+
+
+def test_follow_path_does_not_cut_corners():
+    """The true track stays within a few cm of the polyline, corners included (planned paths
+    hug obstacles at their corners). Oracle: shapely distance of each true position."""
+    from shapely.geometry import LineString, Point
+
+    path = [(3.5, 6.2), (5.5, 6.2), (6.2, 7.0), (7.5, 7.0), (7.5, 4.0), (6.8, 3.3)]
+    line = LineString(path)
+    worst = 0.0
+    with World(LAB) as w:
+        tommy = w.add_robot(TOMMY, (3.5, 6.2, 0.0))
+        follow = w.spawn(FollowPath(tommy, path[1:]))
+        while follow.status == "running" and w.time < 90:
+            w.step(4)
+            x, y, _ = tommy.true_pose()
+            worst = max(worst, line.distance(Point(x, y)))
+        end = tommy.true_pose()
+        bumps = tommy.bumper.presses
+    assert follow.status == "succeeded"
+    assert worst < 0.04
+    assert math.hypot(end[0] - 6.8, end[1] - 3.3) < 0.05
+    assert bumps == 0
