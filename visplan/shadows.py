@@ -368,8 +368,8 @@ def visibility_rays(env: Environment, tangents: np.ndarray) -> np.ndarray:
     Returns
     -------
     ndarray, shape (T, 2, 2)
-        Segments from the obstacle vertex to the first point of an edge beyond it [m] (or to the
-        edge of the scene's bounding box when nothing is hit, which cannot happen in a room).
+        Segments from the obstacle vertex to the first point of an edge beyond it [m]; of zero
+        length when the ray leaves the room at once (a vertex on the wall).
     """
     if len(tangents) == 0:
         return np.zeros((0, 2, 2))
@@ -399,4 +399,7 @@ def visibility_rays(env: Environment, tangents: np.ndarray) -> np.ndarray:
         t = np.where(par, np.maximum(t_par, 0.0), t)
         t = np.clip(np.nan_to_num(t, nan=1.0), 0.0, 1.0) * reach
         np.minimum.at(best, ray_idx, t)
+    # A ray from a vertex on the wall that points out of the room has no length inside it.
+    outside = ~shapely.covers(env.boundary, shapely.points(v + d * (1e-6 * env.scale)))
+    best[outside] = 0.0
     return np.stack([v, start + d * best[:, None]], axis=1)
