@@ -196,3 +196,31 @@ def test_bad_input(target: object, goal: object, resolution: object, message: st
     env, _ = moving_shadow_scene()
     with pytest.raises(SceneError, match=message):
         visplan.partial_visibility_bounds(env, target, goal, resolution=resolution)  # type: ignore[arg-type]
+
+
+def test_rotating_target_bounds_are_certified() -> None:
+    env, goal = moving_shadow_scene()
+    b = visplan.partial_visibility_bounds_details(
+        env, PENTAGON, goal, resolution=0.4, rotating=True
+    )
+    fixed = visplan.partial_visibility_bounds_details(env, PENTAGON, goal, resolution=0.4)
+    assert b.inner.area > 0.0 and b.inner.difference(b.outer).area < 1e-9
+    # Turning too is harder to watch than translating alone.
+    assert b.inner.difference(fixed.inner).area < 1e-9
+    assert b.outer.difference(fixed.outer).area < 1e-3 * fixed.outer.area
+    rng = np.random.default_rng(11)
+    for p in random_points_in(b.inner, 15, rng):
+        for g in random_points_in(goal, 4, rng):
+            for theta in rng.uniform(0.0, 2.0 * np.pi, 3):
+                turned = affinity.rotate(PENTAGON, theta, origin=(0, 0), use_radians=True)
+                placed = affinity.translate(turned, g[0], g[1])
+                assert sees_partially(env, placed, (p[0], p[1]))
+    # The reference point outside the target: nothing is common to every orientation.
+    off = affinity.translate(PENTAGON, 0.45, 0.0)
+    e = visplan.partial_visibility_bounds_details(env, off, goal, resolution=0.4, rotating=True)
+    assert e.inner.is_empty and e.uncertified_area == pytest.approx(goal.area)
+    # Next to the column the pentagon fits at its given orientation but not turning.
+    near = box(3.0, 2.4, 3.51, 3.6)
+    assert visplan.partial_visibility_bounds(env, PENTAGON, near, resolution=0.6)[1].area > 0
+    with pytest.raises(SceneError, match="rotating and translating"):
+        visplan.partial_visibility_bounds(env, PENTAGON, near, rotating=True)

@@ -314,7 +314,7 @@ def test_run_partial_writes_geojson_and_pictures(tmp_path, capsys) -> None:  # t
 @pytest.mark.parametrize(
     ("kw", "message"),
     [
-        ({"rotating": True}, "--rotating"),
+        ({"rotating": True}, "--rotating: a rotating target needs --goal"),
         ({"aim_uncertainty": -1.0}, "--aim-uncertainty"),
         ({"aim_uncertainty": float("nan")}, "--aim-uncertainty"),
         ({"output": "region.bmp"}, "unknown output type"),

@@ -19,8 +19,11 @@ from the exact stationary algorithm:
 Halving the resolution refines the cells (every new common part contains its parent's) and adds
 samples, so the inner bound grows, the outer bound shrinks and their gap shrinks.
 
-Rotating targets are not handled: the paper gives the partial-visibility sweep for a known
-orientation only.
+A target that may also rotate (``rotating=True``, any orientation about its reference point;
+the paper gives no partial-visibility algorithm for it) keeps both bounds sound: the common part
+is a polygon inside the disc that every orientation covers, the swept area is the goal grown by
+the target's radius (circumscribed for the inner bound, inscribed for the outer), and the outer
+bound samples orientations too.
 
 Units: metres, world frame; the target in its body frame.
 """
@@ -34,7 +37,7 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import Polygon, box
+from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
@@ -201,25 +204,74 @@ def _sees_some(env: Environment, k: Region, eps: float) -> Region:
     return as_region(shapely.union_all(regions))
 
 
-def _validate(env: Environment, target: Any, goal: Any) -> tuple[Polygon, Polygon, Region]:
+#: Sides of the polygons that stand in for discs when the target rotates.
+DISC_SIDES = 64
+#: Orientations sampled for the outer bound of a rotating target.
+ROTATING_ORIENTATIONS = 8
+
+
+def _disc(radius: float, *, outside: bool) -> Polygon:
+    """A regular polygon inscribed in (or, with ``outside``, circumscribed about) a disc."""
+    r = radius / math.cos(math.pi / DISC_SIDES) if outside else radius
+    ang = np.arange(DISC_SIDES) * (2.0 * math.pi / DISC_SIDES)
+    return Polygon(np.column_stack([r * np.cos(ang), r * np.sin(ang)]))
+
+
+@dataclass(frozen=True)
+class _Motion:
+    """What the bounds need from the target's motion (translating, or rotating too)."""
+
+    common_body: Polygon | None  # inside the target at every orientation (body frame)
+    sweep_body: Polygon  # contains the target at every orientation (body frame)
+    swept_inner: Region  # subset of the true swept area (subtracted from the outer bound)
+    swept_outer: Region  # superset of it (validated, subtracted from the inner bound)
+    orientations: tuple[float, ...]  # sampled for the outer bound [rad]
+
+
+def _motion(a: Polygon, g: Polygon, rotating: bool) -> _Motion:
+    if not rotating:
+        swept = minkowski_sum(a, g)
+        return _Motion(a, a, swept, swept, (0.0,))
+    # Any orientation about the reference point: the target's union over orientations is the
+    # disc of its radius, and the part common to all of them is the disc of the distance from
+    # the reference point to its boundary (empty if the point lies outside the target).
+    origin = Point(0.0, 0.0)
+    r_max = float(np.max(np.hypot(*_coords(a).T)))
+    r_in = float(a.exterior.distance(origin)) if a.contains(origin) else 0.0
+    common = _disc(r_in, outside=False) if r_in > 0.0 else None
+    sweep = _disc(r_max, outside=True)
+    return _Motion(
+        common,
+        sweep,
+        minkowski_sum(_disc(r_max, outside=False), g),
+        minkowski_sum(sweep, g),
+        tuple(k * 2.0 * math.pi / ROTATING_ORIENTATIONS for k in range(ROTATING_ORIENTATIONS)),
+    )
+
+
+def _validate(
+    env: Environment, target: Any, goal: Any, rotating: bool
+) -> tuple[Polygon, Polygon, _Motion]:
     a = as_polygon(target, "target")
     g = as_polygon(goal, "goal")
     rp = g.representative_point()
     env.validate_target(affinity.translate(a, rp.x, rp.y), "target (placed in the goal)")
-    swept = minkowski_sum(a, g)
+    motion = _motion(a, g, rotating)
+    swept = motion.swept_outer
+    how = "rotating and translating" if rotating else "swept"
     tol = env.tolerance * max(swept.length, 1.0)
     outside = swept.difference(env.boundary).area
     if outside > tol:
         raise SceneError(
-            f"target: swept through the goal it leaves the boundary ({outside:.3g} m^2 outside)"
+            f"target: {how} through the goal it leaves the boundary ({outside:.3g} m^2 outside)"
         )
     if env.obstacles:
         overlap = swept.intersection(env.obstacle_union).area
         if overlap > tol:
             raise SceneError(
-                f"target: swept through the goal it overlaps an obstacle ({overlap:.3g} m^2)"
+                f"target: {how} through the goal it overlaps an obstacle ({overlap:.3g} m^2)"
             )
-    return a, g, swept
+    return a, g, motion
 
 
 def partial_visibility_bounds_details(
@@ -229,6 +281,7 @@ def partial_visibility_bounds_details(
     *,
     resolution: float | None = None,
     aim_uncertainty: float = 0.0,
+    rotating: bool = False,
 ) -> PartialBounds:
     """Inner and outer bounds of a translating target's partial visibility region, with detail.
 
@@ -245,6 +298,15 @@ def partial_visibility_bounds_details(
         disc (and gives at most a few hundred cells).
     aim_uncertainty
         Applied to the inner bound's stationary regions [rad] (paper 4; keeps it certified).
+    rotating
+        The target may also turn to any orientation about its reference point. The common part
+        is then the polygon inscribed in the disc of the distance from the reference point to
+        the target's boundary (inside the target at every orientation), so the inner bound stays
+        certified; the swept area is the goal grown by the target's radius (a circumscribed
+        polygon, validated and subtracted from the inner bound; an inscribed one is subtracted
+        from the outer bound); the outer bound also samples 8 orientations. If the reference
+        point is outside the target nothing is common to all orientations: the inner bound is
+        empty.
 
     Returns
     -------
@@ -259,21 +321,22 @@ def partial_visibility_bounds_details(
     env = check_environment(env)
     eps = check_aim_uncertainty(aim_uncertainty)
     r = _check_resolution(resolution)
-    a, g, swept = _validate(env, target, goal)
+    a, g, motion = _validate(env, target, goal, bool(rotating))
+    body = motion.common_body
     if r is None:
-        r = _default_resolution(a, g)
+        r = _default_resolution(body if body is not None else a, g)
     squares, samples = _grid(g, r)
 
     cells: list[Polygon] = []
     commons: list[BaseGeometry] = []
     inner_parts: list[BaseGeometry] = []
-    uncertified = 0.0
-    todo = [(part, 0) for _, part in squares]
-    while todo:
+    uncertified = 0.0 if body is not None else float(g.area)
+    todo = [(part, 0) for _, part in squares] if body is not None else []
+    while todo and body is not None:
         part, depth = todo.pop()
         cell = _hull(part)
-        k = common_part(a, cell)
-        if k.area <= 1e-12 * a.area:
+        k = common_part(body, cell)
+        if k.area <= 1e-12 * body.area:
             if depth >= _MAX_SPLITS:
                 uncertified += part.area
                 continue
@@ -292,17 +355,18 @@ def partial_visibility_bounds_details(
         cells.append(cell)
         commons.append(k)
         seen = _sees_some(env, k, eps)
-        inner_parts.append(seen.difference(minkowski_sum(a, cell)))
+        inner_parts.append(seen.difference(minkowski_sum(motion.sweep_body, cell)))
     if uncertified > 0.0 or not inner_parts:
         inner: Region = Polygon()
     else:
         inner = as_region(shapely.intersection_all(inner_parts))
 
     outer_parts = [
-        stationary_details(env, affinity.translate(a, float(x), float(y)), 0.0).region
+        stationary_details(env, _placed(a, float(x), float(y), theta), 0.0).region
         for x, y in samples
+        for theta in motion.orientations
     ]
-    outer = as_region(shapely.intersection_all(outer_parts).difference(swept))
+    outer = as_region(shapely.intersection_all(outer_parts).difference(motion.swept_inner))
     # The inner bound is inside each sampled stationary region up to rounding; make it exact.
     inner = as_region(inner.intersection(outer)) if not inner.is_empty else inner
     return PartialBounds(
@@ -313,13 +377,25 @@ def partial_visibility_bounds_details(
         cells=cells,
         common_parts=commons,
         samples=samples,
-        swept=swept,
+        swept=motion.swept_outer,
         uncertified_area=uncertified,
     )
 
 
+def _placed(a: Polygon, x: float, y: float, theta: float) -> Polygon:
+    """The body-frame target turned by ``theta`` [rad] about the origin, then moved to (x, y)."""
+    if theta != 0.0:
+        a = orient(affinity.rotate(a, theta, origin=(0.0, 0.0), use_radians=True), sign=1.0)
+    return affinity.translate(a, x, y)
+
+
 def partial_visibility_bounds(
-    env: Environment, target: Any, goal: Any, *, resolution: float | None = None
+    env: Environment,
+    target: Any,
+    goal: Any,
+    *,
+    resolution: float | None = None,
+    rotating: bool = False,
 ) -> tuple[Region, Region]:
     """Certified inner and outer bounds of the partial visibility region over a goal (3.2.2).
 
@@ -330,10 +406,13 @@ def partial_visibility_bounds(
     target
         The target polygon in its body frame, reference point at the origin [m].
     goal
-        The world region of the reference point [m]; fixed orientation.
+        The world region of the reference point [m]; fixed orientation unless ``rotating``.
     resolution
         The largest cell side [m] (None: automatic). The gap between the bounds shrinks as it
         shrinks.
+    rotating
+        The target may also turn to any orientation (see
+        :func:`partial_visibility_bounds_details` for how the bounds hold then).
 
     Returns
     -------
@@ -353,5 +432,7 @@ def partial_visibility_bounds(
     >>> inner.difference(outer).area < 1e-9 and inner.area > 0
     True
     """
-    b = partial_visibility_bounds_details(env, target, goal, resolution=resolution)
+    b = partial_visibility_bounds_details(
+        env, target, goal, resolution=resolution, rotating=rotating
+    )
     return b.inner, b.outer

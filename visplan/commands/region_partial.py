@@ -81,7 +81,7 @@ def run_partial(
     args
         The parsed ``region`` arguments: ``aim_uncertainty`` [deg] or None, ``resolution`` [m]
         or None, ``shrink`` [m] or None, ``output`` (a path ending in .png, .svg, .pdf,
-        .geojson or .json, or None), ``rotating`` (rejected: not supported in this model).
+        .geojson or .json, or None), ``rotating`` (any orientation in the goal; needs a goal).
     scene
         The loaded scene.
     target
@@ -93,10 +93,11 @@ def run_partial(
     from visplan.partial_visibility import partial_visibility_details
     from visplan.swept_partial import partial_visibility_bounds_details
 
-    if getattr(args, "rotating", False):
+    rotating = bool(getattr(args, "rotating", False))
+    if rotating and goal is None:
         raise SceneError(
-            "--rotating: the partial visibility model handles a stationary target or one "
-            "translating through the goal at a fixed orientation (paper 3.2); use --model complete"
+            "--rotating: a rotating target needs --goal (the region its reference point may "
+            "occupy); without a goal the target is stationary"
         )
     output = getattr(args, "output", None)
     if output is not None:
@@ -115,7 +116,12 @@ def run_partial(
         bounds = None
     else:
         bounds = partial_visibility_bounds_details(
-            env, target, goal, resolution=getattr(args, "resolution", None), aim_uncertainty=eps
+            env,
+            target,
+            goal,
+            resolution=getattr(args, "resolution", None),
+            aim_uncertainty=eps,
+            rotating=rotating,
         )
         region = bounds.inner
         result = None
@@ -173,7 +179,9 @@ def run_partial(
         if Path(output).suffix.lower() in _PICTURES:
             from visplan.drawing.partial import partial_figure
 
-            what = "translating through the goal" if goal is not None else "stationary"
+            what = "stationary"
+            if goal is not None:
+                what = "rotating and translating" if rotating else "translating through the goal"
             title = (
                 f"{scene.name}: partial visibility, target {what}{aim_txt}: {region.area:.2f} m^2"
             )
