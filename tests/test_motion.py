@@ -156,3 +156,23 @@ def test_shortcut_drops_vertices_and_keeps_the_path_free() -> None:
     assert len(short) < len(zigzag)
     assert path_length(short) <= path_length(zigzag)
     assert_path_free(THIN, np.array(short), R)
+
+
+@pytest.mark.parametrize("exact", [True, False])
+def test_both_motion_checkers_give_verified_paths_in_the_office(exact: bool) -> None:
+    office = load_scene("office").environment
+    m = plan_motion(
+        office, (1.6, 1.8), [(12.0, 9.0)], robot_radius=0.25, seed=2, exact_motions=exact
+    )
+    assert m.found, m.reason
+    assert_path_free(office, np.array(m.points), 0.25)
+    assert m.check_step <= 0.5 * 0.15  # the side room's walls are 0.15 m thick
+
+
+def test_more_restarts_never_lengthen_the_path() -> None:
+    office = load_scene("office").environment
+    lengths = [
+        plan_motion(office, (1.6, 1.8), [(12.0, 9.0)], robot_radius=0.25, seed=4, restarts=n).length
+        for n in (1, 2, 4)
+    ]
+    assert lengths[0] >= lengths[1] >= lengths[2] > 0

@@ -12,10 +12,11 @@ Geometric planning in the plane (R^2) of a polyline, with the headings filled in
   walls and obstacles, with shapely's prepared ``dwithin``). Touching is allowed.
 * :func:`plan_motion` plans with OMPL when no one-step motion exists: a ``RealVectorStateSpace(2)``
   over the room's bounding box, the disc test as validity checker, a motion-checking step
-  (:func:`motion_check_step`) shorter than the thinnest obstacle and the robot's diameter, a
-  seeded RRT-Connect towards a set of goal points, a time limit, path simplification, and then
-  an exact swept-disc check of every segment of the result; a path that fails it is rejected
-  and planning is repeated with a finer step.
+  (:func:`motion_check_step`) shorter than the thinnest obstacle and the robot's diameter, and
+  by default the exact swept-disc test as OMPL's motion validator as well; a seeded RRT-Connect
+  towards a set of goal points (a few seeded restarts, the shortest path kept), a time limit,
+  path simplification, and then an exact swept-disc check of every segment of the result; a
+  path that fails it is rejected and planning is repeated with a finer step.
 
 Frames and units: world frame, metres, radians (DESIGN.md).
 """
@@ -251,7 +252,8 @@ class MotionPlan:
     reason : str
         Why not found (empty when found).
     attempts : int
-        Planning rounds run (each later round halves the motion-checking step).
+        OMPL rounds run, over all restarts (a round that fails the exact check is repeated
+        with half the motion-checking step).
     check_step : float
         The motion-checking step of the last round [m].
     planning_time_s, simplify_time_s : float
@@ -284,6 +286,8 @@ def plan_motion(
     max_attempts: int = 3,
     verbose: bool = False,
     checker: DiscChecker | None = None,
+    exact_motions: bool = True,
+    restarts: int = 3,
 ) -> MotionPlan:
     """Plan a collision-free polyline for a disc robot from ``start`` to any of ``goals``.
 
@@ -292,7 +296,8 @@ def plan_motion(
     ``ropeShortcutPath``, ``collapseCloseVertices``; no smoothing, since every vertex is a stop
     and a turn in place) and an exact greedy :func:`shortcut`, then an exact swept-disc check
     of every segment. A path failing that check is rejected and planning is repeated with half
-    the step, up to ``max_attempts`` rounds.
+    the step, up to ``max_attempts`` rounds; of ``restarts`` independent runs the shortest
+    verified path is kept.
 
     Parameters
     ----------
@@ -306,8 +311,8 @@ def plan_motion(
     robot_radius
         The disc's radius [m], > 0.
     seed
-        Seed of OMPL's random number generator (``ompl.util.RNG.setSeed``): the same seed gives
-        the same path, unless the time limit cuts planning short.
+        Seeds OMPL's random number generator (``ompl.util.RNG.setSeed``, reseeded before each
+        run): the same seed gives the same path, unless the time limit cuts planning short.
     time_limit
         Seconds of planning a round, > 0.
     max_attempts
@@ -316,6 +321,14 @@ def plan_motion(
         Let OMPL log at its INFO level (default: warnings only).
     checker
         A :class:`DiscChecker` for ``env`` and ``robot_radius`` to reuse (optional).
+    exact_motions
+        True (default): OMPL checks every motion with the exact swept-disc test (a Python
+        ``MotionValidator``), so planner and simplifier never accept a grazing motion and a
+        motion costs one test. False: OMPL's discrete checker at :func:`motion_check_step`
+        (the classical set-up; the final exact check may then reject paths and force a retry).
+    restarts
+        Independent RRT-Connect runs (seeds derived from ``seed``); the shortest verified path
+        is returned. Planning stops early when a run finds nothing within the time limit.
 
     Returns
     -------
@@ -345,8 +358,9 @@ def plan_motion(
         raise PlanningError(f"time_limit: expected seconds, got {type(time_limit).__name__}")
     if not (math.isfinite(time_limit) and time_limit > 0.0):
         raise PlanningError(f"time_limit: must be a finite number of seconds > 0, got {time_limit}")
-    if isinstance(max_attempts, bool) or not isinstance(max_attempts, int) or max_attempts < 1:
-        raise PlanningError(f"max_attempts: expected an integer >= 1, got {max_attempts!r:.40}")
+    for name, value in (("max_attempts", max_attempts), ("restarts", restarts)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise PlanningError(f"{name}: expected an integer >= 1, got {value!r:.40}")
     check = checker if checker is not None else DiscChecker(env, r)
     if check.env is not env or check.radius != r:
         raise PlanningError("checker: built for another environment or radius")
@@ -356,32 +370,40 @@ def plan_motion(
     usable = [i for i, (x, y) in enumerate(goal_pts) if check.disc_free(x, y)]
     if not usable:
         return MotionPlan(False, (), -1, "no goal point where the robot fits", 0, step, 0.0, 0.0)
+    # Each restart is an independent RRT-Connect run with its own seed derived from ``seed``;
+    # the shortest verified path wins (RRT-Connect stops at its first solution, far from
+    # optimal: a few restarts shorten paths markedly at little cost).
+    seeds = [int(v) for v in np.random.SeedSequence(int(seed)).generate_state(restarts)]
+    goal_list = [goal_pts[i] for i in usable]
+    best: tuple[float, list[tuple[float, float]], int] | None = None
     t_plan = t_simp = 0.0
+    rounds = 0
     reason = ""
-    for attempt in range(1, max_attempts + 1):
-        found, pts, dt_plan, dt_simp, reason = _solve(
-            env,
-            check,
-            (sx, sy),
-            [goal_pts[i] for i in usable],
-            step,
-            int(seed),
-            time_limit,
-            verbose,
-        )
-        t_plan += dt_plan
-        t_simp += dt_simp
-        if not found:
-            return MotionPlan(False, (), -1, reason, attempt, step, t_plan, t_simp)
-        end = pts[-1]
-        k = min(usable, key=lambda i: math.hypot(goal_pts[i][0] - end[0], goal_pts[i][1] - end[1]))
-        pts[0], pts[-1] = (sx, sy), goal_pts[k]  # exact end points, not OMPL's copies
-        pts = shortcut(pts, check)
-        if check.path_free(pts):
-            return MotionPlan(True, tuple(pts), k, "", attempt, step, t_plan, t_simp)
-        reason = "every planned path failed the exact swept-disc check"
-        step = max(0.5 * step, 0.5 * MIN_CHECK_STEP)
-    return MotionPlan(False, (), -1, reason, max_attempts, step, t_plan, t_simp)
+    for run_seed in seeds:
+        for _ in range(max_attempts):
+            rounds += 1
+            found, pts, dt_plan, dt_simp, reason = _solve(
+                env, check, (sx, sy), goal_list, step, run_seed, time_limit, verbose, exact_motions
+            )
+            t_plan += dt_plan
+            t_simp += dt_simp
+            if not found:
+                break
+            end = pts[-1]
+            k = min(usable, key=lambda i: math.dist(goal_pts[i], end))
+            pts[0], pts[-1] = (sx, sy), goal_pts[k]  # exact end points, not OMPL's copies
+            pts = shortcut(pts, check)
+            if check.path_free(pts):
+                if best is None or path_length(pts) < best[0]:
+                    best = (path_length(pts), pts, k)
+                break
+            reason = "every planned path failed the exact swept-disc check"
+            step = max(0.5 * step, 0.5 * MIN_CHECK_STEP)
+        if not found and best is None:
+            break  # a run that found nothing in time: more runs would only burn time
+    if best is None:
+        return MotionPlan(False, (), -1, reason, rounds, step, t_plan, t_simp)
+    return MotionPlan(True, tuple(best[1]), best[2], "", rounds, step, t_plan, t_simp)
 
 
 def _solve(
@@ -393,6 +415,7 @@ def _solve(
     seed: int,
     time_limit: float,
     verbose: bool,
+    exact_motions: bool,
 ) -> tuple[bool, list[tuple[float, float]], float, float, str]:
     """One OMPL round. OMPL objects live only in this frame (nanobind warns about leaks else)."""
     from ompl import base as ob
@@ -401,7 +424,7 @@ def _solve(
 
     # OMPL reseeds its seed generator but logs an error when RNGs already exist: silence it.
     ou.setLogLevel(ou.LogLevel.LOG_NONE)
-    ou.RNG.setSeed(seed + 1)  # OMPL ignores 0
+    ou.RNG.setSeed(seed or 1)  # OMPL ignores 0
     ou.setLogLevel(ou.LogLevel.LOG_INFO if verbose else ou.LogLevel.LOG_WARN)
     space = ob.RealVectorStateSpace(2)
     x0, y0, x1, y1 = env.bounds
@@ -414,6 +437,14 @@ def _solve(
     si = ob.SpaceInformation(space)
     si.setStateValidityChecker(lambda s: check.disc_free(s[0], s[1]))
     si.setStateValidityCheckingResolution(min(1.0, step / space.getMaximumExtent()))
+    if exact_motions:
+
+        class _SweptDisc(ob.MotionValidator):
+            def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802 (OMPL API)
+                return check.segment_free((s1[0], s1[1]), (s2[0], s2[1]))
+
+        validator = _SweptDisc(si)
+        si.setMotionValidator(validator)
     si.setup()
 
     def state(x: float, y: float) -> Any:
