@@ -43,15 +43,3 @@ def sees_partially(env: Environment, target: Polygon, p: tuple[float, float]) ->
         return False
     lit = target.exterior.difference(shadows_from(env, p))
     return bool(lit.length > 1e-9 * env.scale)
-
-
-def sees_partially_anywhere(
-    env: Environment, target_body: Polygon, placements: np.ndarray, p: tuple[float, float]
-) -> bool:
-    """Whether ``p`` sees the target translated to every one of ``placements`` (rows (x, y))."""
-    from shapely import affinity
-
-    return all(
-        sees_partially(env, affinity.translate(target_body, float(g[0]), float(g[1])), p)
-        for g in placements
-    )

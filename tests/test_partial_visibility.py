@@ -309,6 +309,10 @@ def test_run_partial_writes_geojson_and_pictures(tmp_path, capsys) -> None:  # t
     assert summary["gap_area_m2"] >= 0.0 and summary["inner_area_m2"] > 1.0
     assert "gap" in capsys.readouterr().out
     assert run_partial(_namespace(str(tmp_path / "b.png"), resolution=0.3), scene, robot, door) == 0
+    small = Point(0, 0).buffer(0.12, quad_segs=4)
+    turning = _namespace(str(tmp_path / "r.json"), resolution=0.4, rotating=True)
+    assert run_partial(turning, scene, small, door) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["inner_area_m2"] > 1.0
 
 
 @pytest.mark.parametrize(
