@@ -127,7 +127,6 @@ def _prism_mesh(
     z1: float,
     *,
     bottom: bool = True,
-    sides: bool = True,
 ) -> tuple[list[list[float]], list[int], list[list[float]]]:
     """Vertices, triangle indices and per-vertex normals of an extruded convex polygon.
 
@@ -152,8 +151,6 @@ def _prism_mesh(
     face([[x, y, z1] for x, y in pts], [0.0, 0.0, 1.0])
     if bottom:
         face([[x, y, z0] for x, y in reversed(pts)], [0.0, 0.0, -1.0])
-    if not sides:
-        return verts, idx, norms
     for i in range(k):
         (xa, ya), (xb, yb) = pts[i], pts[(i + 1) % k]
         length = math.hypot(xb - xa, yb - ya)
@@ -317,7 +314,6 @@ class BulletClient:
         yaw: float = 0.0,
         mass: float = 0.0,
         lateral_friction: float | None = None,
-        visible: bool = True,
     ) -> int:
         """Create a rigid body from one or more shapes (the first is the base).
 
@@ -335,8 +331,6 @@ class BulletClient:
             Mass of the base [kg]; 0 makes the body static (fixed links weigh nothing then).
         lateral_friction : float, optional
             Coulomb friction coefficient of every part.
-        visible : bool
-            False: collision only, nothing rendered.
 
         Returns
         -------
@@ -349,8 +343,6 @@ class BulletClient:
             raise BulletError(f"body {name!r}: no shapes")
         c = self._cid()
         made = [self._shape(s) for s in shapes]
-        if not visible:
-            made = [(col, -1) for col, _ in made]
         rest = list(zip(shapes[1:], made[1:], strict=True))
         link_mass = 0.0 if mass == 0.0 else 1e-3
         o0 = np.asarray(shapes[0].offset, dtype=float)
@@ -386,57 +378,21 @@ class BulletClient:
         footprint: Sequence[tuple[float, float]],
         z0: float,
         z1: float,
+        rgba: RGBA,
         *,
         lateral_friction: float = 0.5,
     ) -> int:
-        """A static, invisible collision body: a convex footprint [m] extruded from z0 to z1.
+        """A static body: a convex footprint [m] extruded from z0 to z1 (a convex mesh).
 
-        Static geometry is drawn by :meth:`add_visual_prisms` (one mesh per colour renders much
-        faster in the tiny renderer than one body per piece).
+        Drawn without its bottom face (it stands on the floor). Prefer boxes where the piece is
+        a rectangle: PyBullet keeps some memory of every mesh after its client is gone.
         """
         if name in self.bodies:
             raise BulletError(f"a body called {name!r} exists already")
         c = self._cid()
         hull = [[float(x), float(y), z] for x, y in footprint for z in (z0, z1)]
         col = p.createCollisionShape(p.GEOM_MESH, vertices=hull, physicsClientId=c)
-        if col < 0:
-            raise BulletError(f"body {name!r}: cannot create its collision shape")
-        body = p.createMultiBody(
-            baseMass=0.0,
-            baseCollisionShapeIndex=col,
-            baseVisualShapeIndex=-1,
-            basePosition=[0, 0, 0],
-            physicsClientId=c,
-        )
-        self._register(name, body)
-        p.changeDynamics(body, -1, lateralFriction=lateral_friction, physicsClientId=c)
-        return body
-
-    def add_visual_prisms(
-        self,
-        name: str,
-        prisms: Sequence[tuple[Sequence[tuple[float, float]], float, float]],
-        rgba: RGBA,
-        *,
-        bottom: bool = False,
-        sides: bool = True,
-    ) -> int:
-        """A static body without collision: convex prisms ``(footprint, z0, z1)`` as one mesh.
-
-        Without ``bottom`` faces by default (bodies stand on the floor); ``sides=False`` gives
-        flat polygons at ``z1`` (the floor).
-        """
-        if name in self.bodies:
-            raise BulletError(f"a body called {name!r} exists already")
-        c = self._cid()
-        verts: list[list[float]] = []
-        idx: list[int] = []
-        norms: list[list[float]] = []
-        for footprint, z0, z1 in prisms:
-            v, i, n = _prism_mesh(footprint, z0, z1, bottom=bottom, sides=sides)
-            idx.extend(k + len(verts) for k in i)
-            verts.extend(v)
-            norms.extend(n)
+        verts, idx, norms = _prism_mesh(footprint, z0, z1, bottom=False)
         vis = p.createVisualShape(
             p.GEOM_MESH,
             vertices=verts,
@@ -445,16 +401,18 @@ class BulletClient:
             rgbaColor=list(rgba),
             physicsClientId=c,
         )
-        if vis < 0:
-            raise BulletError(f"body {name!r}: cannot create its visual mesh")
+        if col < 0 or vis < 0:
+            raise BulletError(f"body {name!r}: cannot create its shapes")
         body = p.createMultiBody(
             baseMass=0.0,
-            baseCollisionShapeIndex=-1,
+            baseCollisionShapeIndex=col,
             baseVisualShapeIndex=vis,
             basePosition=[0, 0, 0],
             physicsClientId=c,
         )
-        return self._register(name, body)
+        self._register(name, body)
+        p.changeDynamics(body, -1, lateralFriction=lateral_friction, physicsClientId=c)
+        return body
 
     def load_urdf_text(
         self,

@@ -476,11 +476,7 @@ class World:
             [Shape("box", ((x1 - x0) / 2, (y1 - y0) / 2, 0.05), rgba=FLOOR_RGBA)],
             position=((x0 + x1) / 2, (y0 + y1) / 2, -0.05),
             lateral_friction=1.0,
-            visible=False,
         )
-        # Drawn as one flat quad: a box's five hidden faces would cost the renderer fill time.
-        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
-        b.add_visual_prisms("visual:floor", [(corners, 0.0, 0.0)], FLOOR_RGBA, sides=False)
         for name, pieces, height, rgba in self._pieces:
             for i, piece in enumerate(pieces):
                 label = name if len(pieces) == 1 else f"{name}#{i}"
@@ -496,8 +492,7 @@ class World:
                     )
                     continue
                 coords = [(float(x), float(y)) for x, y in list(piece.exterior.coords)[:-1]]
-                b.add_static_prism(label, coords, 0.0, height)
-                b.add_visual_prisms(f"visual:{label}", [(coords, 0.0, height)], rgba)  # type: ignore[arg-type]
+                b.add_static_prism(label, coords, 0.0, height, rgba)  # type: ignore[arg-type]
 
     def add_robot(
         self,
