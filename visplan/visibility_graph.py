@@ -339,6 +339,38 @@ def _sweep(
         return _Sweep(b, np.full(len(b) - 1, -1, dtype=int))
     mids = 0.5 * (b[:-1] + b[1:])
     d = np.stack([np.cos(mids), np.sin(mids)], axis=1)
+    if len(seg) <= _CHUNK:
+        t, j = _first_hits(v, d, seg, tol)
+        return _Sweep(b, np.where(np.isfinite(t), seg_ids[j], -1))
+    # Many edges: test them nearest first, and stop for a ray once its hit is nearer than every
+    # edge left (a far edge cannot be hit first).
+    near = _distance_to_segments(v, seg)
+    order = np.argsort(near, kind="stable")
+    best_t = np.full(len(d), np.inf)
+    best = np.full(len(d), -1, dtype=int)
+    todo = np.arange(len(d))
+    for start in range(0, len(seg), _CHUNK):
+        chunk = order[start : start + _CHUNK]
+        t, j = _first_hits(v, d[todo], seg[chunk], tol)
+        better = t < best_t[todo]
+        best_t[todo[better]] = t[better]
+        best[todo[better]] = chunk[j[better]]
+        if start + _CHUNK >= len(seg):
+            break
+        todo = todo[best_t[todo] > near[order[start + _CHUNK]]]
+        if len(todo) == 0:
+            break
+    return _Sweep(b, np.where(best >= 0, seg_ids[np.maximum(best, 0)], -1))
+
+
+#: Edges tested against all rays of a sweep at once.
+_CHUNK = 192
+
+
+def _first_hits(
+    v: np.ndarray, d: np.ndarray, seg: np.ndarray, tol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distance to the first of ``seg`` hit by each unit ray ``v + t d`` (inf if none), index."""
     a = seg[:, 0]
     e = seg[:, 1] - a
     w = a - v
@@ -351,9 +383,19 @@ def _sweep(
     ok = (np.abs(denom) > 1e-300) & (t > tol) & (s >= 0.0) & (s <= 1.0)
     t = np.where(ok, t, np.inf)
     j = np.argmin(t, axis=1)
-    found = np.isfinite(t[np.arange(len(j)), j])
-    hit = np.where(found, seg_ids[j], -1)
-    return _Sweep(b, hit)
+    return t[np.arange(len(j)), j], j
+
+
+def _distance_to_segments(v: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Euclidean distance from ``v`` to each segment [m]."""
+    a = seg[:, 0]
+    e = seg[:, 1] - a
+    ee = np.einsum("ij,ij->i", e, e)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = np.clip(np.einsum("ij,ij->i", v - a, e) / ee, 0.0, 1.0)
+    f = np.where(ee > 0.0, f, 0.0)
+    q = a + f[:, None] * e - v
+    return np.hypot(q[:, 0], q[:, 1])
 
 
 def _merge(sw: _Sweep) -> _Sweep:
