@@ -16,8 +16,9 @@ from visplan.errors import SceneError
 
 __all__ = ["parse_pose", "register", "run"]
 
-#: TOMMY's radius [m] (sim/robots.py), the default robot size.
-DEFAULT_RADIUS = 0.20
+#: The default robot size [m]: TOMMY's wheels reach 0.215 m from its centre (its base is
+#: 0.20 m; sim/tommy.py collision_radius), plus 1.5 cm for path-tracking error.
+DEFAULT_RADIUS = 0.23
 
 
 def parse_pose(text: str) -> tuple[float, float, float]:
@@ -70,7 +71,7 @@ def register(sub: Any) -> None:
         type=float,
         default=DEFAULT_RADIUS,
         metavar="R",
-        help=f"the robot's disc radius [m] (default {DEFAULT_RADIUS:g}, TOMMY)",
+        help=f"the robot's disc radius [m] (default {DEFAULT_RADIUS:g}: TOMMY with a margin)",
     )
     p.add_argument(
         "--spacing",
