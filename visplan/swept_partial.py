@@ -16,14 +16,15 @@ from the exact stationary algorithm:
   sample of placements ``g`` in ``G`` (the cells' corners and the goal's vertices), minus the
   swept area. Every placement of ``P(G)`` is in each of them.
 
-Halving the resolution refines the cells (every new common part contains its parent's) and adds
-samples, so the inner bound grows, the outer bound shrinks and their gap shrinks.
+Halving the resolution refines the grid (a sub-cell's common part contains its parent's) and adds
+samples (the coarser grid's corners stay), so the inner bound grows, the outer bound shrinks and
+their gap shrinks.
 
 A target that may also rotate (``rotating=True``, any orientation about its reference point;
-the paper gives no partial-visibility algorithm for it) keeps both bounds sound: the common part
-is a polygon inside the disc that every orientation covers, the swept area is the goal grown by
-the target's radius (circumscribed for the inner bound, inscribed for the outer), and the outer
-bound samples orientations too.
+the paper gives no partial-visibility algorithm for it) keeps both bounds sound: the common
+part is a polygon inside the disc that the target covers at every orientation, the swept area
+is the goal grown by the target's radius (circumscribed for the inner bound, inscribed for the
+outer), and the outer bound samples orientations too.
 
 Units: metres, world frame; the target in its body frame.
 """
