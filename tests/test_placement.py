@@ -156,6 +156,7 @@ def test_same_seed_same_plan(office) -> None:  # type: ignore[no-untyped-def]
     b = plan_viewpoint(*args, seed=5, **kw)
     assert a.planner == "ompl"
     assert a.path == b.path and a.viewpoint == b.viewpoint and a.path_length == b.path_length
+    assert a == b and np.array_equal(a.candidates, b.candidates)
 
 
 def test_enclosed_start_is_unreachable(office) -> None:  # type: ignore[no-untyped-def]

@@ -33,7 +33,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -129,6 +129,9 @@ class ViewingPlan:
     target_hull : Polygon
         The hull of the (swept) target [m], for drawing.
     timings : PlanTimings
+
+    Two plans compare equal when everything but the candidates (an array, read-only) and the
+    timings is equal: the same inputs and seed give equal plans.
     """
 
     reachable: bool
@@ -145,13 +148,13 @@ class ViewingPlan:
     position_uncertainty: float
     spacing: float
     seed: int
-    candidates: np.ndarray
+    candidates: np.ndarray = field(compare=False)
     visibility_region: Region
     shrunk_region: Region
     placement_region: Region
     reachable_region: Region
     target_hull: Polygon
-    timings: PlanTimings
+    timings: PlanTimings = field(compare=False)
 
     def summary(self) -> str:
         """A few lines describing the plan, for the command line and logs."""
@@ -368,6 +371,7 @@ def plan_viewpoint(
         order = np.argsort(np.hypot(cands[:, 0] - sx, cands[:, 1] - sy), kind="stable")
         cands = cands[order]
         cands = cands[[check.disc_free(float(x), float(y)) for x, y in cands]]
+    cands.setflags(write=False)
 
     def result(
         failure: str,
