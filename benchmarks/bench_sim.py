@@ -7,7 +7,9 @@ Run: ``python benchmarks/bench_sim.py``. Prints, for the lab of scenes/cornell_l
   (baseline); and of the whole world loop (sensors, odometry, behaviours: TOMMY following a
   path while LILY runs her script). Goal: physics >= 50x real time.
 - frames per second of TOMMY's camera at 160x120 and 320x240 in the lab, against 640x480 in
-  the lab and 320x240 in the empty room (baselines). Goal: 320x240 >= 40 frames/s.
+  the lab, 320x240 with the tiny renderer drawing the floor itself (instead of the camera
+  painting it in, the default) and 320x240 in the empty room (baselines). Goal: 320x240 >= 40
+  frames/s.
 
 Each figure is the best of three repetitions, in wall-clock time and in this process's CPU
 time: on a shared machine the wall-clock figures fall with the load of other processes (the
@@ -36,11 +38,19 @@ EMPTY = scene_from_dict({"name": "empty", "boundary": [[0, 0], [11, 0], [11, 8],
 REPEATS = 3
 
 
-def _two_robots(scene) -> tuple[World, object, object]:  # type: ignore[no-untyped-def]
-    w = World(scene, seed=0)
+def _two_robots(scene, paint_floor: bool = True) -> tuple[World, object, object]:  # type: ignore[no-untyped-def]
+    w = World(scene, seed=0, paint_floor=paint_floor)
     tommy = w.add_robot(TOMMY, (3.5, 6.2, 0.0))
     lily = w.add_robot(LILY, (6.0, 6.9, math.pi))
     return w, tommy, lily
+
+
+def _circling(scene) -> World:  # type: ignore[no-untyped-def]
+    """Both robots driving circles of 0.5 m radius on open floor (no contact but the floor)."""
+    w = World(scene, seed=0)
+    w.add_robot(TOMMY, (5.0, 6.2, 0.0)).command(0.3, 0.6)
+    w.add_robot(LILY, (7.5, 5.0, math.pi / 2)).command(0.25, 0.5)
+    return w
 
 
 def _best(samples: list[tuple[float, float]]) -> tuple[float, float]:
@@ -52,12 +62,12 @@ def physics_rtf(scene, steps: int = 4800) -> tuple[float, float]:  # type: ignor
     """Simulated seconds per second (wall, CPU), bare physics, both robots driving."""
     samples = []
     for _ in range(REPEATS):
-        w, tommy, lily = _two_robots(scene)
-        tommy.command(0.3, 0.15)  # type: ignore[attr-defined]
-        lily.command(0.25, -0.2)  # type: ignore[attr-defined]
+        w = _circling(scene)
         t0, c0 = time.perf_counter(), time.process_time()
         w.bullet.step(steps)
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        # Open floor: nothing but the floor touches them (checked after the timing).
+        assert all(w.bullet.touching(n, -1, ("floor",)) is None for n in w.robots)
         sim = steps * w.time_step
         samples.append((sim / wall, sim / max(cpu, 1e-9)))
         w.close()
@@ -82,17 +92,20 @@ def world_loop_rtf() -> tuple[float, float]:
     return _best(samples)
 
 
-def camera_fps(scene, width: int, height: int, frames: int = 40) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+def camera_fps(  # type: ignore[no-untyped-def]
+    scene, width: int, height: int, frames: int = 40, paint_floor: bool = True
+) -> tuple[float, float]:
     """Frames per second (wall, CPU) of TOMMY's camera looking east along the lab."""
     samples = []
     frames = max(8, int(frames * 320 * 240 / (width * height)))
     for _ in range(REPEATS):
-        w, _, _ = _two_robots(scene)
+        w, _, _ = _two_robots(scene, paint_floor)
         cam = Camera(
             CameraSpec(width, height),
             lambda w=w: w.bullet.pose("tommy"),
             TOMMY.wheel_radius,
             w.bullet.render,
+            w.floor_paint,
         )
         cam.capture()
         t0, c0 = time.perf_counter(), time.process_time()
@@ -120,6 +133,7 @@ def main() -> int:
     _row("lab, full world loop", loop, "x", f"loop/bare = {loop[1] / lab[1]:.2f} (CPU)")
     fps = {size: camera_fps(LAB, *size) for size in ((160, 120), (320, 240), (640, 480))}
     empty_fps = camera_fps(EMPTY, 320, 240)
+    drawn_fps = camera_fps(LAB, 320, 240, paint_floor=False)
     base = fps[(640, 480)]
     print("TOMMY's camera, tiny renderer, in the lab (best of 3; frames/s)")
     _row("160x120", fps[(160, 120)], "frames/s", f"x{fps[(160, 120)][1] / base[1]:.1f} vs 640x480")
@@ -130,6 +144,12 @@ def main() -> int:
         f"x{fps[(320, 240)][1] / base[1]:.1f} vs 640x480; goal >= 40",
     )
     _row("640x480 (baseline)", base, "frames/s")
+    _row(
+        "320x240, floor drawn (baseline)",
+        drawn_fps,
+        "frames/s",
+        f"painted/drawn = {fps[(320, 240)][1] / drawn_fps[1]:.2f}",
+    )
     _row(
         "320x240, empty room (baseline)",
         empty_fps,

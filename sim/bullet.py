@@ -617,8 +617,9 @@ class BulletClient:
         ambient: float = 0.6,
         diffuse: float = 0.4,
         specular: float = 0.0,
-    ) -> np.ndarray:
-        """An RGB image from the tiny CPU renderer.
+        depth: bool = False,
+    ) -> Any:
+        """An RGB image from the tiny CPU renderer (and its depth buffer if ``depth``).
 
         Parameters
         ----------
@@ -629,10 +630,15 @@ class BulletClient:
         light_direction, light_colour, light_distance, ambient, diffuse, specular
             Lighting, always passed explicitly; shadows are always off.
 
+        depth : bool
+            Also return the depth buffer.
+
         Returns
         -------
-        numpy.ndarray
-            ``(height, width, 3)`` uint8, row 0 at the top of the image.
+        numpy.ndarray or (numpy.ndarray, numpy.ndarray)
+            ``(height, width, 3)`` uint8, row 0 at the top of the image; with ``depth``, also
+            the ``(height, width)`` float32 OpenGL depth buffer (the empty background is the
+            largest value, just below 1).
         """
         out: Any = p.getCameraImage(
             int(width),
@@ -651,4 +657,13 @@ class BulletClient:
             physicsClientId=self._cid(),
         )
         rgba = np.asarray(out[2], dtype=np.uint8).reshape(int(height), int(width), 4)
-        return np.ascontiguousarray(rgba[:, :, :3])
+        rgb = np.ascontiguousarray(rgba[:, :, :3])
+        if depth:
+            return rgb, np.asarray(out[3], dtype=np.float32).reshape(int(height), int(width))
+        return rgb
+
+    def set_colour(self, name: str, rgba: RGBA, link: int = -1) -> None:
+        """Change the colour of a body's visual shape (alpha 0: not drawn at all)."""
+        p.changeVisualShape(
+            self.body(name), link, rgbaColor=list(rgba), physicsClientId=self._cid()
+        )

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim.sensors import Bumper, Camera, CameraSpec, Odometry, OdometryNoise
+from sim.sensors import Bumper, Camera, CameraSpec, FloorPaint, Odometry, OdometryNoise
 from visplan.errors import SceneError
 
 if TYPE_CHECKING:
@@ -345,7 +345,9 @@ class Robot:
 
     # -- world side (called by World) --------------------------------------------------------
 
-    def _build(self, client: BulletClient, rng: np.random.Generator) -> None:
+    def _build(
+        self, client: BulletClient, rng: np.random.Generator, floor: FloorPaint | None = None
+    ) -> None:
         """Create the body at :attr:`start` in ``client`` and reset the sensors."""
         self._client = client
         x, y, th = self.start
@@ -366,6 +368,7 @@ class Robot:
                 lambda: client.pose(self.name),
                 self.spec.wheel_radius,
                 client.render,
+                floor,
             )
 
     def _sense_contacts(self, now: float) -> None:

@@ -25,12 +25,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from visplan.errors import SceneError
 
-__all__ = ["Bumper", "Camera", "CameraSpec", "Odometry", "OdometryNoise"]
+__all__ = ["Bumper", "Camera", "CameraSpec", "FloorPaint", "Odometry", "OdometryNoise"]
 
 
 @dataclass(frozen=True)
@@ -233,6 +234,31 @@ class CameraSpec:
         )
 
 
+@dataclass(frozen=True)
+class FloorPaint:
+    """A plain, uniformly lit floor that the camera paints in instead of rasterising it.
+
+    The floor is a horizontal plane of one colour lit by a directional light without specular
+    reflection, so every pixel that sees it has the same colour: :class:`Camera` renders the
+    world without the floor (a third of the tiny renderer's time in the lab) and fills every
+    background pixel whose ray meets the floor inside ``bounds`` with ``rgb``. The world
+    measures ``rgb`` by rendering the floor once.
+
+    Attributes
+    ----------
+    rgb : tuple of int
+        Colour of the lit floor, 0-255.
+    bounds : tuple of float
+        ``(xmin, ymin, xmax, ymax)`` of the floor [m].
+    z : float
+        Height of the floor's top [m].
+    """
+
+    rgb: tuple[int, int, int]
+    bounds: tuple[float, float, float, float]
+    z: float = 0.0
+
+
 def _quat_matrix(q: Sequence[float]) -> np.ndarray:
     x, y, z, w = q
     return np.array(
@@ -257,7 +283,10 @@ class Camera:
     axle_height : float
         Height of the robot's base frame (the wheel axle) above the floor [m].
     render
-        ``render(width, height, view, projection) -> (h, w, 3) uint8`` of the world.
+        ``render(width, height, view, projection, depth=False)``: the world's image
+        ``(h, w, 3)`` uint8, and with ``depth=True`` also its depth buffer.
+    floor : FloorPaint, optional
+        The floor to paint in (the world does not draw it); None if the renderer draws it.
     """
 
     def __init__(
@@ -265,11 +294,25 @@ class Camera:
         spec: CameraSpec,
         base_pose: Callable[[], tuple[Sequence[float], Sequence[float]]],
         axle_height: float,
-        render: Callable[[int, int, list[float], list[float]], np.ndarray],
+        render: Callable[..., Any],
+        floor: FloorPaint | None = None,
     ) -> None:
         self.spec = spec
         self._base_pose = base_pose
         self._render = render
+        self.floor = floor
+        w, h, f = spec.width, spec.height, spec.focal
+        u = (np.arange(w) + 0.5 - 0.5 * w) / f
+        v = (np.arange(h) + 0.5 - 0.5 * h) / f
+        # Ray directions of the pixel centres in the camera frame (x right, y down, z ahead).
+        self._rays = np.stack(
+            [
+                np.broadcast_to(u[None, :], (h, w)),
+                np.broadcast_to(v[:, None], (h, w)),
+                np.ones((h, w)),
+            ],
+            axis=-1,
+        )
         self._offset = np.array([spec.forward, 0.0, spec.mount_height - axle_height])
         c, s = math.cos(spec.pitch), math.sin(spec.pitch)
         # Columns: the camera's x (right), y (down), z (forward) axes in the robot base frame.
@@ -356,6 +399,26 @@ class Camera:
     def capture(self) -> np.ndarray:
         """Render one frame: ``(height, width, 3)`` uint8 RGB, row 0 at the top."""
         self.frames += 1
-        return self._render(
-            self.spec.width, self.spec.height, self.view_matrix(), self.projection_matrix()
-        )
+        args = (self.spec.width, self.spec.height, self.view_matrix(), self.projection_matrix())
+        if self.floor is None:
+            return np.asarray(self._render(*args))
+        rgb, depth = self._render(*args, depth=True)
+        self._paint_floor(rgb, depth)
+        return np.asarray(rgb)
+
+    def _paint_floor(self, rgb: np.ndarray, depth: np.ndarray) -> None:
+        """Fill the background pixels whose rays meet the floor (see :class:`FloorPaint`)."""
+        floor = self.floor
+        assert floor is not None
+        rows, cols = np.nonzero(depth >= depth.max() * (1.0 - 1e-7))
+        if len(rows) == 0:
+            return
+        eye, r_wc = self.pose()
+        rays = self._rays[rows, cols] @ r_wc.T  # world directions
+        down = rays[:, 2] < -1e-12
+        t = np.where(down, (floor.z - eye[2]) / np.where(down, rays[:, 2], -1.0), -1.0)
+        x = eye[0] + t * rays[:, 0]
+        y = eye[1] + t * rays[:, 1]
+        x0, y0, x1, y1 = floor.bounds
+        hit = down & (t > 0) & (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+        rgb[rows[hit], cols[hit]] = floor.rgb

@@ -84,7 +84,7 @@ from sim.bullet import BulletClient, Shape
 from sim.motion import Behaviour, Status
 from sim.people import Person, PersonPath
 from sim.robots import Robot, RobotSpec
-from sim.sensors import OdometryNoise
+from sim.sensors import Camera, CameraSpec, FloorPaint, OdometryNoise
 from visplan.drawing.scene import KIND_COLOURS
 from visplan.errors import SceneError
 from visplan.scene import Door, Scene
@@ -391,6 +391,9 @@ class World:
         [m].
     corridor_length : float
         Inner length of the corridor beyond each door [m].
+    paint_floor : bool
+        Let cameras paint the plain floor in rather than have the tiny renderer draw it (the
+        same image, about 1.5 times faster; see :class:`sim.sensors.FloorPaint`).
 
     See the module docstring for the stepping order, behaviours and reset.
     """
@@ -404,6 +407,7 @@ class World:
         control_every: int = 4,
         wall_thickness: float = 0.1,
         corridor_length: float = 2.0,
+        paint_floor: bool = True,
     ) -> None:
         if not isinstance(scene, Scene):
             raise SceneError(f"World: expected a visplan.Scene, got {type(scene).__name__}")
@@ -417,6 +421,8 @@ class World:
         self.control_every = int(control_every)
         self.wall_thickness = float(wall_thickness)
         self.corridor_length = float(corridor_length)
+        self.paint_floor = bool(paint_floor)
+        self.floor_paint: FloorPaint | None = None
         self.robots: dict[str, Robot] = {}
         self.people: dict[str, Person] = {}
         self.events: list[Event] = []
@@ -493,6 +499,20 @@ class World:
                     continue
                 coords = [(float(x), float(y)) for x, y in list(piece.exterior.coords)[:-1]]
                 b.add_static_prism(label, coords, 0.0, height, rgba)  # type: ignore[arg-type]
+        if self.paint_floor:
+            self.floor_paint = self._measure_floor()
+            b.set_colour("floor", (*FLOOR_RGBA[:3], 0.0))  # alpha 0: the renderer skips it
+
+    def _measure_floor(self) -> FloorPaint:
+        """Render a few pixels of the lit floor, looking straight down at free space."""
+        p = self.scene.environment.free_space.representative_point()
+        spec = CameraSpec(4, 4, math.radians(2.0), forward=0.0, mount_height=0.3, pitch=math.pi / 2)
+        probe = Camera(
+            spec, lambda: ((p.x, p.y, 0.0), (0.0, 0.0, 0.0, 1.0)), 0.0, self.bullet.render
+        )
+        image = probe.capture()
+        rgb = np.median(image.reshape(-1, 3), axis=0).astype(int)
+        return FloorPaint((int(rgb[0]), int(rgb[1]), int(rgb[2])), self.floor_bounds, 0.0)
 
     def add_robot(
         self,
@@ -522,7 +542,7 @@ class World:
         if name in self.robots or name in self.bullet.bodies:
             raise SceneError(f"add_robot: a body called {name!r} exists already")
         robot = Robot(name, spec, (x, y, th), noise or OdometryNoise(), self._log)
-        robot._build(self.bullet, self._rng_for(len(self.robots)))
+        robot._build(self.bullet, self._rng_for(len(self.robots)), self.floor_paint)
         self.robots[name] = robot
         return robot
 
@@ -622,7 +642,7 @@ class World:
         self.bullet.reset()
         self._build_static()
         for i, robot in enumerate(self.robots.values()):
-            robot._build(self.bullet, self._rng_for(i))
+            robot._build(self.bullet, self._rng_for(i), self.floor_paint)
         for person in self.people.values():
             person._build(self.bullet, 0.0)
 

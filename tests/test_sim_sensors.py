@@ -167,3 +167,22 @@ def test_colours_by_kind_reach_the_image():
     ref = np.array(KIND_COLOURS["bookshelf"])
     # Lighting scales a flat face's colour: compare chromaticity.
     assert pix / pix.sum() == pytest.approx(ref / ref.sum(), abs=0.02)
+
+
+@pytest.mark.parametrize(
+    ("pose", "pitch"),
+    [((3.5, 6.2, 0.0), 0.0), ((9.0, 3.0, 1.9), 0.3), ((10.2, 2.6, math.pi / 2), 0.1)],
+)
+def test_painted_floor_is_the_drawn_floor_pixel_for_pixel(pose, pitch):
+    """Oracle: the same view with the tiny renderer drawing the floor itself."""
+    images = []
+    for paint in (True, False):
+        with World(LAB, paint_floor=paint) as w:
+            tommy = w.add_robot(TOMMY.with_camera(CameraSpec(pitch=pitch)), pose)
+            w.add_robot(LILY, (6.0, 6.9, math.pi))
+            w.step(5)
+            images.append(tommy.camera.capture())
+            assert (w.floor_paint is not None) == paint
+    floor_px = np.all(images[1] == images[1][-1, 0], axis=2).sum()
+    assert floor_px > 1000  # the view does show floor
+    assert np.array_equal(images[0], images[1])
