@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 import shapely
 import shapely.geometry
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 from oracles_partial import sees_partially
 from shapely.geometry import Point, Polygon, box
 
@@ -414,3 +416,36 @@ def test_axis_aligned_boxes_with_collinear_vertices(seed: int) -> None:
         if env.free_space.contains(target) and target.distance(env.obstacle_union) > 0:
             break
     assert _agrees_on_samples(env, target, 500) > 200
+
+
+@st.composite
+def box_scenes(draw: st.DrawFn) -> tuple[visplan.Environment, Polygon]:
+    """Up to 6 disjoint boxes in a 10 x 8 room and a small box target clear of them."""
+    coord = st.floats(0.5, 9.0, allow_nan=False)
+    size = st.floats(0.2, 2.0, allow_nan=False)
+    boxes: list[Polygon] = []
+    for _ in range(draw(st.integers(1, 6))):
+        x, y, w, h = draw(coord), draw(st.floats(0.5, 7.0)), draw(size), draw(size)
+        b = box(x, y, min(x + w, 9.8), min(y + h, 7.8))
+        if all(b.distance(o) > 0.05 for o in boxes):
+            boxes.append(b)
+    env = visplan.Environment(box(0, 0, 10, 8), boxes)
+    tx, ty = draw(st.floats(0.3, 9.3)), draw(st.floats(0.3, 7.3))
+    target = box(tx, ty, tx + 0.4, ty + 0.3)
+    assume(env.free_space.contains(target) and target.distance(env.obstacle_union) > 0.01)
+    return env, target
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scene=box_scenes(), p=st.tuples(st.floats(0.05, 9.95), st.floats(0.05, 7.95)))
+def test_hypothesis_box_scenes_agree_with_the_oracle(
+    scene: tuple[visplan.Environment, Polygon], p: tuple[float, float]
+) -> None:
+    env, target = scene
+    region = visplan.partial_visibility(env, target)
+    pt = Point(p)
+    assume(env.free_space.covers(pt) and not target.covers(pt))
+    assume(region.boundary.distance(pt) > 1e-6 * env.scale)
+    assert region.covers(pt) == sees_partially(env, target, p)
+    filtered = visplan.partial_visibility(env, target, aim_uncertainty=0.05)
+    assert filtered.difference(region).area < 1e-9
