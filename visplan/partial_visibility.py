@@ -213,6 +213,13 @@ def partial_visibility(
         A malformed target or goal, a target (or its sweep through the goal) that overlaps an
         obstacle or leaves the room, or a NaN or negative aim uncertainty.
 
+    Notes
+    -----
+    Exact up to floating point: the region's vertices are where visibility rays meet edges.
+    A sight line may graze obstacle vertices and run along obstacle edges; it may also pass
+    through a point where two obstacles touch corner to corner (it meets no interior there), so
+    the region can reach through such a pinch. Merge the two obstacles to close it.
+
     Examples
     --------
     >>> import visplan
