@@ -47,7 +47,9 @@ def _scene(seed: int, *, target_radius: tuple[float, float] = (0.2, 1.0)):
         target = target.convex_hull
     n_obstacles = int(rng.integers(5, 61))
     vertices = int(rng.integers(4, 11))
-    for attempt in range(50):
+    for attempt in range(60):
+        # Few-vertex star obstacles are often not simple; fall back to fewer of them.
+        fraction = 0.4 if attempt < 20 else (0.15 if attempt < 40 else 0.0)
         try:
             env = random_environment(
                 seed * 1000 + attempt,
@@ -55,7 +57,7 @@ def _scene(seed: int, *, target_radius: tuple[float, float] = (0.2, 1.0)):
                 vertices_per_obstacle=vertices,
                 room=room,
                 size=SIZE,
-                nonconvex_fraction=0.4,
+                nonconvex_fraction=fraction,
                 keep_clear=target,
             )
         except SceneError:
@@ -133,7 +135,8 @@ def _body_and_goal(seed: int):
 
 
 def _goal_env(seed: int, keep_clear):
-    for attempt in range(50):
+    for attempt in range(60):
+        fraction = 0.3 if attempt < 20 else (0.1 if attempt < 40 else 0.0)
         try:
             return random_environment(
                 seed * 1000 + attempt,
@@ -141,7 +144,7 @@ def _goal_env(seed: int, keep_clear):
                 vertices_per_obstacle=6,
                 room="L" if seed % 2 else "rect",
                 size=SIZE,
-                nonconvex_fraction=0.3,
+                nonconvex_fraction=fraction,
                 keep_clear=keep_clear,
             )
         except SceneError:
@@ -306,6 +309,20 @@ def test_collinear_obstacle_edges_change_nothing():
     for env in (collinear, halves):
         got = visplan.complete_visibility(env, UNIT)
         assert got.symmetric_difference(want).area < 1e-9
+
+
+def test_small_target_close_to_a_long_edge_of_a_non_convex_wall():
+    # The target is 5 cm from the middle of a 16 m edge: the shadow's rays leave the edge's ends
+    # almost along it, and the whole band behind the wall is hidden. (Truncating the tangent
+    # cones at each end instead of the cone of the whole edge loses most of that band.)
+    wall = [(2, 5), (18, 5), (18, 4.8), (10.2, 4.8), (10.2, 2), (10, 2), (10, 4.8), (2, 4.8)]
+    env = Environment(box(0, 0, 20, 10), [wall])
+    target = box(9.9, 5.05, 10.1, 5.25)
+    region = visplan.complete_visibility(env, target)
+    assert not region.intersects(box(2.5, 0, 17.5, 4.8))
+    rng = np.random.default_rng(2)
+    pts = np.column_stack([rng.uniform(0, 20, 10000), rng.uniform(0, 10, 10000)])
+    _assert_agrees(env, region, target, pts)
 
 
 def test_obstacle_touching_the_boundary():

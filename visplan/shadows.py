@@ -8,21 +8,24 @@ through an equivalent, exact formulation that vectorises well:
 * A sensor at ``p`` sees ``K`` completely iff ``conv({p} u K)`` stays inside the boundary and
   meets no obstacle interior (paper 3.1.1: every segment from ``p`` to the target is clear).
 * Call an edge ``e`` *blocking* with its blocked side (an obstacle's interior, or the outside of
-  the room) on its left. The *shadow* of ``e`` is ``S(e) = {p : conv({p} u K) meets e}``. It is
-  convex: ``p`` is outside it iff some line separates ``{p} u K`` from ``e``, so it is an
-  intersection of half-planes. And ``S(e) = conv(C(a) u C(b))`` for the endpoints ``a, b``, where
-  ``C(v) = v + cone(v - K)`` is the cone behind ``v`` bounded by the two tangents from ``v`` to
-  ``K`` (write ``x`` on ``e`` as a convex combination of ``a`` and ``b``). The boundary rays of a
-  shadow are exactly the paper's visibility rays: they leave the obstacle vertex along an inner
-  tangent, away from the target.
+  the room) on its left. The *shadow* of ``e`` is ``S(e) = {p : conv({p} u K) meets e}``, the
+  points ``x + t (x - k)`` with ``x`` on ``e``, ``k`` in ``K`` and ``t >= 0``. Its closure is
+  ``e (+) W`` with ``W = cone(e - K)``, the cone spanned by the vectors from the vertices of
+  ``K`` to the endpoints of ``e`` (write ``x + t (x - k)`` as a convex combination of points of
+  ``a + W`` and ``b + W``). So a shadow is convex, bounded by ``e`` and two rays along the
+  extreme generators of ``W``: the paper's visibility rays, which leave an obstacle vertex
+  along a local inner tangent, away from the target. A convex obstacle ``B`` casts
+  ``B (+) cone(B - K)`` as a whole.
 * The set of bad placements is the union of the obstacle interiors and the shadows of the
   blocking edges that face the target (a segment from the target into an obstacle enters it
   through such an edge), up to sets of measure zero. So the region is the boundary minus the
   obstacles, minus the shadows, minus ``K``: the single cell of the paper's arrangement.
 
-Each shadow is built as a convex polygon whose far vertices lie outside the room (at ``reach``
-from its apex), so within the room its edges are ``e`` and two tangent rays, and the vertices of
-the final region are where those rays meet edges, exact up to floating point.
+Each shadow is built as the convex polygon ``conv(e (+) fan)``, where the fan spans ``W`` with
+radius ``reach`` beyond the room's diameter: a room point ``x + w`` of the shadow has
+``|w| <= diameter``, so within the room the polygon is the exact shadow, its edges are ``e`` and
+two tangent rays, and the vertices of the final region are where those rays meet edges, exact
+up to floating point.
 
 Culling keeps this near-linear in practice: edges whose target side is empty (back-facing) cast
 no shadow of their own, room edges whose shadow lies outside the room are dropped, and obstacles
@@ -112,72 +115,97 @@ def _facing(edges: np.ndarray, kv: np.ndarray, tol: float) -> tuple[np.ndarray, 
     return (side < -lim).any(axis=1), (side > lim).any(axis=1)
 
 
-def _cones(
-    apex: np.ndarray, kv: np.ndarray, centre: np.ndarray, reach: float, tol: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Truncated cones ``v + cone(v - K)`` for every apex ``v``.
+def _tangent_vertices(
+    apex: np.ndarray, kv: np.ndarray, centre: np.ndarray, tol: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The two vertices of ``K`` on the tangents from each apex ``v``.
 
-    Returns the far points ``(N, _CONE_DIRECTIONS, 2)`` [m] (the first and last on the two
-    tangent rays, in the directions of the tangent vertices), the indices ``(N, 2)`` of the
-    tangent vertices of ``K``, and a flag ``(N,)`` for apices inside ``K`` (whose cone is the
-    whole plane).
+    Returns their indices ``(N, 2)`` (the extreme generators of ``cone(v - K)`` clockwise and
+    counter-clockwise) and a flag ``(N,)`` for apices inside ``K`` (no tangent).
     """
     g = apex[:, None, :] - kv[None, :, :]  # (N, m, 2): from each hull vertex to the apex
     r = apex - centre  # an interior direction of the cone: the centre is inside K
     phi = np.arctan2(_cross(r[:, None, :], g), np.einsum("nk,nmk->nm", r, g))
     degenerate = np.hypot(g[..., 0], g[..., 1]) <= tol  # the apex is a hull vertex
-    lo_phi = np.where(degenerate, np.inf, phi)
-    hi_phi = np.where(degenerate, -np.inf, phi)
-    i_lo = np.argmin(lo_phi, axis=1)
-    i_hi = np.argmax(hi_phi, axis=1)
+    i_lo = np.argmin(np.where(degenerate, np.inf, phi), axis=1)
+    i_hi = np.argmax(np.where(degenerate, -np.inf, phi), axis=1)
     rows = np.arange(len(apex))
-    p_lo = phi[rows, i_lo]
-    p_hi = phi[rows, i_hi]
-    span = p_hi - p_lo
+    span = phi[rows, i_hi] - phi[rows, i_lo]
     inside = (span > math.pi + 1e-9) | (np.hypot(r[:, 0], r[:, 1]) <= tol)
-    base = np.arctan2(r[:, 1], r[:, 0])
-    t = np.linspace(0.0, 1.0, _CONE_DIRECTIONS)
-    ang = base[:, None] + p_lo[:, None] + span[:, None] * t[None, :]
-    u = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
-    # The tangent rays themselves point exactly along (v - k): take them from the generators, so
-    # that collinear obstacle vertices produce exactly collinear rays.
-    for col, idx in ((0, i_lo), (-1, i_hi)):
-        gen = g[rows, idx]
-        n = np.hypot(gen[:, 0], gen[:, 1])
-        ok = n > tol
-        u[ok, col] = gen[ok] / n[ok, None]
-    far = apex[:, None, :] + reach * u
-    return far, np.stack([i_lo, i_hi], axis=1), inside
+    return np.stack([i_lo, i_hi], axis=1), inside
 
 
 def _reach(env: Environment) -> float:
-    # Every room point lies within env.scale of an apex (apices are in the closed room); a
-    # truncated cone with sub-angles <= pi/4 covers the sector of radius reach * cos(pi/8).
+    # A room point x + w of a shadow has x in the room, so |w| <= env.scale; a fan of radius
+    # reach with sub-angles <= pi/4 covers the sector of radius reach * cos(pi/8).
     return 1.05 * env.scale / math.cos(math.pi / 8.0)
 
 
 def _group_shadows(
     env: Environment, apex: np.ndarray, group: np.ndarray, n_groups: int, hull: Polygon
 ) -> np.ndarray:
-    """For each group of apices, ``conv`` of their truncated cones: one shadow polygon each.
+    """For each group of apices ``A`` (an edge, or a convex obstacle), its shadow polygon.
 
-    ``apex`` is ``(P, 2)`` [m]; ``group`` ``(P,)`` in ``0 .. n_groups - 1``, sorted.
+    The shadow of ``conv(A)`` is ``conv(A) (+) W`` with ``W = cone(A - K)`` (module notes). A
+    room point ``p = x + w`` of it has ``x`` in the room too, so ``|w| <= env.scale``, and the
+    polygon ``conv(A) (+) fan`` with ``fan = conv(0, reach * u_j)`` over directions ``u_j``
+    spanning ``W`` in steps of at most ``pi / 4`` covers every room point of the shadow. The
+    first and last ``u_j`` are the extreme generators themselves (exact tangent directions).
+
+    ``apex`` is ``(P, 2)`` [m]; ``group`` ``(P,)`` in ``0 .. n_groups - 1``, sorted, every
+    group non-empty.
     """
     if n_groups == 0:
         return np.empty(0, dtype=object)
     kv = _hull_vertices(hull)
     centre = np.asarray(hull.centroid.coords[0], dtype=float)
-    far, _, inside = _cones(apex, kv, centre, _reach(env), env.tolerance)
+    tol = env.tolerance
+    starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+    counts = np.diff(np.r_[starts, len(group)])
+    # A direction inside W: from the target's centre to the group's vertex mean.
+    ref = np.add.reduceat(apex, starts, axis=0) / counts[:, None] - centre
+    g = apex[:, None, :] - kv[None, :, :]  # (P, m, 2) generators of W
+    r = ref[group]
+    phi = np.arctan2(_cross(r[:, None, :], g), np.einsum("pk,pmk->pm", r, g))
+    zero = np.hypot(g[..., 0], g[..., 1]) <= tol  # an apex on a vertex of K: no direction
+    lo = np.where(zero, np.inf, phi)
+    hi = np.where(zero, -np.inf, phi)
+    flat_lo, flat_hi = lo.argmin(axis=1), hi.argmax(axis=1)
+    rows = np.arange(len(apex))
+    p_lo, p_hi = lo[rows, flat_lo], hi[rows, flat_hi]
+    g_lo = np.minimum.reduceat(p_lo, starts)
+    g_hi = np.maximum.reduceat(p_hi, starts)
+    # The apex (and hull vertex) that attains each group's extreme: the first one in the group.
+    first_lo = _first_per_group(np.flatnonzero(p_lo == g_lo[group]), group, n_groups)
+    first_hi = _first_per_group(np.flatnonzero(p_hi == g_hi[group]), group, n_groups)
+    span = g_hi - g_lo
+    inside = (span > math.pi + 1e-9) | (np.hypot(ref[:, 0], ref[:, 1]) <= tol)
+    base = np.arctan2(ref[:, 1], ref[:, 0])
+    t = np.linspace(0.0, 1.0, _CONE_DIRECTIONS)
+    ang = base[:, None] + g_lo[:, None] + np.where(inside, 0.0, span)[:, None] * t[None, :]
+    u = np.stack([np.cos(ang), np.sin(ang)], axis=-1)  # (G, D, 2)
+    for col, pick, which in ((0, first_lo, flat_lo), (-1, first_hi, flat_hi)):
+        gen = g[pick, which[pick]]
+        n = np.hypot(gen[:, 0], gen[:, 1])
+        ok = n > tol
+        u[ok, col] = gen[ok] / n[ok, None]
+    far = apex[:, None, :] + _reach(env) * u[group]
     pts = np.concatenate([apex[:, None, :], far], axis=1).reshape(-1, 2)
     idx = np.repeat(group, _CONE_DIRECTIONS + 1)
     shadows = shapely.convex_hull(shapely.multipoints(pts, indices=idx))
-    whole = np.zeros(n_groups, dtype=bool)
-    whole[group[inside]] = True
-    if whole.any():
+    if inside.any():
         x0, y0, x1, y1 = env.bounds
         pad = env.scale
-        shadows[whole] = box(x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+        shadows[inside] = box(x0 - pad, y0 - pad, x1 + pad, y1 + pad)
     return shadows
+
+
+def _first_per_group(rows: np.ndarray, group: np.ndarray, n_groups: int) -> np.ndarray:
+    """For each group, the first of ``rows`` (sorted row indices) that belongs to it."""
+    _, first = np.unique(group[rows], return_index=True)
+    out = rows[first]
+    assert len(out) == n_groups
+    return out
 
 
 def edge_shadows(env: Environment, edges: np.ndarray, hull: Polygon) -> np.ndarray:
@@ -195,7 +223,7 @@ def edge_shadows(env: Environment, edges: np.ndarray, hull: Polygon) -> np.ndarr
     Returns
     -------
     ndarray of Polygon, shape (N,)
-        ``conv(C(a) u C(b))`` truncated outside the room; within the room it equals the exact
+        ``e (+) cone(e - K)`` truncated outside the room; within the room it equals the exact
         shadow ``{p : conv({p} u K) meets [a, b]}``.
     """
     n = len(edges)
@@ -206,7 +234,7 @@ def _convex_obstacle_shadows(env: Environment, obstacles: np.ndarray, hull: Poly
     """Shadows of whole convex obstacles, each including the obstacle itself.
 
     For a convex obstacle ``B`` the union of its edges' shadows and ``B`` is
-    ``{p : conv({p} u K) meets B} = conv(C(v) for the vertices v of B)``: one polygon.
+    ``{p : conv({p} u K) meets B} = B (+) cone(B - K)``: one polygon.
     """
     if len(obstacles) == 0:
         return np.empty(0, dtype=object)
@@ -325,7 +353,7 @@ def inner_tangents(env: Environment, hull: Polygon) -> np.ndarray:
     if not convex.any():
         return np.zeros((0, 2, 2))
     a, v, nxt = a[convex], v[convex], nxt[convex]
-    _, idx, inside = _cones(v, kv, centre, 1.0, tol)
+    idx, inside = _tangent_vertices(v, kv, centre, tol)
     for col in (0, 1):
         k = kv[idx[:, col]]
         d = v - k
