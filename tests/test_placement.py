@@ -383,3 +383,28 @@ def test_random_partitioned_rooms_need_and_get_verified_ompl_paths() -> None:
             assert plan.failure in ("start-enclosed", "region-empty") and plan.reason
         planners.append(plan.planner)
     assert planners.count("ompl") >= 4, planners
+
+
+def test_to_dict_is_json_and_matches_the_plan(lab) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    plan = plan_viewpoint(
+        lab.environment,
+        lab.region("doorway"),
+        lab.pose("tommy-east"),
+        robot_radius=TOMMY_R,
+        position_uncertainty=EPS,
+    )
+    d = json.loads(json.dumps(plan.to_dict()))
+    assert d["outcome"] == "planned" and d["failure"] == ""
+    assert (d["placement"]["x"], d["placement"]["y"], d["placement"]["theta"]) == plan.viewpoint
+    assert [tuple(p) for p in d["motion"]["path"]] == list(plan.path)
+    enclosed = plan_viewpoint(
+        lab.environment,
+        lab.region("doorway"),
+        (5.0, 3.4, 0.0),
+        robot_radius=TOMMY_R,
+        position_uncertainty=EPS,
+    )
+    d = json.loads(json.dumps(enclosed.to_dict()))
+    assert d["outcome"] == "unreachable" and d["placement"] is None and d["motion"]["path"] == []

@@ -129,3 +129,17 @@ def test_unknown_goal_and_exclusive_starts(
         main(["plan", "--help"])
     text = capsys.readouterr().out
     assert "--robot-radius" in text and "--shrink" in text and "OMPL" in text
+
+
+def test_json_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    out = tmp_path / "plan.json"
+    assert main(["plan", "cornell_lab", "--start-pose", "tommy-east", "--goal", "doorway",
+                 "-o", str(out)]) == 0  # fmt: skip
+    doc = json.loads(out.read_text())
+    x, y, _t = _printed_viewpoint(capsys.readouterr().out)
+    assert doc["scene"] == "cornell-robotics-lab" and doc["outcome"] == "planned"
+    assert doc["placement"]["x"] == pytest.approx(x, abs=5e-4)
+    assert doc["placement"]["y"] == pytest.approx(y, abs=5e-4)
+    assert doc["motion"]["planner"] == "one-step" and len(doc["motion"]["path"]) == 2

@@ -156,6 +156,56 @@ class ViewingPlan:
     target_hull: Polygon
     timings: PlanTimings = field(compare=False)
 
+    def to_dict(self) -> dict[str, Any]:
+        """The plan as plain JSON-ready values, in the run report's terms (DESIGN.md).
+
+        ``outcome`` (``"planned"`` or ``"unreachable"``), ``failure``, ``reason``, ``start``,
+        ``placement`` (``x``, ``y``, ``theta``, ``distance_to_goal``; None when unreachable),
+        ``goal_centroid``, ``motion`` (``planner``, ``path`` as ``[x, y, theta]`` lists,
+        ``length``), ``parameters`` and ``timing`` (seconds).
+
+        Examples
+        --------
+        >>> env = Environment([[0, 0], [6, 0], [6, 4], [0, 4]])
+        >>> plan = plan_viewpoint(env, [[4, 1], [5, 1], [5, 2], [4, 2]], (1, 3, 0),
+        ...                       robot_radius=0.2, position_uncertainty=0.1)
+        >>> d = plan.to_dict()
+        >>> d["outcome"], d["motion"]["planner"], sorted(d["placement"])
+        ('planned', 'one-step', ['distance_to_goal', 'theta', 'x', 'y'])
+        """
+        placement = None
+        if self.viewpoint is not None:
+            x, y, t = self.viewpoint
+            placement = {"x": x, "y": y, "theta": t, "distance_to_goal": self.distance_to_goal}
+        tm = self.timings
+        return {
+            "outcome": "planned" if self.reachable else "unreachable",
+            "failure": self.failure,
+            "reason": self.reason,
+            "start": list(self.start_pose),
+            "placement": placement,
+            "goal_centroid": list(self.goal_centroid),
+            "motion": {
+                "planner": self.planner,
+                "path": [list(p) for p in self.path],
+                "length": self.path_length,
+            },
+            "parameters": {
+                "robot_radius": self.robot_radius,
+                "position_uncertainty": self.position_uncertainty,
+                "spacing": self.spacing,
+                "seed": self.seed,
+                "candidates": len(self.candidates),
+            },
+            "timing": {
+                "visibility_s": tm.visibility_s,
+                "shrink_s": tm.shrink_s,
+                "one_step_s": tm.one_step_s,
+                "motion_s": tm.motion_s,
+                "total_s": tm.total_s,
+            },
+        }
+
     def summary(self) -> str:
         """A few lines describing the plan, for the command line and logs."""
         x, y, t = self.start_pose

@@ -1,7 +1,8 @@
 """``visplan plan SCENE``: choose a viewing pose for a goal and the motion to it (paper 6.2-6.3).
 
 Prints the plan (viewpoint, heading, distance to the goal's centroid, the motion and how it was
-found, the regions' areas and the timings) and draws a picture like the paper's Figure 16.
+found, the regions' areas and the timings) and draws a picture like the paper's Figure 16, or
+writes the plan as JSON (``-o plan.json``).
 Exit code 0 when a pose and a motion were found, 1 when the answer is 'unreachable' (the reason
 is printed), 2 for bad input.
 """
@@ -96,7 +97,8 @@ def register(sub: Any) -> None:
         "-o",
         "--output",
         default="plan.png",
-        help="picture to write (.png, .svg or .pdf; default: plan.png)",
+        help="picture to write (.png, .svg or .pdf), or .json for the plan as data "
+        "(default: plan.png)",
     )
     p.add_argument("--no-labels", action="store_true", help="leave out the names")
     p.set_defaults(func=run)
@@ -122,7 +124,14 @@ def run(args: argparse.Namespace) -> int:
         use_ompl=not args.no_ompl,
         verbose=args.verbose,
     )
-    plan_figure(scene, plan, args.output, labels=not args.no_labels)
+    if str(args.output).lower().endswith(".json"):
+        import json
+        from pathlib import Path
+
+        doc = {"scene": scene.name, "goal": args.goal, **plan.to_dict()}
+        Path(args.output).write_text(json.dumps(doc, indent=1))
+    else:
+        plan_figure(scene, plan, args.output, labels=not args.no_labels)
     where = args.start_pose or "start"
     print(f"{scene.name}: watch {args.goal!r} from {where} -> {args.output}")
     print(plan.summary())
