@@ -348,12 +348,8 @@ def plan_motion(
         raise PlanningError(f"start: expected [x, y], got {type(start).__name__}")
     sx, sy = _planning_point(tuple(start)[:2], "start")
     goal_pts = [_planning_point(tuple(g)[:2], f"goals[{i}]") for i, g in enumerate(goals)]
-    if (
-        isinstance(seed, bool)
-        or not isinstance(seed, (int, np.integer))
-        or not 0 <= seed < 2**32 - 1
-    ):
-        raise PlanningError(f"seed: expected an integer in [0, 2**32 - 2], got {seed!r:.40}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise PlanningError(f"seed: expected an integer >= 0, got {seed!r:.40}")
     if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)):
         raise PlanningError(f"time_limit: expected seconds, got {type(time_limit).__name__}")
     if not (math.isfinite(time_limit) and time_limit > 0.0):
