@@ -5,7 +5,9 @@ Building
 ``World(scene, seed=0, time_step=1/240)`` creates its own PyBullet client (``p.DIRECT``) and
 builds, from the scene alone:
 
-- a plain grey floor (no checker texture: it floods Canny edge images);
+- a plain grey floor (no checker texture: it floods Canny edge images); cameras paint it into
+  their images rather than have the renderer draw it (pixel-identical and faster, see
+  :class:`sim.sensors.FloorPaint`);
 - the walls: one rectangle ``wall_thickness`` deep outside each boundary edge, extruded to
   ``scene.wall_height`` and split at every door (``scene.doors``);
 - a corridor beyond every door, ``corridor_length`` long and as wide as the door, walled on
@@ -40,7 +42,8 @@ Behaviours (:mod:`sim.motion`) run in two ways:
   ``predicate()`` is true.
 
 Events (``world.events``: a list of :class:`Event` ``(t, robot, kind, data)``) are logged by
-behaviours through ``robot.log(kind, ...)`` and by the sensors (``"bumped"``).
+behaviours through ``robot.log(kind, ...)`` and by the sensors (``"bumper"``, with ``by``: the
+body touched).
 
 Determinism and reset
 ---------------------
@@ -60,11 +63,12 @@ Example
 >>> from sim.robots import TOMMY
 >>> from sim.motion import FollowPath, Rotate
 >>> with World(load_scene("cornell_lab"), seed=1) as w:
-...     tommy = w.add_robot(TOMMY, (1.8, 4.2, 0.0))
-...     r = w.run(FollowPath(tommy, [(3.5, 4.2)]), timeout_s=30)
+...     tommy = w.add_robot(TOMMY, (3.5, 6.2, 0.0))
+...     r = w.run(FollowPath(tommy, [(5.5, 6.2), (7.5, 5.0)]), timeout_s=30)
 ...     r = w.run(Rotate(tommy, 1.0), timeout_s=10)
->>> r.status
-<Status.SUCCEEDED: 'succeeded'>
+...     x, y, theta = tommy.true_pose()  # ground truth: for tests and reports only
+>>> r.status, round(x, 1), round(y, 1), tommy.bumper.presses
+(<Status.SUCCEEDED: 'succeeded'>, 7.5, 5.0, 0)
 """
 
 from __future__ import annotations
@@ -176,16 +180,20 @@ def _rectilinear_pieces(poly: Polygon) -> list[Polygon] | None:
     rects: list[list[float]] = []  # [x0, x1, ya, yb]
     open_: dict[tuple[float, float], list[float]] = {}
     for xa, xb in itertools.pairwise(xs):
-        cut = shape.intersection(shapely.box(xa, y0, xb, y1))
+        if xb - xa <= 1e-9 * scale:  # rounding duplicates of one abscissa
+            continue
+        # Inset the slab a little: rounding can leave a sliver of the next slab inside it.
+        inset = min(1e-7 * scale, 0.25 * (xb - xa))
+        cut = shape.intersection(shapely.box(xa + inset, y0, xb - inset, y1))
         spans = sorted(
             (round(g.bounds[1], 12), round(g.bounds[3], 12))
             for g in (cut.geoms if hasattr(cut, "geoms") else [cut])
-            if isinstance(g, Polygon) and g.area > 0
+            if isinstance(g, Polygon) and g.area > 1e-12 * scale * scale
         )
         now: dict[tuple[float, float], list[float]] = {}
         for span in spans:
             prev = open_.get(span)
-            if prev is not None and abs(prev[1] - xa) <= 1e-12 * scale:
+            if prev is not None and abs(prev[1] - xa) <= 1e-9 * scale:
                 prev[1] = float(xb)
                 now[span] = prev
             else:

@@ -51,6 +51,38 @@ def test_convex_pieces_of_a_polygon_with_a_hole_and_of_the_lab():
         assert shapely.union_all(pieces).symmetric_difference(ob.polygon).area < 1e-9
 
 
+@pytest.mark.parametrize("angle", [0.0, 0.3, math.pi / 2, 2.5])
+def test_rectilinear_footprints_become_rectangles_at_any_rotation(angle):
+    from shapely import affinity
+
+    from sim.world import _as_box
+
+    plus = Polygon(
+        [
+            (1, 0),
+            (2, 0),
+            (2, 1),
+            (3, 1),
+            (3, 2),
+            (2, 2),
+            (2, 3),
+            (1, 3),
+            (1, 2),
+            (0, 2),
+            (0, 1),
+            (1, 1),
+        ]
+    )
+    framed = Polygon([(0, 0), (5, 0), (5, 4), (0, 4)], [[(1, 1), (2, 1), (2, 3), (1, 3)]])
+    for shape, most in ((plus, 3), (framed, 4)):
+        rotated = affinity.rotate(shape, angle, origin=(0.3, 0.7), use_radians=True)
+        pieces = convex_pieces(rotated)
+        assert all(_as_box(q) is not None for q in pieces)
+        assert len(pieces) <= most
+        assert shapely.union_all(pieces).symmetric_difference(rotated).area < 1e-9
+        assert sum(q.area for q in pieces) == pytest.approx(rotated.area, rel=1e-9)
+
+
 def test_lab_walls_have_the_door_gap_and_a_corridor():
     walls = wall_footprint(LAB, 0.1, 2.0)
     assert door_normal(LAB, LAB.doors[0]) == pytest.approx((1.0, 0.0))
