@@ -11,7 +11,7 @@ The primitives:
 
 - :class:`Translate`: drive a signed distance along the current heading (reverse if negative),
   holding the line with a heading and cross-track correction, with a trapezoidal speed profile.
-- :class:`Rotate`: turn in place by a signed angle.
+- :class:`Rotate`: turn in place by a signed angle; :class:`RotateTo`: to a world heading.
 - :class:`FollowPath`: pure pursuit along a polyline of waypoints; at sharp corners it drives
   into the corner and turns on the spot instead of cutting it (a planned path hugs obstacles
   there); turns in place first when the path starts far off the heading; optionally a final
@@ -44,6 +44,7 @@ __all__ = [
     "FollowPath",
     "GuardedMove",
     "Rotate",
+    "RotateTo",
     "Sequence",
     "Status",
     "Translate",
@@ -326,6 +327,26 @@ class Rotate(_Settling):
         w = _profile(abs(remaining), now - self.started_at, self.rate, self.accel, 0.05)
         self._robot.command(0.0, math.copysign(w, remaining))
         return Status.RUNNING
+
+
+class RotateTo(Rotate):
+    """Turn in place to the world heading ``heading`` [rad], as the odometry measures it.
+
+    The angle (the shorter way round) is worked out when the behaviour starts, from the
+    odometry heading then.
+    """
+
+    name = "rotate-to"
+
+    def __init__(self, robot: Robot, heading: float, **kwargs: float) -> None:
+        if not math.isfinite(heading):
+            raise PlanningError(f"RotateTo: heading {heading} is not finite")
+        super().__init__(robot, 0.0, **kwargs)
+        self.heading = float(heading)
+
+    def on_start(self, now: float) -> None:
+        super().on_start(now)
+        self.angle = wrap_angle(self.heading - self._theta0)
 
 
 class FollowPath(_Settling):

@@ -56,6 +56,19 @@ def test_turns_end_within_tolerance_of_the_truth(angle):
     assert math.hypot(x - 6.0, y - 6.2) < 0.01  # turned on the spot
 
 
+@pytest.mark.parametrize("heading", [0.0, 2.5, -2.5, math.pi])
+def test_rotate_to_a_world_heading_takes_the_short_way(heading):
+    from sim.motion import RotateTo
+
+    with World(LAB) as w:
+        tommy = w.add_robot(TOMMY, (6.0, 6.2, -2.0))
+        turn = RotateTo(tommy, heading)
+        assert w.run(turn, timeout_s=20).ok
+        th = tommy.true_pose()[2]
+    assert abs(wrap_angle(th - heading)) < HEADING_TOL
+    assert abs(turn.angle) <= math.pi + 1e-9
+
+
 def test_reverse_translate_goes_backwards():
     with World(LAB) as w:
         tommy = w.add_robot(TOMMY, (6.0, 6.2, 0.0))
