@@ -40,7 +40,9 @@ def random_polygon(
     angles = np.sort(rng.uniform(0.0, 2.0 * math.pi, n))
     # Keep the angular gaps from collapsing so that vertices stay distinct.
     gaps = np.diff(np.concatenate([angles, [angles[0] + 2 * math.pi]]))
-    if gaps.min() < 1e-3 or (convex and gaps.max() > math.pi * 0.95):
+    # A star-shaped polygon around its centre is simple only while every angular gap is below
+    # pi; a convex one needs that for the centre to stay inside too.
+    if gaps.min() < 1e-3 or gaps.max() > math.pi * 0.95:
         angles = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False) + rng.uniform(0, 2 * math.pi)
     if convex:
         radii = np.full(n, radius)

@@ -148,7 +148,13 @@ def draw_scene(
         for i, (name, region) in enumerate(scene.regions.items()):
             rcolour = _REGION_COLOURS[i % len(_REGION_COLOURS)]
             draw_polygon(
-                ax, region, facecolor=rcolour, alpha=0.35, edgecolor=rcolour, linewidth=1.2, zorder=5
+                ax,
+                region,
+                facecolor=rcolour,
+                alpha=0.35,
+                edgecolor=rcolour,
+                linewidth=1.2,
+                zorder=5,
             )
             c = region.centroid
             if labels:
