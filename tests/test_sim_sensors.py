@@ -186,3 +186,28 @@ def test_painted_floor_is_the_drawn_floor_pixel_for_pixel(pose, pitch):
     floor_px = np.all(images[1] == images[1][-1, 0], axis=2).sum()
     assert floor_px > 1000  # the view does show floor
     assert np.array_equal(images[0], images[1])
+
+
+def test_lily_shows_her_t_silhouette_at_four_metres():
+    """Red disc wide, red mast narrow, yellow body between, at the widths the pinhole model
+    predicts from her dimensions (disc 0.42 m, mast 0.04 m, body 0.34 m across)."""
+    with World(LAB) as w:
+        tommy = w.add_robot(TOMMY, (6.5, 6.0, 0.0))
+        w.add_robot(LILY, (10.5, 6.0, math.pi))
+        w.step(10)
+        img = tommy.camera.capture().astype(int)
+        distance = 10.5 - 6.5 - TOMMY.camera.forward
+    f = TOMMY.camera.focal
+    red = (img[:, :, 0] > 120) & (img[:, :, 1] < 60) & (img[:, :, 2] < 60)
+    yellow = (img[:, :, 0] > 150) & (img[:, :, 1] > 120) & (img[:, :, 2] < 60)
+    red_widths = [int(r.sum()) for r in red if r.any()]
+    yellow_widths = [int(r.sum()) for r in yellow if r.any()]
+    assert max(red_widths) == pytest.approx(f * 0.42 / distance, abs=3)
+    assert min(red_widths) <= f * 0.04 / distance + 2
+    assert max(yellow_widths) == pytest.approx(f * 0.34 / distance, abs=3)
+    # The disc is above the mast, which is above the body.
+    rows_red = np.nonzero(red.any(axis=1))[0]
+    rows_yellow = np.nonzero(yellow.any(axis=1))[0]
+    assert rows_red.max() < rows_yellow.max() and rows_red.min() < rows_yellow.min()
+    widest = rows_red[int(np.argmax(red_widths))]
+    assert widest < rows_red[len(rows_red) // 2 + 1]

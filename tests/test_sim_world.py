@@ -267,3 +267,23 @@ def test_the_world_module_example_runs():
     import sim.world
 
     assert doctest.testmod(sim.world).failed == 0
+
+
+def test_exactly_one_module_of_sim_imports_pybullet():
+    import ast
+    from pathlib import Path
+
+    import sim
+
+    importers = []
+    for path in sorted(Path(sim.__file__).parent.glob("*.py")):
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            if any(n == "pybullet" or n.startswith("pybullet.") for n in names):
+                importers.append(path.name)
+    assert sorted(set(importers)) == ["bullet.py"]
