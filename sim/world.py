@@ -141,6 +141,11 @@ class RunResult:
         return self.end - self.start
 
     @property
+    def time(self) -> float:
+        """Simulated time at the end [s] (the same as ``end``)."""
+        return self.end
+
+    @property
     def ok(self) -> bool:
         """Whether the run succeeded."""
         return self.status is Status.SUCCEEDED

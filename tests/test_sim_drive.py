@@ -37,7 +37,9 @@ def _drive_straight(seed: int = 0, noise: OdometryNoise | None = None, spec=TOMM
 @pytest.mark.parametrize("spec", [TOMMY, LILY], ids=["tommy", "lily"])
 def test_two_metres_straight_ends_within_tolerance_of_the_truth(spec):
     result, truth, odo = _drive_straight(spec=spec)
-    assert result.ok
+    assert result.ok and result.status == "succeeded"
+    # 2 m at up to 0.3 m/s with 0.5 m/s^2 ramps: at least 2/0.3 + 0.3/0.5 s.
+    assert result.time == result.end and result.duration > 2.0 / 0.3 + 0.3 / 0.5 - 0.05
     x0, y0, _ = STRIP
     assert abs(truth[0] - x0 - 2.0) < POSITION_TOL
     assert abs(truth[1] - y0) < POSITION_TOL
