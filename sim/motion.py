@@ -33,6 +33,8 @@ from collections.abc import Callable
 from collections.abc import Sequence as Seq
 from typing import TYPE_CHECKING
 
+from shapely.geometry import LineString, Point
+
 from visplan.errors import PlanningError
 from visplan.geometry import wrap_angle
 
@@ -374,6 +376,9 @@ class FollowPath(_Settling):
         Waypoints where the path turns by more than this [rad] are *corners*: the look-ahead
         point never passes the next corner, so the robot drives into it (slowing down), turns
         on the spot, and goes on; it does not cut it (planned paths hug obstacles there).
+    simplify : float
+        The polyline is first simplified (Douglas-Peucker) within this distance [m], so that
+        the jitter of a sampled plan does not make a corner of every waypoint; 0 keeps it.
     """
 
     name = "follow-path"
@@ -389,6 +394,7 @@ class FollowPath(_Settling):
         final_heading: float | None = None,
         turn_in_place: float = math.radians(45.0),
         corner: float = math.radians(25.0),
+        simplify: float = 0.01,
         accel: float = 0.5,
     ) -> None:
         super().__init__(robot)
@@ -405,6 +411,7 @@ class FollowPath(_Settling):
         self.turn_in_place = float(turn_in_place)
         self.accel = float(accel)
         self.corner = float(corner)
+        self.simplify = float(simplify)
         self._path: list[tuple[float, float]] = []
         self._cum: list[float] = []
         self._corners: list[float] = []
@@ -420,17 +427,28 @@ class FollowPath(_Settling):
         for q in self.waypoints:
             if math.hypot(q[0] - path[-1][0], q[1] - path[-1][1]) > 1e-6:
                 path.append(q)
+        if len(path) > 2 and self.simplify > 0:
+            line = LineString(path).simplify(self.simplify, preserve_topology=False)
+            path = [(float(a), float(b)) for a, b in line.coords]
         self._path = path
         self._cum = [0.0]
         for a, b in itertools.pairwise(path):
             self._cum.append(self._cum[-1] + math.hypot(b[0] - a[0], b[1] - a[1]))
         self._s = 0.0
+        # Corners are found on a coarser simplification (within 3 cm), so that a few cm of
+        # jitter in a sampled plan do not make corners; they are placed on the path followed.
         self._corners = []
-        for i in range(1, len(path) - 1):
-            (ax, ay), (bx, by), (cx, cy) = path[i - 1], path[i], path[i + 1]
+        line = LineString(path) if len(path) > 1 else None
+        coarse = path
+        if line is not None and len(path) > 2:
+            coarse = [(float(a), float(b)) for a, b in line.simplify(0.03).coords]
+        for i in range(1, len(coarse) - 1):
+            (ax, ay), (bx, by), (cx, cy) = coarse[i - 1], coarse[i], coarse[i + 1]
             turn = wrap_angle(math.atan2(cy - by, cx - bx) - math.atan2(by - ay, bx - ax))
             if abs(turn) > self.corner:
-                self._corners.append(self._cum[i])
+                assert line is not None
+                self._corners.append(float(line.project(Point(bx, by))))
+        self._corners.sort()
         self._corners.append(self._cum[-1])
         self._ci = 0
 

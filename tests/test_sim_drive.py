@@ -231,3 +231,33 @@ def test_follow_path_does_not_cut_corners():
     assert worst < 0.04
     assert math.hypot(end[0] - 6.8, end[1] - 3.3) < 0.05
     assert bumps == 0
+
+
+def test_follow_a_densely_sampled_jittery_path_without_stopping_at_every_sample():
+    """A sampled plan: points every 5 cm with 7 mm of noise. It has one real corner; the run
+    takes about as long as along the clean path (simulated time, not wall)."""
+    from shapely.geometry import LineString, Point
+
+    rng = np.random.default_rng(0)
+    pts = [(float(x), 6.2 + float(rng.normal(0, 0.007))) for x in np.linspace(3.5, 7.5, 81)]
+    pts += [(7.5, float(y)) for y in np.linspace(6.2, 4.0, 45)[1:]]
+    clean = LineString([(3.5, 6.2), (7.5, 6.2), (7.5, 4.0)])
+    with World(LAB) as w:
+        tommy = w.add_robot(TOMMY, STRIP)
+        follow = w.spawn(FollowPath(tommy, pts[1:]))
+        worst = 0.0
+        while follow.status == "running" and w.time < 120:
+            w.step(4)
+            x, y, _ = tommy.true_pose()
+            worst = max(worst, clean.distance(Point(x, y)))
+        end = tommy.true_pose()
+        t = w.time
+    assert follow.status == "succeeded"
+    assert math.hypot(end[0] - 7.5, end[1] - 4.0) < 0.05
+    assert worst < 0.04
+    # 6.2 m at 0.3 m/s and one stop-and-turn take 23.5 s along the clean path; stopping at
+    # jitter "corners" takes 30 s and more.
+    with World(LAB) as w:
+        tommy = w.add_robot(TOMMY, STRIP)
+        clean_run = w.run(FollowPath(tommy, [(7.5, 6.2), (7.5, 4.0)]), timeout_s=60)
+    assert t < clean_run.duration + 2.0
