@@ -4,10 +4,10 @@ A :class:`visplan.placement.ViewingPlan` is a polyline of poses: the start, the 
 viewpoint with its heading towards the goal's centroid. TOMMY drives it with the testbed's
 primitives (:mod:`sim.motion`), perceiving only its odometry:
 
-1. :class:`TurnTo` the direction of the first stretch (a turn in place);
+1. :class:`sim.motion.RotateTo` the direction of the first stretch (a turn in place);
 2. :class:`sim.motion.FollowPath` along the waypoints (pure pursuit; it stops and turns on the
    spot at the path's corners rather than cutting them, since planned paths hug obstacles);
-3. :class:`TurnTo` the planned heading.
+3. :class:`sim.motion.RotateTo` the planned heading.
 
 :func:`viewing_behaviour` builds that sequence for a robot (for scripts that go on watching);
 :func:`execute_plan` runs it in a world and reports what happened, including the *true* final
@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from sim.motion import Behaviour, FollowPath, Rotate, Sequence, Status
+from sim.motion import Behaviour, FollowPath, RotateTo, Sequence, Status
 from visplan.errors import PlanningError
 from visplan.geometry import wrap_angle
 from visplan.placement import ViewingPlan
@@ -36,7 +36,6 @@ if TYPE_CHECKING:
 __all__ = [
     "Execution",
     "TrackRecorder",
-    "TurnTo",
     "collision_radius",
     "execute_plan",
     "viewing_behaviour",
@@ -54,26 +53,6 @@ def collision_radius(spec: RobotSpec) -> float:
     obstacles; the bumper, on the base only, does not feel a wheel touching a table leg.
     """
     return max(spec.footprint_radius, 0.5 * spec.track + spec.wheel_radius)
-
-
-class TurnTo(Rotate):
-    """Turn in place to the world heading ``heading`` [rad], as the odometry measures it.
-
-    The angle is decided when the turn starts (the shorter way round), not when it is built,
-    so it can follow a motion in a sequence.
-    """
-
-    name = "turn-to"
-
-    def __init__(self, robot: Robot, heading: float, **kwargs: float) -> None:
-        if not math.isfinite(heading):
-            raise PlanningError(f"TurnTo: heading {heading} is not finite")
-        super().__init__(robot, 0.0, **kwargs)
-        self.heading = float(heading)
-
-    def on_start(self, now: float) -> None:
-        self.angle = wrap_angle(self.heading - self._robot.odometry.pose[2])
-        super().on_start(now)
 
 
 class TrackRecorder(Behaviour):
@@ -139,11 +118,11 @@ def viewing_behaviour(
     steps: list[Behaviour] = []
     if len(xy) >= 2 and math.dist(xy[0], xy[1]) > 0.0:
         first = math.atan2(xy[1][1] - xy[0][1], xy[1][0] - xy[0][0])
-        steps.append(TurnTo(robot, first, rate=turn_rate))
+        steps.append(RotateTo(robot, first, rate=turn_rate))
         steps.append(
             FollowPath(robot, xy[1:], speed=speed, tolerance=tolerance, final_heading=None)
         )
-    steps.append(TurnTo(robot, plan.viewpoint[2], rate=turn_rate))
+    steps.append(RotateTo(robot, plan.viewpoint[2], rate=turn_rate))
     return Sequence(*steps, robot=robot)
 
 
