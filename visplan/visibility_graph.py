@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -509,7 +510,9 @@ def _sector(v: np.ndarray, lo: float, hi: float, radius: float) -> Polygon:
     return Polygon(np.vstack([v, pts]))
 
 
-def sweep_visibility_triangles(env: Environment, target: Polygon) -> VisibilityTriangles:
+def sweep_visibility_triangles(
+    env: Environment, target: Polygon, visible: Sequence[bool] | np.ndarray | None = None
+) -> VisibilityTriangles:
     """The visibility triangles of a stationary target (paper 3.2.1); see the module docstring.
 
     Parameters
@@ -518,22 +521,39 @@ def sweep_visibility_triangles(env: Environment, target: Polygon) -> VisibilityT
         The environment.
     target
         A validated counter-clockwise polygon without holes in free space [m], world frame.
+    visible
+        Optional flags, one per edge of ``target.exterior`` (edge ``k`` runs from vertex ``k``
+        to vertex ``k + 1`` of its coordinates). Only the flagged edges are to be seen, each
+        from its outward side; the other edges still occlude, as parts of the opaque body. This
+        is the one-sided segment target ``A'`` of the paper's section 5.1 (the target minus its
+        overlap segments). None (the default) flags every edge.
 
     Returns
     -------
     VisibilityTriangles
         Forward, backward and direct triangles; their union, intersected with free space and
-        minus the target, is the partial visibility region.
+        minus the target, is the partial visibility region (of the flagged edges: the placements
+        that see a point of one of them from its outward side).
+
+    Notes
+    -----
+    With some edges unflagged, seeing a target vertex no longer implies seeing a flagged edge,
+    so the target's convex vertices (and environment vertices on its boundary) also act as
+    pass-through vertices, and the direct sweeps at the ends of flagged edges keep to their
+    outward half-planes. With every edge flagged the computation is the plain 3.2.1 one.
     """
     idx = _env_index(env)
     tol = idx.tol
     tc = np.asarray(target.exterior.coords, dtype=float)[:-1]
+    m = len(tc)
+    flags = _edge_flags(visible, m, bool(target.exterior.is_ccw))
     if not target.exterior.is_ccw:
         tc = tc[::-1]
-    m = len(tc)
+    masked = not bool(flags.all())
     tseg = np.stack([tc, np.roll(tc, -1, axis=0)], axis=1)
     seg = np.concatenate([idx.ab, tseg], axis=0)
     poly = np.concatenate([idx.poly, np.full(m, TARGET, dtype=int)])
+    seen = np.concatenate([np.zeros(idx.n, dtype=bool), flags])
     t_ids = np.arange(idx.n, idx.n + m)
     all_ids = np.arange(len(seg))
     hull = target.convex_hull
@@ -545,6 +565,8 @@ def sweep_visibility_triangles(env: Environment, target: Polygon) -> VisibilityT
     # Environment vertices on the target's boundary are points of the target: direct apexes.
     touching = shapely.dwithin(idx.points, target.exterior, tol)
     direct: list[tuple[np.ndarray, list[tuple[float, float]]]] = []
+    # With unflagged edges: points of the target's boundary where a sight line can graze it.
+    grazing: list[tuple[np.ndarray, list[tuple[float, float]], np.ndarray]] = []
     t_lines = shapely.linestrings(tseg)
     for ti in np.flatnonzero(touching):
         v = idx.ab[ti, 0]
@@ -552,14 +574,28 @@ def sweep_visibility_triangles(env: Environment, target: Polygon) -> VisibilityT
         blocked = idx.blocked_at(int(ti), near_env)
         near_t = np.flatnonzero(shapely.dwithin(t_lines, Point(v), tol))
         blocked.extend(_target_arcs(v, tseg, near_t, tol))
-        direct.append((v, _free_arcs(blocked)))
+        free = _free_arcs(blocked)
+        if not masked:
+            direct.append((v, free))
+            continue
+        on_seen = [int(j) for j in near_t if flags[j]]
+        if on_seen:
+            direct.append((v, _intersect_arcs(free, [_outward(tseg[j]) for j in on_seen])))
+        grazing.append((v, _pass_through_arcs(free), np.array([ti, idx.prev[ti]])))
     # The target's own vertices.
     for k in range(m):
         v = tc[k]
         blocked = [_wedge(v, tseg[(k - 1) % m], tseg[k])]
         near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
         blocked.extend(idx.touching_arcs(v, near_env))
-        direct.append((v, _free_arcs(blocked)))
+        free = _free_arcs(blocked)
+        if not masked:
+            direct.append((v, free))
+            continue
+        ends = [j for j in ((k - 1) % m, k) if flags[j]]
+        if ends:
+            direct.append((v, _intersect_arcs(free, [_outward(tseg[j]) for j in ends])))
+        grazing.append((v, _pass_through_arcs(free), np.empty(0, dtype=int)))
     for v, arcs in direct:
         for lo, hi in arcs:
             sw = _merge(_sweep(v, lo, hi, seg, all_ids, np.empty(0), tol))
@@ -596,14 +632,43 @@ def sweep_visibility_triangles(env: Environment, target: Polygon) -> VisibilityT
         bounds = np.searchsorted(q, np.arange(len(todo) + 1))
         for n_apex, (i, fwd) in enumerate(todo):
             v = idx.ab[i, 0]
+            exclude = np.array([i, idx.prev[i]])
             near = cand[bounds[n_apex] : bounds[n_apex + 1]]
-            near = near[(near != i) & (near != idx.prev[i])]
+            near = near[~np.isin(near, exclude)]
             ids = np.concatenate([near, t_ids])
             for lo, hi in fwd:
                 sw = _merge(_sweep(v, lo, hi, seg[ids], ids, np.empty(0), tol))
-                for r in _runs(sw, (sw.hit >= 0) & (poly[np.maximum(sw.hit, 0)] == TARGET)):
-                    _pass_through_run(out, v, i, r, idx, seg, poly, t_ids, tol, radius)
+                for r in _runs(sw, (sw.hit >= 0) & seen[np.maximum(sw.hit, 0)]):
+                    _pass_through_run(out, v, exclude, r, idx, seg, poly, t_ids, tol, radius)
+    if grazing:
+        # Apexes on the target: every blocking env edge meets the target's hull.
+        near_hull = idx.tree.query(hull, predicate="intersects")
+        for v, arcs, exclude in grazing:
+            near = near_hull[~np.isin(near_hull, exclude)]
+            ids = np.concatenate([near, t_ids])
+            for lo, hi in arcs:
+                sw = _merge(_sweep(v, lo, hi, seg[ids], ids, np.empty(0), tol))
+                for r in _runs(sw, (sw.hit >= 0) & seen[np.maximum(sw.hit, 0)]):
+                    _pass_through_run(out, v, exclude, r, idx, seg, poly, t_ids, tol, radius)
     return out.result()
+
+
+def _edge_flags(visible: Sequence[bool] | np.ndarray | None, m: int, ccw: bool) -> np.ndarray:
+    """Per-edge flags in counter-clockwise order (edge ``k`` from vertex ``k`` to ``k + 1``)."""
+    if visible is None:
+        return np.ones(m, dtype=bool)
+    flags = np.asarray(visible, dtype=bool).reshape(-1)
+    if len(flags) != m:
+        raise ValueError(f"visible: expected one flag per target edge ({m}), got {len(flags)}")
+    if ccw:
+        return flags
+    # Reversing the ring turns original edge m - 2 - k into edge k.
+    return flags[(m - 2 - np.arange(m)) % m]
+
+
+def _outward(seg: np.ndarray) -> tuple[float, float]:
+    """Directions towards the outward side of a target edge (material on its left) [rad]."""
+    return _half_plane(seg[::-1])
 
 
 def _edge_for_boundaries(r: _Sweep, seg: np.ndarray) -> np.ndarray:
@@ -633,7 +698,7 @@ def _target_arcs(
 def _pass_through_run(
     out: _Collector,
     v: np.ndarray,
-    i: int,
+    exclude: np.ndarray,
     fwd: _Sweep,
     idx: _EnvIndex,
     seg: np.ndarray,
@@ -642,11 +707,14 @@ def _pass_through_run(
     tol: float,
     radius: float,
 ) -> None:
-    """Forward triangles of a run that sees the target, and the backward sweep behind ``v``."""
+    """Forward triangles of a run that sees the target, and the backward sweep behind ``v``.
+
+    ``exclude`` holds the env edges that end at ``v`` (they cannot block rays leaving it).
+    """
     out.add_run(v, fwd, seg, poly, KIND_FORWARD)
     lo, hi = float(fwd.b[0]) + math.pi, float(fwd.b[-1]) + math.pi
     near = idx.tree.query(_sector(v, lo, hi, radius), predicate="intersects")
-    near = near[(near != i) & (near != idx.prev[i])]
+    near = near[~np.isin(near, exclude)]
     ids = np.concatenate([near, t_ids])
     bw = _sweep(v, lo, hi, seg[ids], ids, fwd.b[1:-1] + math.pi, tol)
     # Keep the forward breakpoints as sides (they are rays) but merge hidden events.
