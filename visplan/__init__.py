@@ -14,7 +14,7 @@ from visplan.complete_visibility import (
     complete_visibility_details,
 )
 from visplan.environment import Environment
-from visplan.errors import PlanningError, SceneError, VisplanError
+from visplan.errors import PlanningError, SceneError, VisionError, VisplanError
 from visplan.partial_visibility import (
     PartialVisibility,
     partial_visibility,
@@ -29,13 +29,30 @@ from visplan.swept_partial import (
     partial_visibility_bounds_details,
 )
 from visplan.uncertainty import shrink
+from visplan.vision import (
+    Detection,
+    EdgeModel,
+    Match,
+    bearing_of,
+    build_model,
+    crop_to_expected,
+    find_matches,
+    foreground_mask,
+    group_matches,
+    intensity_edges,
+    locate,
+    scale_model,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "CompleteVisibility",
+    "Detection",
     "Door",
+    "EdgeModel",
     "Environment",
+    "Match",
     "Obstacle",
     "PartialBounds",
     "PartialVisibility",
@@ -43,17 +60,27 @@ __all__ = [
     "Scene",
     "SceneError",
     "ViewingPlan",
+    "VisionError",
     "VisplanError",
     "__version__",
     "available_scenes",
+    "bearing_of",
+    "build_model",
     "complete_visibility",
     "complete_visibility_details",
+    "crop_to_expected",
+    "find_matches",
+    "foreground_mask",
+    "group_matches",
+    "intensity_edges",
     "load_scene",
+    "locate",
     "partial_visibility",
     "partial_visibility_bounds",
     "partial_visibility_bounds_details",
     "partial_visibility_details",
     "plan_viewpoint",
+    "scale_model",
     "scene_from_dict",
     "shrink",
     "visibility_triangles",

@@ -6,7 +6,7 @@ region name) is reported as a :class:`SceneError`; its message names the object 
 
 from __future__ import annotations
 
-__all__ = ["PlanningError", "SceneError", "VisplanError"]
+__all__ = ["PlanningError", "SceneError", "VisionError", "VisplanError"]
 
 
 class VisplanError(Exception):
@@ -28,3 +28,8 @@ class SceneError(VisplanError, ValueError):
 
 class PlanningError(VisplanError, ValueError):
     """A planning request that is malformed (not one that merely has no solution)."""
+
+
+class VisionError(VisplanError, ValueError):
+    """Invalid input to the vision loop (an image of the wrong dtype or shape, a bad model,
+    threshold or box): the message names the argument and the reason."""

@@ -1,0 +1,805 @@
+"""Locating the target in camera images: Canny edges and fractional Hausdorff matching (paper 6.4).
+
+The paper's vision loop, in its own words:
+
+    "We first built a calibrated visual model of LILY. We used the Panasonic CCD camera mounted
+    on TOMMY to take a picture of LILY from a known fixed distance (4 m). We then computed the
+    intensity edges for that image using an implementation of Canny's edge detection algorithm
+    ... We did not alter the intensity edges that Canny's algorithm output ... the model edges
+    are scaled to the expected size of LILY's image as seen from this configuration, using the
+    fact that the image size is inversely proportional to the distance." Then, until a match is
+    found: 1. grab a frame; 2. crop it, keeping only the portion of the image where LILY is
+    expected to be; 3. compute intensity edges for the cropped image; 4. run the matcher.
+    "The particular matcher used here is a translation-only matcher that uses a fractional
+    measure of the Hausdorff distance ... A match occurs when the Hausdorff distance of a
+    certain fraction of the points is below some specified threshold. All translations of the
+    model that fit the image are returned."
+
+Here:
+
+- :func:`intensity_edges` (Canny), :func:`build_model` (an :class:`EdgeModel` from one image at
+  a known distance), :func:`scale_model` (size inversely proportional to distance);
+- :func:`find_matches`: the translation-only partial Hausdorff matcher of Huttenlocher,
+  Klanderman and Rucklidge (1993). For a translation ``t`` of the model point set ``M`` (``N``
+  points) over the image edge set ``I``, the *forward partial distance* is
+  ``h_K(t) = K-th smallest over m in M of min over i in I of |m + t - i|`` with
+  ``K = ceil(fraction * N)``; ``t`` is a match when ``h_K(t) <= threshold``, that is, when at
+  least ``K`` translated model points lie within ``threshold`` of an image edge. Computed for
+  every translation at once: the Euclidean distance transform of the image edges, thresholded,
+  correlated with the model's point image. An optional *reverse* check (the fraction of the
+  image edge points inside the translated model's box that lie within ``threshold`` of a model
+  point) rejects translations where the model only fits inside clutter;
+- :func:`group_matches`: adjacent matching translations are one sighting (a
+  :class:`Detection`, its best translation and the pixel its anchor lands on);
+- :func:`crop_to_expected` (step 2), :func:`locate` (steps 2-4 on one frame) and
+  :func:`bearing_of` (the rotational correction that centres the target: "An estimated value
+  for the focal length of the camera was used to perform a rotation").
+
+Pure numpy and OpenCV (``cv2.Canny``, ``cv2.distanceTransform``, ``cv2.matchTemplate``).
+
+Frames and units: image pixel coordinates ``(x, y)`` (also written ``(u, v)``) with x to the
+right and y down; integer coordinates name pixels (column, row), continuous ones treat pixel
+``(i, j)`` as covering ``[i, i+1) x [j, j+1)`` (as :mod:`sim.sensors` does), so the centre of
+pixel ``(i, j)`` is ``(i + 0.5, j + 0.5)``. Boxes are ``(x0, y0, x1, y1)``, half-open
+``[x0, x1) x [y0, y1)``. Distances in the scene are metres, angles radians.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+
+from visplan.errors import VisionError
+
+__all__ = [
+    "Detection",
+    "EdgeModel",
+    "Match",
+    "bearing_of",
+    "build_model",
+    "crop_to_expected",
+    "find_matches",
+    "foreground_mask",
+    "group_matches",
+    "intensity_edges",
+    "locate",
+    "scale_model",
+]
+
+Box = tuple[int, int, int, int]
+
+#: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
+_CHUNK = 2048
+
+
+# -- input checks ------------------------------------------------------------------------------
+
+
+def _image(image: object, what: str) -> np.ndarray:
+    """A uint8 image ``(H, W)``, ``(H, W, 1)`` or ``(H, W, 3)`` as a contiguous array."""
+    if not isinstance(image, np.ndarray):
+        raise VisionError(f"{what}: expected a numpy array, got {type(image).__name__}")
+    if image.dtype != np.uint8:
+        raise VisionError(f"{what}: expected dtype uint8, got {image.dtype}")
+    if image.ndim == 3 and image.shape[2] == 1:
+        image = image[:, :, 0]
+    if not (image.ndim == 2 or (image.ndim == 3 and image.shape[2] == 3)):
+        raise VisionError(f"{what}: expected shape (H, W) or (H, W, 3), got {tuple(image.shape)}")
+    if image.shape[0] < 1 or image.shape[1] < 1:
+        raise VisionError(f"{what}: empty image of shape {tuple(image.shape)}")
+    return np.ascontiguousarray(image)
+
+
+def _edge_map(edges: object, what: str) -> np.ndarray:
+    """A boolean ``(H, W)`` edge map from a bool or integer array (nonzero = edge)."""
+    if not isinstance(edges, np.ndarray):
+        raise VisionError(f"{what}: expected a numpy array, got {type(edges).__name__}")
+    if edges.ndim != 2:
+        raise VisionError(f"{what}: an edge map has shape (H, W), got {tuple(edges.shape)}")
+    if edges.dtype != np.bool_ and not np.issubdtype(edges.dtype, np.integer):
+        raise VisionError(
+            f"{what}: an edge map is bool or integer (nonzero = edge), got {edges.dtype}"
+        )
+    if edges.shape[0] < 1 or edges.shape[1] < 1:
+        raise VisionError(f"{what}: empty edge map of shape {tuple(edges.shape)}")
+    return np.ascontiguousarray(edges != 0)
+
+
+def _number(
+    value: object, what: str, *, low: float, high: float = math.inf, low_open: bool = False
+) -> float:
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise VisionError(f"{what}: expected a number, got {value!r}") from None
+    ok = math.isfinite(x) and (x > low if low_open else x >= low) and x <= high
+    if not ok:
+        bracket = "(" if low_open else "["
+        raise VisionError(f"{what}: {value!r} is not in {bracket}{low:g}, {high:g}]")
+    return x
+
+
+def _box(box: object, what: str, shape: tuple[int, int]) -> Box:
+    """A pixel box clipped to an image of ``shape`` ``(H, W)``; continuous corners are rounded
+    outwards (the box keeps every pixel it touches)."""
+    try:
+        x0, y0, x1, y1 = (float(c) for c in box)  # type: ignore[attr-defined]
+    except (TypeError, ValueError):
+        raise VisionError(f"{what}: expected a box (x0, y0, x1, y1), got {box!r}") from None
+    if not all(math.isfinite(c) for c in (x0, y0, x1, y1)):
+        raise VisionError(f"{what}: box {box!r} is not finite")
+    if x1 <= x0 or y1 <= y0:
+        raise VisionError(f"{what}: box {box!r} is empty (need x0 < x1 and y0 < y1)")
+    h, w = shape
+    out = (
+        max(0, math.floor(x0)),
+        max(0, math.floor(y0)),
+        min(w, math.ceil(x1)),
+        min(h, math.ceil(y1)),
+    )
+    if out[2] <= out[0] or out[3] <= out[1]:
+        raise VisionError(f"{what}: box {box!r} lies outside the {w}x{h} image")
+    return out
+
+
+# -- edges -------------------------------------------------------------------------------------
+
+
+def intensity_edges(
+    image: np.ndarray, *, low: float = 50.0, high: float = 150.0, blur: float = 0.0
+) -> np.ndarray:
+    """Canny's intensity edges of an image (paper 6.4, step 3).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W)`` grayscale or ``(H, W, 3)`` colour, uint8. A colour image is not converted to
+        gray: OpenCV's Canny takes, at every pixel, the channel with the strongest gradient, so
+        the channel order (RGB or BGR) does not matter and a yellow robot on a grey floor of
+        the same brightness still has its outline.
+    low, high : float
+        Hysteresis thresholds on the gradient magnitude (L2 norm of the 3x3 Sobel gradient),
+        ``0 <= low <= high``.
+    blur : float
+        Standard deviation [px] of a Gaussian smoothing applied first; 0 for none.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` bool, True on edge pixels.
+
+    Raises
+    ------
+    VisionError
+        Wrong type, dtype or shape, or bad thresholds.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> img = np.zeros((20, 20), np.uint8); img[5:15, 5:15] = 200
+    >>> e = intensity_edges(img)
+    >>> e.dtype, e.shape, bool(e[10, 10]), int(e.sum()) > 20
+    (dtype('bool'), (20, 20), False, True)
+    """
+    img = _image(image, "intensity_edges: image")
+    lo = _number(low, "intensity_edges: low", low=0.0)
+    hi = _number(high, "intensity_edges: high", low=0.0)
+    if lo > hi:
+        raise VisionError(f"intensity_edges: low {low!r} must not exceed high {high!r}")
+    sigma = _number(blur, "intensity_edges: blur", low=0.0)
+    if sigma > 0.0:
+        img = cv2.GaussianBlur(img, (0, 0), sigma)
+    return cv2.Canny(img, lo, hi, L2gradient=True) != 0
+
+
+def foreground_mask(
+    image: np.ndarray, background: np.ndarray, *, tolerance: int = 12, grow: int = 2
+) -> np.ndarray:
+    """Pixels where ``image`` differs from ``background`` (the same view without the target).
+
+    A helper for calibrating a model (:func:`build_model`'s ``mask``): the target's own Canny
+    edges lie on or next to the pixels that changed, while the room behind it does not change.
+
+    Parameters
+    ----------
+    image, background : numpy.ndarray
+        uint8 images of the same shape.
+    tolerance : int
+        Largest per-channel difference (0-255) still counted as unchanged.
+    grow : int
+        Dilate the changed pixels by this many pixels (a square), so that edges on the
+        target's outline, which Canny may place on the background side, are kept.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W)`` bool.
+    """
+    a = _image(image, "foreground_mask: image")
+    b = _image(background, "foreground_mask: background")
+    if a.shape != b.shape:
+        raise VisionError(
+            f"foreground_mask: image {a.shape} and background {b.shape} differ in shape"
+        )
+    tol = _number(tolerance, "foreground_mask: tolerance", low=0.0, high=255.0)
+    g = int(_number(grow, "foreground_mask: grow", low=0.0, high=1000.0))
+    diff = np.abs(a.astype(np.int16) - b.astype(np.int16))
+    changed = (diff.max(axis=2) if diff.ndim == 3 else diff) > tol
+    if g > 0:
+        kernel = np.ones((2 * g + 1, 2 * g + 1), np.uint8)
+        changed = cv2.dilate(changed.astype(np.uint8), kernel) != 0
+    return np.asarray(changed, dtype=bool)
+
+
+# -- the model ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class EdgeModel:
+    """A target's edge model: the Canny edge points of one image taken at a known distance.
+
+    Attributes
+    ----------
+    points : numpy.ndarray
+        ``(N, 2)`` int32 pixel coordinates ``(x, y)`` of the edge points, origin at the top-left
+        pixel of the model's bounding box (read-only).
+    distance : float
+        Distance from the camera to the target at which the model was taken [m].
+    size : tuple of int
+        ``(width, height)`` of the model's box [px]; every point lies inside it.
+    anchor : tuple of float
+        Continuous pixel coordinates, in the model's box, of the image of the target's
+        reference point (where :class:`Detection` places the target); the box centre unless
+        :func:`build_model` was told otherwise.
+    """
+
+    points: np.ndarray
+    distance: float
+    size: tuple[int, int]
+    anchor: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        pts = np.asarray(self.points)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
+            raise VisionError(f"EdgeModel: points must have shape (N, 2), N >= 1, got {pts.shape}")
+        if not np.issubdtype(pts.dtype, np.integer):
+            raise VisionError(f"EdgeModel: points must be integer pixels, got {pts.dtype}")
+        w, h = (int(s) for s in self.size)
+        if w < 1 or h < 1:
+            raise VisionError(f"EdgeModel: size {self.size!r} must be positive")
+        if (
+            pts[:, 0].min() < 0
+            or pts[:, 1].min() < 0
+            or pts[:, 0].max() >= w
+            or pts[:, 1].max() >= h
+        ):
+            raise VisionError(f"EdgeModel: points leave the {w}x{h} box")
+        d = _number(self.distance, "EdgeModel: distance", low=0.0, low_open=True)
+        ax, ay = (float(a) for a in self.anchor)
+        if not (math.isfinite(ax) and math.isfinite(ay)):
+            raise VisionError(f"EdgeModel: anchor {self.anchor!r} is not finite")
+        pts = np.unique(pts.astype(np.int32), axis=0)
+        pts.setflags(write=False)
+        object.__setattr__(self, "points", pts)
+        object.__setattr__(self, "distance", d)
+        object.__setattr__(self, "size", (w, h))
+        object.__setattr__(self, "anchor", (ax, ay))
+
+    @property
+    def n_points(self) -> int:
+        """Number of edge points ``N``."""
+        return len(self.points)
+
+    def mask(self) -> np.ndarray:
+        """The model as an image: ``(height, width)`` bool, True on its edge points."""
+        w, h = self.size
+        out = np.zeros((h, w), dtype=bool)
+        out[self.points[:, 1], self.points[:, 0]] = True
+        return out
+
+
+def build_model(
+    image: np.ndarray,
+    distance: float,
+    *,
+    crop: Sequence[float] | None = None,
+    mask: np.ndarray | None = None,
+    anchor: Sequence[float] | None = None,
+    low: float = 50.0,
+    high: float = 150.0,
+    blur: float = 0.0,
+    min_points: int = 10,
+) -> EdgeModel:
+    """A calibrated edge model from one image of the target at a known distance (paper 6.4).
+
+    The Canny edges of the whole image are computed (:func:`intensity_edges`) and kept
+    unaltered; those inside ``crop`` (and ``mask``) are the model, boxed tightly.
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W)`` or ``(H, W, 3)`` uint8, the target in view.
+    distance : float
+        Distance from the camera to the target [m] (the paper used 4 m).
+    crop : (x0, y0, x1, y1), optional
+        Pixel box around the target; the whole image by default.
+    mask : numpy.ndarray, optional
+        ``(H, W)`` bool: keep only edge pixels where True (for instance
+        :func:`foreground_mask` against a view without the target, so that the floor line or
+        a door frame behind the target is not learnt as part of it).
+    anchor : (x, y), optional
+        Continuous image coordinates [px] of the target's reference point in ``image`` (for
+        instance the camera's projection of its centre); the centre of the model's box by
+        default.
+    low, high, blur : float
+        Canny parameters, see :func:`intensity_edges`.
+    min_points : int
+        Fewest edge points accepted.
+
+    Returns
+    -------
+    EdgeModel
+
+    Raises
+    ------
+    VisionError
+        Bad input, or fewer than ``min_points`` edges in the crop (the target is not in view).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> img = np.zeros((40, 40), np.uint8); img[10:30, 15:25] = 255
+    >>> m = build_model(img, 4.0)  # a 10 x 20 px bright box: its Canny outline
+    >>> m.size, m.distance, m.anchor == (m.size[0] / 2, m.size[1] / 2)
+    ((11, 21), 4.0, True)
+    """
+    img = _image(image, "build_model: image")
+    dist = _number(distance, "build_model: distance", low=0.0, low_open=True)
+    edges = intensity_edges(img, low=low, high=high, blur=blur)
+    shape = (img.shape[0], img.shape[1])
+    if mask is not None:
+        m = _edge_map(mask, "build_model: mask")
+        if m.shape != shape:
+            raise VisionError(f"build_model: mask {m.shape} and image {shape} differ in shape")
+        edges &= m
+    x0, y0, x1, y1 = (
+        (0, 0, shape[1], shape[0]) if crop is None else _box(crop, "build_model: crop", shape)
+    )
+    ys, xs = np.nonzero(edges[y0:y1, x0:x1])
+    need = int(_number(min_points, "build_model: min_points", low=1.0))
+    if len(xs) < need:
+        raise VisionError(
+            f"build_model: only {len(xs)} edge points in the crop (need {need}): "
+            "is the target in view?"
+        )
+    bx, by = int(xs.min()), int(ys.min())
+    size = (int(xs.max()) - bx + 1, int(ys.max()) - by + 1)
+    if anchor is None:
+        a = (size[0] / 2.0, size[1] / 2.0)
+    else:
+        try:
+            ax, ay = (float(c) for c in anchor)
+        except (TypeError, ValueError):
+            raise VisionError(f"build_model: anchor {anchor!r} is not a point (x, y)") from None
+        a = (ax - x0 - bx, ay - y0 - by)
+    pts = np.column_stack([xs - bx, ys - by]).astype(np.int32)
+    return EdgeModel(pts, dist, size, a)
+
+
+def scale_model(model: EdgeModel, distance: float) -> EdgeModel:
+    """The model as seen from ``distance`` [m]: image size is inversely proportional to
+    distance (paper 6.4), so every coordinate is multiplied by ``model.distance / distance``.
+
+    Each point's pixel centre is scaled about the box's top-left corner and the point moved
+    to the pixel containing it; points that land on one pixel merge (a model scaled down has
+    fewer points, one scaled up has gaps between them, as Rucklidge's matcher transforms the
+    point set and does not resample it). The anchor scales with the points, so it still marks
+    the target's reference point (exact for a target facing the camera).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> m = EdgeModel(np.array([[0, 0], [3, 1]]), 4.0, (4, 2), (2.0, 1.0))
+    >>> s = scale_model(m, 2.0)
+    >>> s.points.tolist(), s.size, s.anchor, s.distance
+    ([[1, 1], [7, 3]], (8, 4), (4.0, 2.0), 2.0)
+    """
+    if not isinstance(model, EdgeModel):
+        raise VisionError(f"scale_model: expected an EdgeModel, got {type(model).__name__}")
+    d = _number(distance, "scale_model: distance", low=0.0, low_open=True)
+    s = model.distance / d
+    w, h = model.size
+    size = (max(1, math.ceil(w * s - 1e-9)), max(1, math.ceil(h * s - 1e-9)))
+    pts = np.floor((model.points + 0.5) * s).astype(np.int64)
+    pts[:, 0] = np.clip(pts[:, 0], 0, size[0] - 1)
+    pts[:, 1] = np.clip(pts[:, 1], 0, size[1] - 1)
+    return EdgeModel(pts.astype(np.int32), d, size, (model.anchor[0] * s, model.anchor[1] * s))
+
+
+# -- matching ----------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Match:
+    """One translation of the model that fits the image.
+
+    Attributes
+    ----------
+    u, v : int
+        Translation [px]: model point ``(x, y)`` lands on image pixel ``(x + u, y + v)``.
+    fraction : float
+        Fraction of the model's points within ``threshold`` of an image edge point.
+    distance : float
+        The forward partial Hausdorff distance ``h_K`` [px] at this translation.
+    reverse : float or None
+        Fraction of the image edge points in :attr:`box` within ``threshold`` of a model
+        point (None when the reverse check was not asked for).
+    box : tuple of int
+        The translated model box ``(x0, y0, x1, y1)`` in the image [px].
+    centre : tuple of float
+        Where the model's anchor lands in the image (continuous pixel coordinates).
+    """
+
+    u: int
+    v: int
+    fraction: float
+    distance: float
+    reverse: float | None
+    box: tuple[int, int, int, int]
+    centre: tuple[float, float]
+
+    def _shifted(self, dx: int, dy: int) -> Match:
+        x0, y0, x1, y1 = self.box
+        return replace(
+            self,
+            u=self.u + dx,
+            v=self.v + dy,
+            box=(x0 + dx, y0 + dy, x1 + dx, y1 + dy),
+            centre=(self.centre[0] + dx, self.centre[1] + dy),
+        )
+
+
+def _rank(match: Match) -> tuple[float, float, float, int, int]:
+    """Sort key, best first: most points within threshold, smallest h_K, best reverse."""
+    rev = -1.0 if match.reverse is None else match.reverse
+    return (-match.fraction, match.distance, -rev, match.v, match.u)
+
+
+def _within(edges: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Euclidean distance of every pixel to the nearest edge pixel [px] and whether it is at
+    most ``threshold``. Distances between pixels are square roots of integers, so the
+    comparison is made exactly on the rounded squared distance."""
+    dist = cv2.distanceTransform(
+        np.where(edges, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+    )
+    limit = math.floor(threshold * threshold + 1e-9)
+    d64 = np.minimum(dist.astype(np.float64), 1e6)  # no edge at all: float32 max
+    return dist, np.rint(d64 * d64) <= limit
+
+
+def _correlate(image: np.ndarray, template: np.ndarray) -> np.ndarray:
+    """``out[v, u] = sum over (y, x) of image[v + y, u + x] * template[y, x]`` for every
+    translation keeping the template inside the image, as integers (inputs are 0/1)."""
+    out = cv2.matchTemplate(image.astype(np.float32), template.astype(np.float32), cv2.TM_CCORR)
+    return np.rint(out).astype(np.int64)
+
+
+def find_matches(
+    edges: np.ndarray,
+    model: EdgeModel,
+    *,
+    fraction: float = 0.8,
+    threshold: float = 2.0,
+    reverse_fraction: float | None = None,
+    roi: Sequence[float] | None = None,
+) -> list[Match]:
+    """Every translation of the model that fits the edge image (paper 6.4).
+
+    Translation-only fractional Hausdorff matching (Huttenlocher, Klanderman and Rucklidge):
+    with ``N`` model points and ``K = ceil(fraction * N)``, translation ``(u, v)`` matches when
+    the K-th smallest distance from a translated model point to the nearest image edge pixel
+    is at most ``threshold`` (equivalently: at least a ``fraction`` of the model's points lie
+    within ``threshold`` of an edge). Translations are those that keep the model's box inside
+    the image (or inside ``roi``).
+
+    Parameters
+    ----------
+    edges : numpy.ndarray
+        ``(H, W)`` edge map, bool or integer (nonzero = edge), e.g. :func:`intensity_edges`.
+    model : EdgeModel
+        The (scaled) model.
+    fraction : float
+        In (0, 1].
+    threshold : float
+        Largest distance [px] counted as a fit, >= 0.
+    reverse_fraction : float, optional
+        In (0, 1]: also require that at least this fraction of the image edge pixels inside
+        the translated model's box lie within ``threshold`` of a model point (a box with no
+        edge pixels passes). Rejects a model that fits inside dense clutter.
+    roi : (x0, y0, x1, y1), optional
+        Search only here: image edges outside are ignored and the model's box must lie inside.
+
+    Returns
+    -------
+    list of Match
+        In image coordinates, best first (largest fraction, then smallest ``h_K``).
+
+    Raises
+    ------
+    VisionError
+        Bad input.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> L = np.array([[0, 0], [1, 0], [2, 0], [0, 1], [0, 2]])  # (x, y) pixels of an L
+    >>> model = EdgeModel(L, 4.0, (3, 3), (0.5, 0.5))
+    >>> img = np.zeros((10, 10), bool); img[4, 5:8] = True; img[5:7, 5] = True
+    >>> [(m.u, m.v, m.fraction) for m in find_matches(img, model, fraction=1.0, threshold=0.0)]
+    [(5, 4, 1.0)]
+    """
+    e = _edge_map(edges, "find_matches: edges")
+    if not isinstance(model, EdgeModel):
+        raise VisionError(f"find_matches: expected an EdgeModel, got {type(model).__name__}")
+    f = _number(fraction, "find_matches: fraction", low=0.0, high=1.0, low_open=True)
+    t = _number(threshold, "find_matches: threshold", low=0.0)
+    rf = None
+    if reverse_fraction is not None:
+        rf = _number(
+            reverse_fraction, "find_matches: reverse_fraction", low=0.0, high=1.0, low_open=True
+        )
+    x0, y0, x1, y1 = (
+        (0, 0, e.shape[1], e.shape[0]) if roi is None else _box(roi, "find_matches: roi", e.shape)
+    )
+    sub = e[y0:y1, x0:x1]
+    w, h = model.size
+    if w > sub.shape[1] or h > sub.shape[0] or not sub.any():
+        return []
+    n = model.n_points
+    k = max(1, math.ceil(f * n - 1e-9))
+    dist, near = _within(sub, t)
+    template = model.mask()
+    counts = _correlate(near, template)
+    ok = counts >= k
+    reverse_map = None
+    if rf is not None:
+        _, model_near = _within(template, t)
+        inside = _correlate(sub, np.ones_like(template))
+        close = _correlate(sub, model_near)
+        reverse_map = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
+        ok &= reverse_map >= rf - 1e-12
+    vs, us = np.nonzero(ok)
+    if len(vs) == 0:
+        return []
+    xs, ys = model.points[:, 0], model.points[:, 1]
+    out: list[Match] = []
+    ax, ay = model.anchor
+    for start in range(0, len(vs), _CHUNK):
+        cv, cu = vs[start : start + _CHUNK], us[start : start + _CHUNK]
+        d = dist[cv[:, None] + ys[None, :], cu[:, None] + xs[None, :]].astype(np.float64)
+        hk = np.partition(d, k - 1, axis=1)[:, k - 1]
+        for i in range(len(cv)):
+            v, u = int(cv[i]), int(cu[i])
+            rev = None if reverse_map is None else float(reverse_map[v, u])
+            out.append(
+                Match(
+                    u + x0,
+                    v + y0,
+                    int(counts[v, u]) / n,
+                    float(hk[i]),
+                    rev,
+                    (u + x0, v + y0, u + x0 + w, v + y0 + h),
+                    (u + x0 + ax, v + y0 + ay),
+                )
+            )
+    out.sort(key=_rank)
+    return out
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One sighting: a group of adjacent matching translations (8-connected).
+
+    Attributes
+    ----------
+    best : Match
+        Its best translation (largest fraction, then smallest ``h_K``).
+    n_translations : int
+        How many translations the group has.
+    extent : tuple of int
+        ``(u0, v0, u1, v1)``: the smallest half-open range of translations holding the group.
+    """
+
+    best: Match
+    n_translations: int
+    extent: tuple[int, int, int, int]
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        """Where the target's reference point (the model's anchor) is seen [px]."""
+        return self.best.centre
+
+    @property
+    def box(self) -> tuple[int, int, int, int]:
+        """The best translation's model box in the image [px]."""
+        return self.best.box
+
+
+def group_matches(matches: Sequence[Match]) -> list[Detection]:
+    """Group 8-adjacent matching translations into detections, best first.
+
+    Examples
+    --------
+    >>> ms = [Match(u, 0, fr, 1.0, None, (u, 0, u + 3, 3), (u + 1.5, 1.5))
+    ...       for u, fr in ((0, 0.9), (1, 0.95), (5, 0.85))]
+    >>> [(d.best.u, d.n_translations, d.extent) for d in group_matches(ms)]
+    [(1, 2, (0, 0, 2, 1)), (5, 1, (5, 0, 6, 1))]
+    """
+    by_t: dict[tuple[int, int], Match] = {}
+    for m in matches:
+        if not isinstance(m, Match):
+            raise VisionError(f"group_matches: expected Match objects, got {type(m).__name__}")
+        by_t[(m.u, m.v)] = m
+    seen: set[tuple[int, int]] = set()
+    out: list[Detection] = []
+    for start in sorted(by_t, key=lambda t: (t[1], t[0])):
+        if start in seen:
+            continue
+        seen.add(start)
+        stack, group = [start], []
+        while stack:
+            u, v = stack.pop()
+            group.append(by_t[(u, v)])
+            for du in (-1, 0, 1):
+                for dv in (-1, 0, 1):
+                    q = (u + du, v + dv)
+                    if q in by_t and q not in seen:
+                        seen.add(q)
+                        stack.append(q)
+        us = [m.u for m in group]
+        vs = [m.v for m in group]
+        best = min(group, key=_rank)
+        out.append(Detection(best, len(group), (min(us), min(vs), max(us) + 1, max(vs) + 1)))
+    out.sort(key=lambda d: _rank(d.best))
+    return out
+
+
+# -- the loop's other steps --------------------------------------------------------------------
+
+
+def crop_to_expected(image: np.ndarray, box: Sequence[float]) -> tuple[np.ndarray, tuple[int, int]]:
+    """Keep only the part of the image where the target is expected (paper 6.4, step 2).
+
+    Parameters
+    ----------
+    image : numpy.ndarray
+        ``(H, W)`` or ``(H, W, C)`` array.
+    box : (x0, y0, x1, y1)
+        Continuous pixel box (for instance around the projected goal region); clipped to the
+        image, rounded outwards.
+
+    Returns
+    -------
+    crop : numpy.ndarray
+        A view of the image inside the box.
+    offset : tuple of int
+        ``(x0, y0)``: pixel ``(x, y)`` of the crop is pixel ``(x + x0, y + y0)`` of the image.
+
+    Raises
+    ------
+    VisionError
+        The box is malformed or lies outside the image.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> crop, offset = crop_to_expected(np.zeros((240, 320), np.uint8), (300.5, -10, 400, 20))
+    >>> crop.shape, offset
+    ((20, 20), (300, 0))
+    """
+    if not isinstance(image, np.ndarray) or image.ndim not in (2, 3):
+        raise VisionError("crop_to_expected: image must be an (H, W) or (H, W, C) numpy array")
+    x0, y0, x1, y1 = _box(box, "crop_to_expected: box", (image.shape[0], image.shape[1]))
+    return image[y0:y1, x0:x1], (x0, y0)
+
+
+def locate(
+    frame: np.ndarray,
+    model: EdgeModel,
+    *,
+    expected: Sequence[float] | None = None,
+    fraction: float = 0.8,
+    threshold: float = 2.0,
+    reverse_fraction: float | None = None,
+    low: float = 50.0,
+    high: float = 150.0,
+    blur: float = 0.0,
+) -> list[Detection]:
+    """One pass of the paper's loop on a grabbed frame: crop, edges, match, group (6.4, 2-4).
+
+    Parameters
+    ----------
+    frame : numpy.ndarray
+        ``(H, W)`` or ``(H, W, 3)`` uint8 camera image.
+    model : EdgeModel
+        Already scaled to the expected distance (:func:`scale_model`).
+    expected : (x0, y0, x1, y1), optional
+        Where the target is expected [px]; the whole frame by default.
+    fraction, threshold, reverse_fraction
+        See :func:`find_matches`.
+    low, high, blur
+        See :func:`intensity_edges`.
+
+    Returns
+    -------
+    list of Detection
+        In frame coordinates, best first; empty when the target is not seen.
+    """
+    img = _image(frame, "locate: frame")
+    if expected is None:
+        crop, (ox, oy) = img, (0, 0)
+    else:
+        crop, (ox, oy) = crop_to_expected(img, expected)
+    edges = intensity_edges(crop, low=low, high=high, blur=blur)
+    matches = find_matches(
+        edges, model, fraction=fraction, threshold=threshold, reverse_fraction=reverse_fraction
+    )
+    return group_matches([m._shifted(ox, oy) for m in matches])
+
+
+def bearing_of(
+    u: float,
+    image_width: int,
+    hfov: float,
+    *,
+    offset: float = 0.0,
+    distance: float | None = None,
+) -> float:
+    """The rotation [rad, counter-clockwise] that brings image column ``u`` to the centre.
+
+    Pinhole camera with square pixels and the principal point at the image centre: focal
+    length ``f = (W / 2) / tan(hfov / 2)`` [px], and a point seen at column ``u`` lies at
+    ``atan((W / 2 - u) / f)`` to the left of the optical axis (paper 6.4: "An estimated value
+    for the focal length of the camera was used to perform a rotation"). A robot turns about
+    its axle, not the optical centre: with the camera ``offset`` [m] ahead of the axle and the
+    target ``distance`` [m] from the camera, the exact turn is returned instead.
+
+    Parameters
+    ----------
+    u : float
+        Continuous column [px] (e.g. :attr:`Detection.centre` ``[0]``).
+    image_width : int
+        [px].
+    hfov : float
+        Horizontal field of view [rad], in (0, pi).
+    offset : float
+        Distance of the optical centre ahead of the rotation axis [m].
+    distance : float, optional
+        Distance from the camera to the target [m]; needed when ``offset`` is not 0.
+
+    Examples
+    --------
+    >>> import math
+    >>> bearing_of(160.0, 320, math.radians(60))
+    0.0
+    >>> round(math.degrees(bearing_of(0.0, 320, math.radians(60))), 6)  # left edge: 30 deg left
+    30.0
+    """
+    col = _number(u, "bearing_of: u", low=-math.inf)
+    width = _number(image_width, "bearing_of: image_width", low=0.0, low_open=True)
+    fov = _number(hfov, "bearing_of: hfov", low=0.0, high=math.pi, low_open=True)
+    if fov >= math.pi:
+        raise VisionError(f"bearing_of: hfov {hfov!r} must be below pi")
+    f = 0.5 * width / math.tan(0.5 * fov)
+    b = math.atan2(0.5 * width - col, f)
+    off = _number(offset, "bearing_of: offset", low=-math.inf)
+    if off == 0.0:
+        return b
+    if distance is None:
+        raise VisionError("bearing_of: a camera offset needs the target's distance")
+    r = _number(distance, "bearing_of: distance", low=0.0, low_open=True)
+    return math.atan2(r * math.sin(b), off + r * math.cos(b))
