@@ -227,8 +227,8 @@ def test_adding_an_obstacle_never_enlarges_the_region(seed, data):
 
 
 @_settings
-@given(seed=st.integers(0, 10**6), data=st.data())
-def test_stationary_contains_translating_contains_rotating(seed, data):
+@given(seed=st.integers(0, 10**6))
+def test_stationary_contains_translating_contains_rotating(seed):
     _, body, goal = _body_and_goal(seed)
     # A stationary pose of the reference point inside the goal.
     pose = goal.representative_point()
@@ -264,6 +264,24 @@ def test_translating_hull_is_the_sum_of_hulls():
     for g in goal.exterior.coords:
         assert swept.buffer(1e-9).contains(shapely.affinity.translate(body, *g))
     assert swept.area < hull.area
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_swept_area_of_non_convex_target_and_goal(seed):
+    # Reference: the body placed at closely spaced points of the goal's boundary, plus the goal
+    # shifted by one body vertex (fills the inside); equal up to the spacing.
+    rng = np.random.default_rng(seed)
+    body = random_polygon(rng, (0.0, 0.0), 0.6, int(rng.integers(3, 9)), convex=False)
+    goal = random_polygon(rng, (3.0, 1.0), 2.0, int(rng.integers(3, 9)), convex=False)
+    if not (body.is_valid and goal.is_valid):
+        pytest.skip("random star polygon is not simple")
+    swept = swept_target(body, goal)
+    pts = shapely.get_coordinates(shapely.segmentize(goal.exterior, 0.005))
+    pieces = [shapely.affinity.translate(body, *p) for p in pts]
+    pieces.append(shapely.affinity.translate(goal, *body.exterior.coords[0]))
+    ref = shapely.union_all(pieces)
+    assert ref.difference(swept).area < 1e-9
+    assert swept.difference(ref).area < 0.01 * swept.area
 
 
 # -- known answers --------------------------------------------------------------------------
@@ -406,6 +424,21 @@ def test_obstacle_with_a_hole():
     assert not region.intersects(box(4.4, 4.4, 6.6, 6.6))
     rng = np.random.default_rng(5)
     pts = np.column_stack([rng.uniform(0, 10, 5000), rng.uniform(0, 10, 5000)])
+    _assert_agrees(env, region, target, pts)
+
+
+def test_target_inside_the_pocket_of_an_obstacle_with_a_hole():
+    # The pocket is the target's whole world; a triangle inside it casts a shadow.
+    ring_a = [(4, 4), (7, 4), (7, 4.3), (4.3, 4.3), (4.3, 6.7), (7, 6.7), (7, 7), (4, 7)]
+    ring_b = [(6.7, 4.3), (7, 4.3), (7, 6.7), (6.7, 6.7)]
+    triangle = [(5, 5), (5.5, 5), (5.5, 5.2)]
+    env = Environment(box(0, 0, 10, 10), [ring_a, ring_b, triangle])
+    target = box(4.5, 4.5, 4.8, 4.7)
+    region = visplan.complete_visibility(env, target)
+    assert box(4.3, 4.3, 6.7, 6.7).contains(region)
+    assert 0 < region.area < 2.4**2 - 0.06 - 0.05
+    rng = np.random.default_rng(1)
+    pts = np.column_stack([rng.uniform(4.3, 6.7, 5000), rng.uniform(4.3, 6.7, 5000)])
     _assert_agrees(env, region, target, pts)
 
 

@@ -28,13 +28,14 @@ from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import MultiPoint, Polygon
+import shapely.affinity
+from shapely.geometry import MultiPoint, MultiPolygon, Polygon
 from shapely.geometry.polygon import orient
 from shapely.ops import unary_union
 
 from visplan.environment import Environment
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_region, polygons_of
+from visplan.geometry import Region, as_polygon, as_region, polygons_of, ring_edges
 from visplan.shadows import inner_tangents, shadow_union, visibility_rays
 
 __all__ = [
@@ -89,14 +90,24 @@ def _disc_polygon(radius: float) -> np.ndarray:
 
 
 def _minkowski(a: Polygon, b: Polygon) -> Region:
-    """The Minkowski sum of two simple polygons: the union of sums of their triangles."""
-    ta = polygons_of(shapely.constrained_delaunay_triangles(a))
-    tb = polygons_of(shapely.constrained_delaunay_triangles(b))
-    va = np.array([np.asarray(t.exterior.coords)[:3] for t in ta])  # (p, 3, 2)
-    vb = np.array([np.asarray(t.exterior.coords)[:3] for t in tb])  # (q, 3, 2)
-    sums = va[:, None, :, None, :] + vb[None, :, None, :, :]  # (p, q, 3, 3, 2)
-    pts = sums.reshape(len(ta) * len(tb), 9, 2)
-    return as_region(unary_union(list(shapely.convex_hull(shapely.multipoints(pts)))))
+    """The Minkowski sum of two simple polygons [m].
+
+    The sums of every edge of ``a`` with every edge of ``b`` (parallelograms), plus one
+    translate of each polygon: a point ``p`` of ``a (+) b`` whose ``p - b`` meets ``a`` without
+    their boundaries meeting has one of the two inside the other, and lies in a translate.
+    """
+    ea = ring_edges([a])  # (m, 2, 2)
+    eb = ring_edges([b])  # (k, 2, 2)
+    quads = (ea[:, None, :, None, :] + eb[None, :, None, :, :]).reshape(-1, 4, 2)
+    pieces = list(shapely.convex_hull(shapely.multipoints(quads)))
+    pieces = [g for g in pieces if g.area > 0.0]
+    va = np.asarray(a.exterior.coords, dtype=float)[0]
+    vb = np.asarray(b.exterior.coords, dtype=float)[0]
+    pieces += [shapely.affinity.translate(a, *vb), shapely.affinity.translate(b, *va)]
+    x0, y0, x1, y1 = a.bounds
+    u0, v0, u1, v1 = b.bounds
+    size = max(x1 - x0, y1 - y0) + max(u1 - u0, v1 - v0)
+    return _without_slivers(unary_union(pieces), 1e-12 * size * size)
 
 
 def _radius(target: Polygon) -> float:
@@ -213,11 +224,20 @@ def _region(env: Environment, hull: Polygon) -> tuple[Region, Any]:
     bad = shadow_union(env, hull)
     region = env.boundary.difference(bad).difference(hull)
     # Overlay noise along shadow rays that run exactly along an edge: drop slivers.
-    min_area = env.tolerance * env.scale
-    parts = [p for p in polygons_of(region) if p.area > min_area]
-    return as_region(
-        unary_union(parts) if len(parts) > 1 else (parts[0] if parts else Polygon())
-    ), bad
+    return _without_slivers(region, env.tolerance * env.scale), bad
+
+
+def _without_slivers(geom: Any, min_area: float) -> Region:
+    """``geom`` without pieces or holes smaller than ``min_area`` [m^2] (floating-point noise)."""
+    parts = []
+    for p in polygons_of(geom):
+        if p.area <= min_area:
+            continue
+        holes = [h for h in p.interiors if Polygon(h).area > min_area]
+        parts.append(p if len(holes) == len(p.interiors) else Polygon(p.exterior, holes))
+    if len(parts) == 1:
+        return parts[0]
+    return as_region(MultiPolygon(parts)) if parts else Polygon()
 
 
 def complete_visibility(
