@@ -31,6 +31,7 @@ from visplan.vision import (
     bearing_of,
     build_model,
     crop_to_expected,
+    expected_box,
     find_matches,
     foreground_mask,
     group_matches,
@@ -111,6 +112,25 @@ def test_matches_are_exactly_the_brute_force_partial_hausdorff_set(seed, fractio
         assert got[t].fraction == pytest.approx(frac)
         u, v = t
         assert got[t].box == (u, v, u + model.size[0], v + model.size[1])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_large_sparse_model_matches_the_brute_force_set(seed):
+    """A 40 x 36 model (OpenCV may correlate large templates by FFT, in floating point)."""
+    rng = np.random.default_rng(300 + seed)
+    w, h = 40, 36
+    flat = rng.choice(w * h, size=60, replace=False)
+    pts = np.column_stack([flat % w, flat // w])
+    model = EdgeModel(pts, 4.0, (w, h), (w / 2, h / 2))
+    edges = rng.random((64, 80)) < 0.08
+    for u0, v0 in ((5, 7), (31, 20)):
+        keep = rng.random(len(pts)) < 0.8
+        edges[pts[keep, 1] + v0, pts[keep, 0] + u0] = True
+    got = {(m.u, m.v): m.distance for m in find_matches(edges, model, fraction=0.75, threshold=1.0)}
+    want = brute_force(edges, model.points, model.size, 0.75, 1.0)
+    assert set(got) == set(want) and len(want) >= 1
+    for t, (hk, _, _) in want.items():
+        assert got[t] == pytest.approx(hk, abs=1e-5)
 
 
 @pytest.mark.parametrize("seed", range(8))
@@ -332,6 +352,7 @@ def test_crop_to_the_expected_box_keeps_frame_coordinates(lily_model):
     only = locate(img, lily_model, fraction=FRACTION, expected=(150, 40, 260, 150))
     assert len(only) == 1
     assert only[0].centre == pytest.approx((200.5, 100.5), abs=1.0)
+    assert expected_box([(160, 50), (250, 140), (200, 90)], margin=10) == (150, 40, 260, 150)
     crop, offset = crop_to_expected(img, (150, 40, 260, 150))
     assert offset == (150, 40) and crop.shape == (110, 110, 3)
     assert np.shares_memory(crop, img)
@@ -453,6 +474,10 @@ def test_bad_arguments_raise_vision_error(lily_model):
         EdgeModel(np.array([[0, 0], [5, 0]]), 4.0, (3, 3), (1.0, 1.0))
     with pytest.raises(VisionError, match="shape"):
         foreground_mask(blank, np.zeros((3, 3), np.uint8))
+    with pytest.raises(VisionError, match="behind the camera"):
+        expected_box([(1.0, 2.0), (math.nan, math.nan)])
+    with pytest.raises(VisionError, match="pairs"):
+        expected_box([])
     with pytest.raises(VisionError, match="hfov"):
         bearing_of(10.0, 320, math.pi)
     with pytest.raises(VisionError, match="distance"):
@@ -532,10 +557,9 @@ def test_sim_lily_found_in_the_doorway_where_the_camera_projects_her(sim_model, 
     lab, model = sim_model
     assert 20 <= model.size[0] <= 40 and model.n_points > 100
     frame, (eu, ev), pose, corners = _doorway_frame(lab, distance, heading, "lily")
-    us, vs = [c[0] for c in corners], [c[1] for c in corners]
-    margin = 40
-    expected = (min(us) - margin, min(vs) - margin, max(us) + margin, max(vs) + margin)
-    dets = locate(frame, scale_model(model, distance), expected=expected)
+    scaled = scale_model(model, distance)
+    expected = expected_box(corners, margin=max(scaled.size))
+    dets = locate(frame, scaled, expected=expected)
     assert len(dets) == 1
     u, v = dets[0].centre
     assert abs(u - eu) <= 2.0 and abs(v - ev) <= 2.0

@@ -31,9 +31,9 @@ Here:
   point) rejects translations where the model only fits inside clutter;
 - :func:`group_matches`: adjacent matching translations are one sighting (a
   :class:`Detection`, its best translation and the pixel its anchor lands on);
-- :func:`crop_to_expected` (step 2), :func:`locate` (steps 2-4 on one frame) and
-  :func:`bearing_of` (the rotational correction that centres the target: "An estimated value
-  for the focal length of the camera was used to perform a rotation").
+- :func:`expected_box` and :func:`crop_to_expected` (step 2), :func:`locate` (steps 2-4 on
+  one frame) and :func:`bearing_of` (the rotational correction that centres the target: "An
+  estimated value for the focal length of the camera was used to perform a rotation").
 
 Pure numpy and OpenCV (``cv2.Canny``, ``cv2.distanceTransform``, ``cv2.matchTemplate``).
 
@@ -62,6 +62,7 @@ __all__ = [
     "bearing_of",
     "build_model",
     "crop_to_expected",
+    "expected_box",
     "find_matches",
     "foreground_mask",
     "group_matches",
@@ -288,6 +289,12 @@ class EdgeModel:
         object.__setattr__(self, "distance", d)
         object.__setattr__(self, "size", (w, h))
         object.__setattr__(self, "anchor", (ax, ay))
+
+    def __repr__(self) -> str:
+        return (
+            f"EdgeModel(n_points={self.n_points}, size={self.size}, "
+            f"distance={self.distance:g}, anchor=({self.anchor[0]:g}, {self.anchor[1]:g}))"
+        )
 
     @property
     def n_points(self) -> int:
@@ -520,6 +527,7 @@ def find_matches(
         In (0, 1]: also require that at least this fraction of the image edge pixels inside
         the translated model's box lie within ``threshold`` of a model point (a box with no
         edge pixels passes). Rejects a model that fits inside dense clutter.
+        A model larger than the image (or ``roi``) has no translation, hence no match.
     roi : (x0, y0, x1, y1), optional
         Search only here: image edges outside are ignored and the model's box must lie inside.
 
@@ -563,8 +571,9 @@ def find_matches(
     k = max(1, math.ceil(f * n - 1e-9))
     dist, near = _within(sub, t)
     template = model.mask()
-    counts = _correlate(near, template)
-    ok = counts >= k
+    # The correlation (computed by FFT for large models) is a float sum of 0/1 products:
+    # rounded, it is exact, but translations one short are re-counted exactly below anyway.
+    ok = _correlate(near, template) >= k - 1
     reverse_map = None
     if rf is not None:
         _, model_near = _within(template, t)
@@ -573,14 +582,18 @@ def find_matches(
         reverse_map = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
         ok &= reverse_map >= rf - 1e-12
     vs, us = np.nonzero(ok)
-    if len(vs) == 0:
-        return []
     xs, ys = model.points[:, 0], model.points[:, 1]
     out: list[Match] = []
     ax, ay = model.anchor
     for start in range(0, len(vs), _CHUNK):
         cv, cu = vs[start : start + _CHUNK], us[start : start + _CHUNK]
-        d = dist[cv[:, None] + ys[None, :], cu[:, None] + xs[None, :]].astype(np.float64)
+        rows, cols = cv[:, None] + ys[None, :], cu[:, None] + xs[None, :]
+        counts = near[rows, cols].sum(axis=1)
+        keep = counts >= k
+        cv, cu, counts = cv[keep], cu[keep], counts[keep]
+        if len(cv) == 0:
+            continue
+        d = dist[rows[keep], cols[keep]].astype(np.float64)
         hk = np.partition(d, k - 1, axis=1)[:, k - 1]
         for i in range(len(cv)):
             v, u = int(cv[i]), int(cu[i])
@@ -589,7 +602,7 @@ def find_matches(
                 Match(
                     u + x0,
                     v + y0,
-                    int(counts[v, u]) / n,
+                    int(counts[i]) / n,
                     float(hk[i]),
                     rev,
                     (u + x0, v + y0, u + x0 + w, v + y0 + h),
@@ -669,6 +682,38 @@ def group_matches(matches: Sequence[Match]) -> list[Detection]:
 
 
 # -- the loop's other steps --------------------------------------------------------------------
+
+
+def expected_box(
+    points: Sequence[Sequence[float]], *, margin: float = 0.0
+) -> tuple[float, float, float, float]:
+    """The box ``(x0, y0, x1, y1)`` [px] around image points, grown by ``margin`` [px].
+
+    For paper 6.4's step 2: project the corners of the goal region (at the floor and at the
+    target's height) with the camera model and crop to the box around them, grown by the
+    scaled model's size so that the whole target fits when it stands at the region's edge.
+
+    Raises
+    ------
+    VisionError
+        No points, or a point that is not finite (e.g. behind the camera).
+
+    Examples
+    --------
+    >>> expected_box([(10, 20), (30, 5.5)], margin=2)
+    (8.0, 3.5, 32.0, 22.0)
+    """
+    try:
+        pts = np.asarray(points, dtype=float)
+    except (TypeError, ValueError):
+        raise VisionError(f"expected_box: points {points!r} are not (u, v) pairs") from None
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) == 0:
+        raise VisionError(f"expected_box: expected (u, v) pairs, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise VisionError("expected_box: a point is not finite (behind the camera?)")
+    m = _number(margin, "expected_box: margin", low=0.0)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    return (float(lo[0] - m), float(lo[1] - m), float(hi[0] + m), float(hi[1] + m))
 
 
 def crop_to_expected(image: np.ndarray, box: Sequence[float]) -> tuple[np.ndarray, tuple[int, int]]:
