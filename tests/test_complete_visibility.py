@@ -525,3 +525,20 @@ def test_lab_region_has_no_slivers():
     parts = list(getattr(region, "geoms", [region]))
     assert min(p.area for p in parts) > 1e-6
     assert unary_union(parts).is_valid
+
+
+def _shipped_regions():
+    for name in visplan.available_scenes():
+        scene = visplan.load_scene(name)
+        for region in scene.regions:
+            yield name, region
+
+
+@pytest.mark.parametrize(("scene_name", "region_name"), list(_shipped_regions()))
+def test_shipped_scene_regions_agree_with_brute_force(scene_name, region_name):
+    scene = visplan.load_scene(scene_name)
+    target = scene.region(region_name)
+    region = visplan.complete_visibility(scene.environment, target)
+    rng = np.random.default_rng(len(scene_name) + len(region_name))
+    pts = _samples(rng, scene.environment, region, target.centroid.coords[0], n=1500)
+    _assert_agrees(scene.environment, region, target, pts)
