@@ -118,3 +118,9 @@ def test_console_script_runs_without_traceback():
     )
     assert proc.returncode == 2
     assert "unknown region" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_polygon_starting_with_a_negative_coordinate(capsys):
+    square = "-0.2,-0.2 0.2,-0.2 0.2,0.2 -0.2,0.2"
+    assert main(["region", "cornell_lab", "--target-polygon", square, "--goal", "doorway"]) == 0
+    assert "translating through 'doorway'" in capsys.readouterr().out
