@@ -580,3 +580,34 @@ def test_sim_no_false_match_with_a_person_or_nobody_in_the_doorway(sim_model, oc
     lab, model = sim_model
     frame, _, _, _ = _doorway_frame(lab, distance, 0.0, occupant)
     assert locate(frame, scale_model(model, distance)) == []
+
+
+def test_foreground_mask_by_hand():
+    background = np.full((20, 30, 3), 100, np.uint8)
+    image = background.copy()
+    image[5:10, 12:15] = (100, 100, 140)  # a changed patch
+    image[0, 0] = (105, 95, 100)  # a change within tolerance
+    mask = foreground_mask(image, background, tolerance=12, grow=2)
+    want = np.zeros((20, 30), bool)
+    want[3:12, 10:17] = True
+    assert np.array_equal(mask, want)
+    patch = np.zeros((20, 30), bool)
+    patch[5:10, 12:15] = True
+    assert np.array_equal(foreground_mask(image, background, grow=0), patch)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_matches_move_with_the_image(seed):
+    """Translation equivariance: shifting the edge image shifts every match by the same."""
+    edges, model = _random_case(400 + seed)
+    dx, dy = 3, 2
+    moved = np.zeros((edges.shape[0] + dy, edges.shape[1] + dx), bool)
+    moved[dy:, dx:] = edges
+    a = {
+        (m.u + dx, m.v + dy, m.fraction, m.distance)
+        for m in find_matches(edges, model, fraction=0.5)
+    }
+    b = {(m.u, m.v, m.fraction, m.distance) for m in find_matches(moved, model, fraction=0.5)}
+    # Translations whose box lies in the shifted copy see the same edges; the others (the box
+    # partly over the empty margin) are extra.
+    assert {(u, v, f, d) for u, v, f, d in b if u >= dx and v >= dy} == a
