@@ -57,8 +57,8 @@ __all__ = [
     "visibility_rays",
 ]
 
-#: Directions spanning each truncated cone: its two tangent rays and three between them, so that
-#: no sub-angle exceeds pi / 4 and the cone's polygon covers every room point behind its apex.
+#: Directions of the fan that spans a shadow's cone W: its two extreme generators (the tangent
+#: rays) and three between them, so that no sub-angle exceeds pi / 4 (see ``_reach``).
 _CONE_DIRECTIONS = 5
 
 #: Obstacles processed before the first covering test, then doubled every batch.
@@ -341,7 +341,7 @@ def inner_tangents(env: Environment, hull: Polygon) -> np.ndarray:
     ndarray, shape (T, 2, 2)
         Segments from the hull's tangent vertex to the obstacle vertex [m].
     """
-    be = blocking_edges(env)
+    be = _cached(env)[0]
     kv = _hull_vertices(hull)
     centre = np.asarray(hull.centroid.coords[0], dtype=float)
     tol = env.tolerance
