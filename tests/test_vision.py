@@ -286,7 +286,9 @@ def test_the_model_is_the_canny_outline_of_the_t(lily_model):
     img = np.empty((100, 120, 3), np.uint8)
     img[:] = GREY
     draw_lily(img, REF)
-    assert int(intensity_edges(img).sum()) == lily_model.n_points
+    ys, xs = np.nonzero(intensity_edges(img))
+    want = sorted(zip((xs - xs.min()).tolist(), (ys - ys.min()).tolist(), strict=True))
+    assert sorted(map(tuple, lily_model.points.tolist())) == want
     assert not lily_model.points.flags.writeable
 
 
