@@ -13,6 +13,15 @@ from visplan.complete_visibility import (
     complete_visibility,
     complete_visibility_details,
 )
+from visplan.edr import (
+    EDRPlacements,
+    confusable_placements,
+    edr_placements,
+    non_overlap_target,
+    overlap_region,
+    overlap_regions,
+    recognizable_placements,
+)
 from visplan.environment import Environment
 from visplan.errors import PlanningError, SceneError, VisionError, VisplanError
 from visplan.partial_visibility import (
@@ -51,6 +60,7 @@ __all__ = [
     "CompleteVisibility",
     "Detection",
     "Door",
+    "EDRPlacements",
     "EdgeModel",
     "Environment",
     "Match",
@@ -69,7 +79,9 @@ __all__ = [
     "build_model",
     "complete_visibility",
     "complete_visibility_details",
+    "confusable_placements",
     "crop_to_expected",
+    "edr_placements",
     "expected_box",
     "find_matches",
     "foreground_mask",
@@ -77,11 +89,15 @@ __all__ = [
     "intensity_edges",
     "load_scene",
     "locate",
+    "non_overlap_target",
+    "overlap_region",
+    "overlap_regions",
     "partial_visibility",
     "partial_visibility_bounds",
     "partial_visibility_bounds_details",
     "partial_visibility_details",
     "plan_viewpoint",
+    "recognizable_placements",
     "scale_model",
     "scene_from_dict",
     "shrink",
