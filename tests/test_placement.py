@@ -325,6 +325,7 @@ def test_boundary_candidates_cover_the_boundary() -> None:
         ({"spacing": 0.0}, PlanningError),
         ({"time_limit": float("inf")}, PlanningError),
         ({"seed": -3}, PlanningError),
+        ({"rotating": True}, PlanningError),
         ({"goal_region": [[0, 0], [1, 1]]}, SceneError),
         ({"goal_region": [[5.0, 3.2], [5.5, 3.2], [5.5, 3.6], [5.0, 3.6]]}, SceneError),
     ],

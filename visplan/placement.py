@@ -357,7 +357,8 @@ def plan_viewpoint(
         A malformed goal, target or start pose (NaN, wrong length), a negative or non-finite
         ``position_uncertainty``, or a goal that overlaps an obstacle.
     PlanningError
-        A radius, spacing or time limit that is not a positive finite number; a bad seed.
+        A radius, spacing or time limit that is not a positive finite number; a bad seed;
+        ``rotating`` without a target.
 
     Notes
     -----
@@ -393,6 +394,8 @@ def plan_viewpoint(
         raise PlanningError(f"seed: expected an integer >= 0, got {seed!r:.40}")
 
     if target is None:
+        if rotating:
+            raise PlanningError("rotating: only a target moving through the goal can rotate")
         region = complete_visibility(env, goal)
         hull = swept_hull(goal)
         centroid_pt = goal.centroid
