@@ -38,7 +38,12 @@ def _ring(x: float, y: float, radius: float, n: int = 48) -> np.ndarray:
 
 
 def _check_plan(
-    env: Environment, hull: Polygon, plan: ViewingPlan, centre: tuple[float, float]
+    env: Environment,
+    hull: Polygon,
+    plan: ViewingPlan,
+    centre: tuple[float, float],
+    heading_tol: float = 1e-9,
+    distance_tol: float = 1e-9,
 ) -> None:
     """Everything a reachable plan promises, checked with independent oracles."""
     assert plan.reachable and plan.failure == "" and plan.reason == ""
@@ -53,8 +58,10 @@ def _check_plan(
     assert_path_free(env, xy, plan.robot_radius)
     # It looks at the goal's centroid.
     want = math.atan2(centre[1] - vy, centre[0] - vx)
-    assert abs(math.remainder(vt - want, 2 * math.pi)) < 1e-9
-    assert plan.distance_to_goal == pytest.approx(math.hypot(centre[0] - vx, centre[1] - vy))
+    assert abs(math.remainder(vt - want, 2 * math.pi)) < heading_tol
+    assert plan.distance_to_goal == pytest.approx(
+        math.hypot(centre[0] - vx, centre[1] - vy), abs=distance_tol
+    )
     # The path starts at the start pose and ends at the viewpoint.
     assert plan.path[0] == plan.start_pose and plan.path[-1] == plan.viewpoint
     seg = np.diff(xy, axis=0)
@@ -409,3 +416,22 @@ def test_to_dict_is_json_and_matches_the_plan(lab) -> None:  # type: ignore[no-u
     )
     d = json.loads(json.dumps(enclosed.to_dict()))
     assert d["outcome"] == "unreachable" and d["placement"] is None and d["motion"]["path"] == []
+
+
+def test_rotating_target_through_the_goal(lab) -> None:  # type: ignore[no-untyped-def]
+    # LILY as a 0.3 m square turning freely: the swept goal is the goal grown by her radius.
+    lily = [[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]]
+    goal = Polygon([(10.4, 5.9), (10.55, 5.9), (10.55, 6.1), (10.4, 6.1)])
+    plan = plan_viewpoint(
+        lab.environment,
+        goal,
+        lab.pose("tommy-west"),
+        target=lily,
+        rotating=True,
+        robot_radius=TOMMY_R,
+        position_uncertainty=EPS,
+    )
+    swept = goal.buffer(math.hypot(0.15, 0.15), quad_segs=64).convex_hull
+    # The swept discs are polygonised (visplan.complete_visibility.ARC_TOLERANCE), so the swept
+    # area's centroid is the goal's centre only to about 1e-4 m.
+    _check_plan(lab.environment, swept, plan, (10.475, 6.0), heading_tol=1e-5, distance_tol=1e-4)
