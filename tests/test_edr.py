@@ -11,13 +11,16 @@ import math
 
 import numpy as np
 import pytest
-from oracles_edr import PlacementOracle, in_overlap
+import shapely
+from oracles_edr import PlacementOracle, edge_samples, in_overlap, seen_points
+from shapely import affinity
 from shapely.geometry import LineString, Point, Polygon, box
 
 import visplan
 from visplan.cli import main
 from visplan.errors import SceneError
 from visplan.testing import assert_geometries_close, random_environment, random_polygon
+from visplan.visibility_graph import sweep_visibility_triangles
 
 SQUARE = Polygon([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
 SMALL = Polygon([[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]])
@@ -146,6 +149,55 @@ def test_non_overlap_target_removes_the_collinear_stretch() -> None:
     assert len(bottom) == 1 and bottom[0].coords[1][0] > bottom[0].coords[0][0]
     with pytest.raises(SceneError, match="neither"):
         visplan.non_overlap_target(SQUARE, (1.0, 1.0), G_PT, H_PT)
+
+
+# -- the one-sided segment sweep (visibility_graph with visible flags) --------------------------
+
+#: A target with a cave whose opening is narrower than its floor: the floor is seen between the
+#: two lips, so both ends of what is seen of it are set by the target's own vertices.
+CAVE = Polygon(
+    [
+        (-0.5, -0.3),
+        (0.5, -0.3),
+        (0.5, 0.3),
+        (0.1, 0.3),
+        (0.1, 0.15),
+        (0.3, 0.15),
+        (0.3, -0.1),
+        (-0.3, -0.1),
+        (-0.3, 0.15),
+        (-0.1, 0.15),
+        (-0.1, 0.3),
+        (-0.5, 0.3),
+    ]
+)
+
+
+@pytest.mark.parametrize("touching", [False, True])
+@pytest.mark.parametrize("seen_edges", [(6,), (0, 6, 9), (2, 3, 4)])
+def test_one_sided_sweep_agrees_with_sampled_sight_lines(
+    touching: bool, seen_edges: tuple[int, ...]
+) -> None:
+    target = affinity.translate(CAVE, 3.0, 1.5)
+    obstacles = [box(1.0, 3.0, 1.6, 3.4), box(4.2, 2.6, 4.5, 3.8)]
+    if touching:
+        obstacles.append(box(2.0, 0.8, 3.2, 1.2))  # the target stands on it
+    env = visplan.Environment([[0, 0], [6, 0], [6, 5], [0, 5]], obstacles)
+    flags = np.zeros(len(target.exterior.coords) - 1, dtype=bool)
+    flags[list(seen_edges)] = True
+    tri = sweep_visibility_triangles(env, target, flags)
+    region = shapely.union_all(tri.fans).intersection(env.free_space).difference(target)
+    pts, normals, ids, _ = edge_samples(target, 300)
+    pts, normals = pts[flags[ids]], normals[flags[ids]]
+    n = 0
+    for p in grid_points(env, 0.17):
+        if not env.free_space.covers(Point(p)) or target.buffer(1e-9).covers(Point(p)):
+            continue
+        if region.boundary.distance(Point(p)) < 0.01:
+            continue
+        assert region.covers(Point(p)) == seen_points(env, target, p, pts, normals).any(), p
+        n += 1
+    assert n > 600
 
 
 # -- discrete goal and failure (5.1): exact --------------------------------------------------------
@@ -305,8 +357,24 @@ def test_invariants(small_result: visplan.EDRPlacements) -> None:
     # The public functions return the same regions as the details.
     rec = visplan.recognizable_placements(env, SMALL, g, h, resolution=0.1)
     assert_geometries_close(rec, d.recognizable, 1e-7)
+    # Computed apart (samples, not cells), the confusable region still misses the certified one.
     conf = visplan.confusable_placements(env, SMALL, g, h, resolution=0.1)
+    assert conf.intersection(d.recognizable).area < 1e-7
     assert conf.symmetric_difference(d.confusable).area < 1e-7
+
+
+def test_polygonal_figure_13_small_regions_around_the_slit_case() -> None:
+    env = slit_scene()
+    g, h = box(4.98, 1.98, 5.02, 2.02), box(4.98, 2.28, 5.02, 2.32)
+    d = visplan.edr_placements(env, SQUARE, g, h, resolution=0.02)
+    assert not d.exact
+    # For every q in G the slit shows only the collinear stretch of the left edge.
+    assert d.confusable.covers(Point(1.0, 2.15)) and not d.recognizable.covers(Point(1.0, 2.15))
+    for p in ((7.0, 2.15), (5.0, 0.5), (6.5, 4.5)):
+        assert d.recognizable.covers(Point(p)), p
+    # The same from the cells alone (edr_placements also clips the bound to its samples).
+    rec = visplan.recognizable_placements(env, SQUARE, g, h, resolution=0.02)
+    assert rec.covers(Point(7.0, 2.15)) and not rec.covers(Point(1.0, 2.15))
 
 
 def test_discrete_regions_lie_in_the_exact_partial_visibility() -> None:
