@@ -31,6 +31,7 @@ from visplan.partial_visibility import (
     visibility_triangles,
 )
 from visplan.placement import ViewingPlan, plan_viewpoint
+from visplan.scenario import Scenario, available_scenarios, load_scenario
 from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
 from visplan.swept_partial import (
     PartialBounds,
@@ -68,12 +69,14 @@ __all__ = [
     "PartialBounds",
     "PartialVisibility",
     "PlanningError",
+    "Scenario",
     "Scene",
     "SceneError",
     "ViewingPlan",
     "VisionError",
     "VisplanError",
     "__version__",
+    "available_scenarios",
     "available_scenes",
     "bearing_of",
     "build_model",
@@ -87,6 +90,7 @@ __all__ = [
     "foreground_mask",
     "group_matches",
     "intensity_edges",
+    "load_scenario",
     "load_scene",
     "locate",
     "non_overlap_target",
