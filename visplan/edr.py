@@ -594,7 +594,10 @@ def _grid(region: Polygon, r: float) -> tuple[list[Polygon], np.ndarray]:
             for part in polygons_of(region.intersection(sq)):
                 if part.area > 1e-12 * region.area:
                     cells.extend(_convex_cells(part))
-    gx, gy = np.meshgrid(x0 + r * np.arange(nx + 1), y0 + r * np.arange(ny + 1))
+    # Clamped to the bounds: x0 + nx * r may overshoot x1 by a rounding error and lose a row.
+    gx, gy = np.meshgrid(
+        np.minimum(x0 + r * np.arange(nx + 1), x1), np.minimum(y0 + r * np.arange(ny + 1), y1)
+    )
     corners = np.column_stack([gx.ravel(), gy.ravel()])
     inside = shapely.covers(region, shapely.points(corners))
     verts = np.asarray(region.exterior.coords, dtype=float)[:-1]
