@@ -634,7 +634,7 @@ def sweep_visibility_triangles(
             v = idx.ab[i, 0]
             exclude = np.array([i, idx.prev[i]])
             near = cand[bounds[n_apex] : bounds[n_apex + 1]]
-            near = near[~np.isin(near, exclude)]
+            near = _without(near, exclude)
             ids = np.concatenate([near, t_ids])
             for lo, hi in fwd:
                 sw = _merge(_sweep(v, lo, hi, seg[ids], ids, np.empty(0), tol))
@@ -644,7 +644,7 @@ def sweep_visibility_triangles(
         # Apexes on the target: every blocking env edge meets the target's hull.
         near_hull = idx.tree.query(hull, predicate="intersects")
         for v, arcs, exclude in grazing:
-            near = near_hull[~np.isin(near_hull, exclude)]
+            near = _without(near_hull, exclude)
             ids = np.concatenate([near, t_ids])
             for lo, hi in arcs:
                 sw = _merge(_sweep(v, lo, hi, seg[ids], ids, np.empty(0), tol))
@@ -664,6 +664,14 @@ def _edge_flags(visible: Sequence[bool] | np.ndarray | None, m: int, ccw: bool) 
         return flags
     # Reversing the ring turns original edge m - 2 - k into edge k.
     return flags[(m - 2 - np.arange(m)) % m]
+
+
+def _without(ids: np.ndarray, exclude: np.ndarray) -> np.ndarray:
+    """``ids`` without the (at most two) edges in ``exclude``."""
+    keep = np.ones(len(ids), dtype=bool)
+    for j in exclude:
+        keep &= ids != j
+    return ids[keep]
 
 
 def _outward(seg: np.ndarray) -> tuple[float, float]:
@@ -714,7 +722,7 @@ def _pass_through_run(
     out.add_run(v, fwd, seg, poly, KIND_FORWARD)
     lo, hi = float(fwd.b[0]) + math.pi, float(fwd.b[-1]) + math.pi
     near = idx.tree.query(_sector(v, lo, hi, radius), predicate="intersects")
-    near = near[~np.isin(near, exclude)]
+    near = _without(near, exclude)
     ids = np.concatenate([near, t_ids])
     bw = _sweep(v, lo, hi, seg[ids], ids, fwd.b[1:-1] + math.pi, tol)
     # Keep the forward breakpoints as sides (they are rays) but merge hidden events.
