@@ -541,6 +541,8 @@ class _Run:
             "bumps": ex.bumps,
             "sim_s": _r(ex.sim_time_s),
         }
+        if not ex.arrived and ex.status == "timeout" and self.remaining_sim() <= 1e-9:
+            raise _SimTimeError("the drive to the viewpoint")
         if not ex.arrived:
             self.outcome, self.reason = "error", f"TOMMY did not reach the viewpoint: {ex.reason}"
             return
