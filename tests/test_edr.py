@@ -426,6 +426,21 @@ def test_finer_cells_grow_the_inner_bound_and_shrink_the_outer(
     assert gap_fine < gap_coarse
 
 
+def test_cells_are_refined_where_the_non_overlap_part_is_short() -> None:
+    # Near the top of G the left edge keeps only y in [q_y - 0.15, 1.95] outside the overlap
+    # with H: at q_y = 2 that is 0.1 m, as long as a 0.1 m cell. From the west only the left
+    # edges are seen, so (0.5, 1.9) is certified only once those cells are split.
+    env, _, _ = small_room()
+    g, h = box(5.45, 1.6, 5.85, 2.0), box(5.45, 2.1, 5.85, 2.5)
+    p = (0.5, 1.9)
+    rng = np.random.default_rng(5)
+    oracles = [PlacementOracle(env, SMALL, q, h) for q in placements(g, 4, rng)]
+    oracles += [PlacementOracle(env, SMALL, q, g) for q in placements(h, 4, rng)]
+    assert all(o.classify(p)[1] for o in oracles)
+    rec = visplan.recognizable_placements(env, SMALL, g, h, resolution=0.1)
+    assert rec.covers(Point(p))
+
+
 def test_mixed_point_and_polygon() -> None:
     env, g, _ = small_room()
     h = (3.8, 2.3)

@@ -57,8 +57,10 @@ How it is computed and how exact it is
   and reaches its bottom crosses every ``sigma + q``, from the outward side, before anything of
   ``A_q`` can hide it. So the placements that see the notch bottoms of the opaque body
   ``(A (+) C) - notches`` see ``A'(q)`` for every ``q`` in the cell; they are computed exactly by
-  the same one-sided sweep, and the bound is their intersection over the cells. A cell where no
-  notch fits is split in four; if that fails three times the bound is empty (nothing certified).
+  the same one-sided sweep, and the bound is their intersection over the cells. A cell where an
+  interval of ``A'`` is too short for a notch (near the ends of the overlap) is split in four,
+  twice at most; a cell where no notch fits is split in four, and if that fails three times the
+  bound is empty (nothing certified).
   The gap to the true region comes from sight lines too grazing to cross a whole notch; it
   shrinks with ``resolution``. :func:`edr_placements` also returns an outer bound: the
   intersection of the exact regions at sampled placements (the cells' grid corners and the
@@ -112,6 +114,8 @@ ANGLE_TOLERANCE = 1e-9
 _MAX_DEFAULT_CELLS = 256
 #: How often a cell where no notch fits is split in four before the bound is given up.
 _MAX_SPLITS = 3
+#: How often a cell where an interval of A' is too short for a notch is split in four.
+_MAX_REFINE = 2
 #: Notches keep this fraction of an edge's length clear of its ends (room for their walls).
 _WALL = 1e-3
 
@@ -441,9 +445,11 @@ def _notches(
     cell: Polygon,
     overlap_minus_cell: list[BaseGeometry],
     tol: float,
-) -> list[_Notch]:
+) -> tuple[list[_Notch], bool]:
+    """The cell's notches, and whether a non-overlap interval was too short for one."""
     cc = np.asarray(cell.exterior.coords, dtype=float)[:-1]
     out = []
+    starved = False
     for i, e in enumerate(edges):
         s = cc @ e.u
         h = cc @ e.n
@@ -456,6 +462,7 @@ def _notches(
             s0, s1 = max(g0, wall), min(g1, e.length - wall)
             c0, c1 = s0 + s_max, s1 + s_min
             if c1 - c0 <= wall:
+                starved |= g1 - g0 > 4.0 * wall
                 continue
             if not convex:
                 # Between the crossing and the notch's top the sight line runs just outside
@@ -471,7 +478,7 @@ def _notches(
                 if a.intersection(above).area > tol * e.length:
                     continue
             out.append(_Notch(e, c0, c1, h0, h1, wall))
-    return out
+    return out, starved
 
 
 def _carve(
@@ -528,15 +535,20 @@ def _certified_cell(
     ov: _Overlap,
     cell: Polygon,
     tol: float,
-) -> BaseGeometry | None:
-    """Placements that see ``A'(q)`` for every ``q`` in the convex ``cell`` (unclipped), or None."""
+    refine: bool,
+) -> tuple[BaseGeometry | None, bool]:
+    """Placements that see ``A'(q)`` for every ``q`` in the convex ``cell`` (unclipped).
+
+    Returns ``(region or None, split)``: with ``refine``, ``split`` asks for the cell to be split
+    instead (an interval of ``A'`` was too short for a notch at this cell size).
+    """
     swept = minkowski_sum(a, cell)
     if not isinstance(swept, Polygon):
-        return None
+        return None, False
     if swept.interiors:
         filled = Polygon(swept.exterior)
         if env.obstacles and filled.intersection(env.obstacle_union).area > tol * swept.length:
-            return None
+            return None, False
         swept = filled
     neg = affinity.scale(cell, -1.0, -1.0, origin=(0.0, 0.0))
     other = ov.other
@@ -553,17 +565,19 @@ def _certified_cell(
             parts = [_segment_sum(edges[j].a, edges[j].b, z) for j in key]
             memo[key] = shapely.union_all(parts).buffer(tol, quad_segs=2)
         grown.append(memo[key])
-    notches = _notches(a, convex, edges, cell, grown, tol)
+    notches, starved = _notches(a, convex, edges, cell, grown, tol)
+    if starved and refine:
+        return None, True
     if not notches:
-        return None
+        return None, False
     carved = _carve(swept, notches, tol)
     if carved is None:
-        return None
+        return None, False
     body, notches = carved
     flags = _bottom_flags(body, notches, tol)
     if not flags.any():
-        return None
-    return _seen(env, body, flags)
+        return None, False
+    return _seen(env, body, flags), False
 
 
 def _convex_cells(part: Polygon) -> list[Polygon]:
@@ -664,7 +678,12 @@ def _side(
         todo = [(c, 0) for c in cells]
         while todo:
             cell, depth = todo.pop()
-            seen = _certified_cell(env, a, convex, edges, ov, cell, tol)
+            seen, split = _certified_cell(
+                env, a, convex, edges, ov, cell, tol, refine=depth < _MAX_REFINE
+            )
+            if split:
+                todo.extend((c, depth + 1) for c in _split(cell))
+                continue
             if seen is None:
                 if depth >= _MAX_SPLITS:
                     out.uncertified_area = float(cell.area)
