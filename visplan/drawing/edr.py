@@ -70,16 +70,21 @@ def draw_edr(ax: Axes, scene: Scene, result: EDRPlacements, target: Polygon) -> 
     from visplan.edr import non_overlap_target
 
     draw_scene(ax, scene, labels=False, regions=False)
-    handles = [
-        _fill(
-            ax,
-            result.recognizable_outer.difference(result.recognizable),
-            "not certified (between the bounds)",
-            facecolor="#ffe9a8",
-            alpha=0.7,
-            linewidth=0,
-            zorder=2,
-        ),
+    handles = []
+    gap = result.recognizable_outer.difference(result.recognizable)
+    if not result.exact and gap.area > 0.0:
+        handles.append(
+            _fill(
+                ax,
+                gap,
+                "not certified (between the bounds)",
+                facecolor="#ffe9a8",
+                alpha=0.7,
+                linewidth=0,
+                zorder=2,
+            )
+        )
+    handles += [
         _fill(
             ax,
             result.recognizable,
