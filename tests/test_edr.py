@@ -320,6 +320,21 @@ def test_polygonal_recognizable_points_see_nonoverlap_for_every_sampled_placemen
             assert oracle.classify(p)[1], (p, k)
 
 
+def test_non_convex_target_recognizable_points_see_nonoverlap() -> None:
+    # An L whose two arms face the same way (normals +x and +y appear twice): parallel edge
+    # pairs of different edges overlap, and the notch must not look through the other arm.
+    ell = Polygon([[-0.3, -0.3], [0.3, -0.3], [0.3, -0.1], [-0.1, -0.1], [-0.1, 0.3], [-0.3, 0.3]])
+    env, _, _ = small_room()
+    g, h = box(3.5, 1.5, 3.7, 1.7), box(3.5, 1.9, 3.7, 2.1)
+    d = visplan.edr_placements(env, ell, g, h, resolution=0.05)
+    assert len(d.overlap) >= 2 and d.recognizable.area > 1.0
+    rng = np.random.default_rng(12)
+    oracles = [PlacementOracle(env, ell, q, h) for q in placements(g, 3, rng)]
+    oracles += [PlacementOracle(env, ell, q, g) for q in placements(h, 3, rng)]
+    for p in points_in(d.recognizable, 12, rng, 0.01):
+        assert all(o.classify(p)[1] for o in oracles), p
+
+
 def test_polygonal_confusable_points_are_confusable(small_result: visplan.EDRPlacements) -> None:
     env, g, h = small_room()
     conf = small_result.confusable
