@@ -70,6 +70,7 @@ from visplan.vision import (
 
 __all__ = [
     "RunReport",
+    "StopOnBump",
     "WatchDoorway",
     "calibrate_model",
     "camera_spec",
@@ -84,6 +85,10 @@ DEFAULT_LILY_DEPTH = 1.0
 
 #: How far short of LILY [m] TOMMY's approach path ends before the last guarded move.
 STAND_OFF = 0.8
+
+#: Extra clearance [m] tried, in order, when planning TOMMY's approach to LILY: the path is
+#: followed on odometry and strays by a few centimetres, so some room is left when there is some.
+APPROACH_PADDING = (0.05, 0.0)
 
 
 def lily_reference_height(spec: RobotSpec = LILY) -> float:
@@ -220,6 +225,37 @@ class WatchDoorway(Behaviour):
             robot.log("match", u=round(u, 2), v=round(v, 2), frames=self.frames)
             return Status.SUCCEEDED
         return Status.RUNNING
+
+
+class StopOnBump(Behaviour):
+    """Run ``inner`` and fail as soon as the robot's bumper is pressed (TOMMY's drives)."""
+
+    name = "stop-on-bump"
+
+    def __init__(self, robot: Robot, inner: Behaviour) -> None:
+        super().__init__(robot)
+        self.inner = inner
+        self._presses = 0
+
+    def on_start(self, now: float) -> None:
+        assert self.robot is not None
+        self._presses = self.robot.bumper.presses
+
+    def on_tick(self, now: float) -> Status:
+        assert self.robot is not None
+        bumper = self.robot.bumper
+        if bumper.presses > self._presses:
+            self.inner.halt()
+            self.reason = f"bumped {bumper.last_contact}"
+            return Status.FAILED
+        status = self.inner.tick(now)
+        if status is not Status.RUNNING:
+            self.reason = self.inner.reason
+        return status
+
+    def halt(self) -> None:
+        self.inner.halt()
+        super().halt()
 
 
 class _Director(Behaviour):
@@ -627,56 +663,98 @@ class _Run:
         x, y, th = tommy.odometry.pose
         ex, ey = x + distance * math.cos(th), y + distance * math.sin(th)
         front = _inward_heading(sc)
-        check = DiscChecker(env, radius)
         contact = radius + LILY.footprint_radius
         off_front = abs(wrap_angle(math.atan2(y - ey, x - ex) - front))
         stop = (ex - STAND_OFF * math.cos(th), ey - STAND_OFF * math.sin(th))
         reach = distance - contact
-        if off_front > math.radians(45.0) or not check.segment_free((x, y), stop):
-            goals = [
-                (ex + d * math.cos(front + a), ey + d * math.sin(front + a))
-                for d in (STAND_OFF, 0.7, 0.6, 0.55)
-                for a in np.radians([0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0])
-            ]
-            goals = [g for g in goals if check.disc_free(*g)]
-            pts: list[tuple[float, float]] | None = None
-            direct = next((g for g in goals if check.segment_free((x, y), g)), None)
-            if direct is not None:
-                pts = [(x, y), direct]
-            elif goals:
-                motion = plan_motion(
-                    env,
-                    (x, y),
-                    goals,
-                    robot_radius=radius,
-                    seed=self.seed,
-                    time_limit=sc.planner.time_limit,
-                )
-                if motion.found:
-                    pts = [(float(a), float(b)) for a, b in motion.points]
-                else:
-                    tommy.log("approach-path", found=False, reason=motion.reason)
-            else:
-                tommy.log("approach-path", found=False, reason="no free point in front of LILY")
+        if off_front > math.radians(45.0) or not DiscChecker(env, radius).segment_free(
+            (x, y), stop
+        ):
+            pts = self._approach_path(tommy, (x, y), (ex, ey), front, radius)
             if pts is not None:
                 tommy.log("approach-path", length=_r(path_length(pts)), waypoints=len(pts))
                 first = math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])
                 end = pts[-1]
                 face = math.atan2(ey - end[1], ex - end[0])
-                self.run_step(
+                drive = StopOnBump(
+                    tommy,
                     Sequence(
                         RotateTo(tommy, first),
                         FollowPath(tommy, pts[1:], speed=0.3, tolerance=0.01),
                         RotateTo(tommy, face),
                         robot=tommy,
                     ),
-                    30.0 + 6.0 * path_length(pts),
                 )
+                status = self.run_step(drive, 30.0 + 6.0 * path_length(pts))
+                if status is not Status.SUCCEEDED:
+                    tommy.log("approach-failed", reason=drive.reason)
+                    return
                 reach = math.dist(end, (ex, ey)) - contact
         tommy.log("guarded-move", max_distance=_r(reach + 0.6))
         move = GuardedMove(tommy, max(reach, 0.0) + 0.6, speed=0.3)
         self.run_step(move, 60.0)
         tommy.log("guarded-move-ended", reason=move.reason, by=tommy.bumper.last_contact)
+
+    def _approach_path(
+        self,
+        tommy: Robot,
+        start: tuple[float, float],
+        lily: tuple[float, float],
+        front: float,
+        radius: float,
+    ) -> list[tuple[float, float]] | None:
+        """A collision-free polyline from ``start`` to a point in front of LILY, or None.
+
+        Planned for a disc :data:`APPROACH_PADDING` larger than TOMMY first (path tracking on
+        odometry strays a little), then for TOMMY's own radius. One straight move when there
+        is one, otherwise OMPL (:func:`visplan.motion.plan_motion`).
+        """
+        env = self.scenario.scene.environment
+        ex, ey = lily
+        reason = "no free point in front of LILY"
+        tight = DiscChecker(env, radius)
+        for pad in APPROACH_PADDING:
+            r = radius + pad
+            check = DiscChecker(env, r)
+            origin = start
+            if not check.disc_free(*start):
+                # TOMMY stands closer than r to something: step clear first, on its own disc.
+                near = [
+                    (start[0] + d * math.cos(a), start[1] + d * math.sin(a))
+                    for d in (0.05, 0.1, 0.15, 0.2, 0.3)
+                    for a in np.linspace(-math.pi, math.pi, 16, endpoint=False)
+                ]
+                clear = [q for q in near if check.disc_free(*q) and tight.segment_free(start, q)]
+                if not clear:
+                    continue
+                origin = clear[0]
+            head = [start] if origin != start else []
+            goals = [
+                (ex + d * math.cos(front + a), ey + d * math.sin(front + a))
+                for d in (STAND_OFF, 0.7, 0.6, r + LILY.footprint_radius + 0.08)
+                for a in np.radians([0.0, 15.0, -15.0, 30.0, -30.0, 45.0, -45.0])
+            ]
+            goals = [g for g in goals if check.disc_free(*g)]
+            if not goals:
+                continue
+            direct = next((g for g in goals if check.segment_free(origin, g)), None)
+            if direct is not None:
+                return [*head, origin, direct]
+            motion = plan_motion(
+                env,
+                origin,
+                goals,
+                robot_radius=r,
+                seed=self.seed,
+                # A padded disc may find no way through a narrow gap: do not wait long for it.
+                time_limit=self.scenario.planner.time_limit if pad == 0 else 1.0,
+                checker=check,
+            )
+            if motion.found:
+                return [*head, *((float(a), float(b)) for a, b in motion.points)]
+            reason = motion.reason
+        tommy.log("approach-path", found=False, reason=reason)
+        return None
 
     def _lily_arrives(self) -> None:
         sc = self.scenario
