@@ -487,16 +487,19 @@ def _carve(
     """``swept - notches`` as one polygon whose notches are walled by it (drop the others)."""
     notches = list(notches)
     while notches:
-        body = as_region(swept.difference(shapely.union_all([n.rect for n in notches])))
-        if not isinstance(body, Polygon):
+        carved = swept.difference(shapely.union_all([n.rect for n in notches]))
+        # Rounding slivers are no parts of the body.
+        parts = [p for p in polygons_of(carved) if p.area > 1e-9 * swept.area]
+        if len(parts) != 1:
             return None
+        body = parts[0]
         if body.interiors:
             holes = [Polygon(r) for r in body.interiors]
             keep = [n for n in notches if not any(h.covers(n.rect.centroid) for h in holes)]
-            if len(keep) == len(notches):
-                return None
-            notches = keep
-            continue
+            if len(keep) < len(notches):
+                notches = keep  # enclosed notches cannot be seen
+                continue
+            body = Polygon(body.exterior)  # other pockets: filled, so opaque (conservative)
         grown = body.buffer(tol, quad_segs=2)
         keep = [n for n in notches if all(grown.covers(w) for w in n.walls())]
         if len(keep) == len(notches):
