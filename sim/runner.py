@@ -817,6 +817,8 @@ class _Run:
             self._save_image(f"frame-before-{len(frames) - 1 - i}.png", frame, box, None)
         _t, frame, box, _ = frames[-1]
         self._save_image("frame-detection.png", frame, box, det)
+        self._save_image("frame-detection-raw.png", frame, None, None)
+        self.detection["crop"] = [_r(c, 2) for c in box]
 
 
 class _SimTimeError(Exception):
