@@ -268,3 +268,23 @@ def test_cli_exit_codes(tmp_path, capsys):
     err = capsys.readouterr().err
     assert str(bad) in err and "unknown pose 'nowhere'" in err and "Traceback" not in err
     assert not (tmp_path / "c").exists()
+
+
+def test_stop_on_bump_ends_a_drive_into_a_wall():
+    """TOMMY's approach drive fails at the first bump (here: a path straight into the wall)."""
+    from sim.motion import FollowPath, Status
+    from sim.runner import StopOnBump
+    from sim.world import World
+    from visplan import load_scene
+
+    lab = load_scene("cornell_lab")
+    with World(lab, seed=0) as w:
+        tommy = w.add_robot(TOMMY, (3.5, 6.2, math.pi / 2))
+        drive = StopOnBump(tommy, FollowPath(tommy, [(3.5, 9.0)], speed=0.3))
+        r = w.run(drive, timeout_s=30.0)
+        assert r.status is Status.FAILED and drive.reason.startswith("bumped wall")
+        # It stopped at the wall (y = 8) and stays there: no pushing on.
+        y_stop = tommy.true_pose()[1]
+        assert 8.0 - 0.35 < y_stop < 8.0
+        w.step(240)
+        assert abs(tommy.true_pose()[1] - y_stop) < 0.01

@@ -69,14 +69,19 @@ def run(args: argparse.Namespace) -> int:
     """Run the scenario; 0 when its expectation is met, 1 when not."""
     from pathlib import Path
 
-    from visplan.errors import SceneError
+    from visplan.errors import SceneError, VisplanError
     from visplan.scenario import load_scenario
 
     if args.seed is not None and args.seed < 0:
         raise SceneError(f"--seed: expected an integer >= 0, got {args.seed}")
     scenario = load_scenario(args.scenario)
     out = Path(args.output) if args.output else Path("runs") / Path(str(args.scenario)).stem
-    from sim.runner import run_scenario  # the simulator only now (visplan stays pure)
+    try:
+        from sim.runner import run_scenario  # the simulator only now (visplan stays pure)
+    except ImportError as exc:
+        raise VisplanError(
+            f"the simulator cannot be loaded ({exc}); it needs pybullet: pip install pybullet"
+        ) from None
 
     report = run_scenario(scenario, out, seed=args.seed)
     met = bool(report.expectation["met"])

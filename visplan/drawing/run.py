@@ -82,7 +82,8 @@ def run_figure(
         ax.plot([lily_track[0][0]], [lily_track[0][1]], "s", color=_LILY, markersize=5, zorder=11)
     if detection_pose is not None:
         x, y, t = (float(v) for v in detection_pose[:3])
-        draw_pose(ax, (x, y, t), colour="#e31a1c", label="saw LILY", size=0.5, zorder=12)
+        draw_pose(ax, (x, y, t), colour="#e31a1c", size=0.5, zorder=12)
+        ax.plot([], [], "o", color="#e31a1c", markersize=5, label="TOMMY when it saw LILY")
     pad = 0.04 * max(x1 - x0, y1 - y0)
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y0 - 2.2 * pad, y1 + pad)
