@@ -1,10 +1,11 @@
 # The paper's first start (section 6.5): TOMMY on the west side of the lab, from where the
 # doorway cannot be seen. The plan is a one-step move to the west end of the band from which the
 # doorway is completely visible (about 9.8 m from it, Figure 16). LILY sets off as TOMMY does,
-# as in the paper: she is in position when TOMMY starts to watch ("once LILY was in position,
-# the recognition component typically took 2-4 seconds to locate LILY"). From that far, head on,
-# LILY in the corridor behind the doorway looks like LILY in it (13 % smaller at 320 x 240),
-# so she is not made to arrive while TOMMY looks.
+# so she is in position when TOMMY starts to watch (the paper times the recognition from then:
+# "once LILY was in position, the recognition component typically took 2-4 seconds to locate
+# LILY"). From that far, head on, LILY in the corridor behind the doorway looks like LILY in it
+# (13 % smaller, 12 px wide at 320 x 240, within the matcher's tolerance): a match on her there
+# would count as a false match, so she is not made to arrive while TOMMY looks from here.
 name: lab-west
 description: TOMMY starts west of the bookshelf; LILY enters and waits in the doorway.
 scene: cornell_lab

@@ -587,8 +587,10 @@ class _Run:
         assert plan.distance_to_goal is not None
         cam_distance = max(0.3, plan.distance_to_goal - cam.forward)
         scaled = scale_model(model, cam_distance)
-        z = lily_reference_height() * 2.0
-        corners = [(x, y, h) for x, y in list(self.region.exterior.coords)[:-1] for h in (0.0, z)]
+        # The goal region at the floor and at LILY's height (her size is part of her model).
+        corners = [
+            (x, y, h) for x, y in list(self.region.exterior.coords)[:-1] for h in (0.0, LILY.height)
+        ]
         watch = WatchDoorway(
             tommy,
             scaled,

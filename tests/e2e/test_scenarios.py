@@ -288,3 +288,24 @@ def test_stop_on_bump_ends_a_drive_into_a_wall():
         assert 8.0 - 0.35 < y_stop < 8.0
         w.step(240)
         assert abs(tommy.true_pose()[1] - y_stop) < 0.01
+
+
+def test_lily_seen_in_the_corridor_is_a_false_match(tmp_path):
+    """The false-match count is made from ground truth: from lab_west's far viewpoint, head on,
+    LILY still in the corridor (13 % smaller than in the doorway) matches; that is counted as a
+    false match and fails the expectation (the reason lab_west has her in position first)."""
+    path = _variant(tmp_path, "lab_west", "start_time: 0.0 ", "start_time: 16.0 ")
+    report = run_scenario(load_scenario(path), tmp_path / "out")
+    doc = report.to_dict()
+    assert doc["outcome"] == "detected"
+    t = doc["detection"]["time"]
+    assert t < doc["detection"]["lily_arrival"]
+    lx, ly = _at(doc["truth"]["tracks"]["lily"], t)
+    region = load_scenario("lab_west").scene.region("doorway")
+    assert region.distance(shapely.Point(lx, ly)) > 1.0  # in the corridor, beyond the door
+    assert doc["detection"]["false_matches"] == 1
+    assert not doc["expectation"]["met"]
+    assert "1 false match(es)" in doc["expectation"]["failures"][0]
+    # It is LILY that was matched, where the camera sees her.
+    u, v = _pinhole(doc["truth"]["at_detection"]["tommy_pose"], (lx, ly, 0.5 * LILY.height))
+    assert math.dist(doc["detection"]["pixel"], (u, v)) <= PIXEL_TOL
