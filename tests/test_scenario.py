@@ -208,6 +208,21 @@ BAD = [
         "goal: doorway\nlily: null\n",
         ["expect", "LILY never comes"],
     ),
+    (
+        "goal: doorway\n",
+        "goal: doorway\nlily: {start: [9.0, 6.0, 3.14]}\n",
+        ["lily", "inside the room"],
+    ),
+    (
+        "goal: doorway\n",
+        "goal: doorway\nlily: {start: [14.0, 6.0, 3.14]}\n",
+        ["lily", "more than 2 m beyond every door"],
+    ),
+    (
+        "goal: doorway\n",
+        "goal: doorway\nlily: {start: [12.0, 6.0, 0.0]}\n",
+        ["lily", "the goal 'doorway' is behind LILY"],
+    ),
     ("goal: doorway\n", "goal: doorway\ngoal: doorway\n", ["duplicate key 'goal'"]),
     ("goal: doorway\n", "goal: [doorway\n", ["malformed YAML"]),
 ]

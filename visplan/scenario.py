@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from shapely.geometry import LineString, Point
 
 from visplan.errors import SceneError
 from visplan.geometry import as_point, as_pose
@@ -397,6 +398,29 @@ def _lily(value: Any) -> LilySettings:
     )
 
 
+#: How far beyond a door LILY may start [m]: the simulator's corridors are 2 m long.
+LILY_START_RANGE = 2.0
+
+
+def _check_lily_start(scene: Scene, lily: LilySettings, goal: str) -> None:
+    """LILY starts outside the room, beyond a door, with the goal ahead of her."""
+    assert lily.start is not None
+    x, y, th = lily.start
+    p = Point(x, y)
+    if scene.environment.boundary.covers(p):
+        raise SceneError(f"start ({x:g}, {y:g}) is inside the room: LILY comes from beyond a door")
+    if (
+        not scene.doors
+        or min(LineString([d.a, d.b]).distance(p) for d in scene.doors) > LILY_START_RANGE
+    ):
+        raise SceneError(
+            f"start ({x:g}, {y:g}) is more than {LILY_START_RANGE:g} m beyond every door"
+        )
+    c = scene.region(goal).centroid
+    if lily.enter is None and (c.x - x) * math.cos(th) + (c.y - y) * math.sin(th) <= 0:
+        raise SceneError(f"start: the goal {goal!r} is behind LILY (heading {th:g} rad)")
+
+
 def _person(value: Any, index: int, scene: Scene) -> PersonSettings:
     m = _mapping(value, "entry", _PERSON, {"kind"})
     kind = m["kind"]
@@ -502,6 +526,8 @@ def scenario_from_dict(data: Any, source: str = "<dict>", *, base: Path | None =
             lily = _lily(top["lily"])
             if lily.start is None and not scene.doors:
                 raise SceneError(f"scene {scene.name!r} has no door: give LILY's start pose")
+            if lily.start is not None:
+                _check_lily_start(scene, lily, goal)
     people: list[PersonSettings] = []
     with _entry(source, "people"):
         entries = _list(top.get("people"), "value")

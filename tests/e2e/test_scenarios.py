@@ -309,3 +309,19 @@ def test_lily_seen_in_the_corridor_is_a_false_match(tmp_path):
     # It is LILY that was matched, where the camera sees her.
     u, v = _pinhole(doc["truth"]["at_detection"]["tommy_pose"], (lx, ly, 0.5 * LILY.height))
     assert math.dist(doc["detection"]["pixel"], (u, v)) <= PIXEL_TOL
+
+
+def test_a_fault_in_a_behaviour_is_reported_not_raised(tmp_path, monkeypatch):
+    from sim import runner
+
+    def broken(self, now):  # the vision loop breaks on its first frame
+        raise RuntimeError("camera unplugged")
+
+    monkeypatch.setattr(runner.WatchDoorway, "on_tick", broken)
+    report = run_scenario(load_scenario("lab_no_lily"), tmp_path / "out")
+    assert report.outcome == "error"
+    assert report.reason == "RuntimeError: camera unplugged"
+    doc = json.loads((tmp_path / "out" / "report.json").read_text())
+    assert doc["reason"] == report.reason and "camera unplugged" in doc["error_detail"]
+    assert doc["motion"]["execution"]["status"] == "arrived"  # what happened before is kept
+    assert (tmp_path / "out" / "map.png").is_file()
