@@ -893,6 +893,22 @@ def run_scenario(scenario: Scenario, out_dir: str | Path, *, seed: int | None = 
     return _finish(run)
 
 
+def _person_visits(run: _Run, person: Any, until: float) -> dict[str, Any]:
+    """When a person stood in the goal region: ``[t0, t1]`` intervals [s] (ground truth)."""
+    path = _person_path(run.scenario.scene, person)
+    inside, start, spans = False, 0.0, []
+    for t in np.arange(0.0, until + 0.05, 0.05):
+        now = bool(run.region.contains(Point(*path.pose_at(float(t))[:2])))
+        if now and not inside:
+            start = float(t)
+        elif inside and not now:
+            spans.append([_r(start, 2), _r(float(t), 2)])
+        inside = now
+    if inside:
+        spans.append([_r(start, 2), _r(until, 2)])
+    return {"name": person.name, "kind": person.kind, "in_goal": spans}
+
+
 def _finish(run: _Run) -> RunReport:
     sc = run.scenario
     world = run.world
@@ -918,6 +934,7 @@ def _finish(run: _Run) -> RunReport:
             run.detection["lily_arrival"] = _r(arrival)
             run.detection["latency"] = _r(t_det - arrival)
             run.detection["recognition_s"] = _r(t_det - max(arrival, run.watch_start))
+        truth["people"] = [_person_visits(run, p, sim_s) for p in sc.people]
         truth["tracks"] = {
             name: [[_r(v, 3) for v in p] for p in rec.poses] for name, rec in run.tracks.items()
         }

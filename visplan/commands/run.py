@@ -97,6 +97,9 @@ def run(args: argparse.Namespace) -> int:
                 f"{p['distance_to_goal']:.2f} m from the goal; motion "
                 f"{report.motion['planner']}, {report.motion['length']:.2f} m"
             )
+        for person in report.truth.get("people", []):
+            spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in person["in_goal"]) or "never"
+            print(f"person     {person['name']} in the goal region {spans} (ground truth)")
         d = report.detection
         if d.get("time") is not None:
             rec = d.get("recognition_s")
