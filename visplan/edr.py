@@ -421,7 +421,10 @@ class _Notch:
 
     @property
     def rect(self) -> Polygon:
-        return self._rect(self.c0, self.c1, self.h0, self.h1)
+        """The notch to carve, a little taller than the band: its top then lies clearly
+        outside the swept body, which rounding would otherwise close over it. Nothing of the
+        target is there (:func:`_notches` checks it for non-convex targets)."""
+        return self._rect(self.c0, self.c1, self.h0, self.h1 + self.wall)
 
     @property
     def bottom(self) -> np.ndarray:
@@ -471,8 +474,8 @@ def _notches(
                     [
                         e.a + s0 * e.u + tol * e.n,
                         e.a + s1 * e.u + tol * e.n,
-                        e.a + s1 * e.u + (h1 - h0) * e.n,
-                        e.a + s0 * e.u + (h1 - h0) * e.n,
+                        e.a + s1 * e.u + (h1 - h0 + wall) * e.n,
+                        e.a + s0 * e.u + (h1 - h0 + wall) * e.n,
                     ]
                 )
                 if a.intersection(above).area > tol * e.length:
@@ -484,14 +487,31 @@ def _notches(
 def _carve(
     swept: Polygon, notches: list[_Notch], tol: float
 ) -> tuple[Polygon, list[_Notch]] | None:
-    """``swept - notches`` as one polygon whose notches are walled by it (drop the others)."""
-    notches = list(notches)
+    """``swept - notches`` as one polygon whose notches are walled by it (drop the others).
+
+    Kept notches are apart from each other (a sight line then never passes through another
+    notch, where the target may be), and the strips just outside their sides and bottom are
+    body: a sight line reaches a notch's bottom only through its top.
+    """
+    apart: list[_Notch] = []
+    for n in sorted(notches, key=lambda n: -n.rect.area):
+        if all(n.rect.distance(m.rect) > (n.wall + m.wall) / 16.0 for m in apart):
+            apart.append(n)
+    notches = apart
     while notches:
         carved = swept.difference(shapely.union_all([n.rect for n in notches]))
         # Rounding slivers are no parts of the body.
         parts = [p for p in polygons_of(carved) if p.area > 1e-9 * swept.area]
-        if len(parts) != 1:
+        if not parts:
             return None
+        if len(parts) > 1:
+            # Two notches meet near a vertex and cut a corner off: drop the smaller of them.
+            near = [
+                n for n in notches if sum(p.distance(n.rect) <= n.wall for p in parts) > 1
+            ] or notches
+            drop = min(near, key=lambda n: n.rect.area)
+            notches = [n for n in notches if n is not drop]
+            continue
         body = parts[0]
         if body.interiors:
             holes = [Polygon(r) for r in body.interiors]
