@@ -111,7 +111,9 @@ def test_unreachable_plan_does_not_move() -> None:
 
 
 def test_plan_for_a_smaller_disc_is_refused() -> None:
-    assert collision_radius(TOMMY) == pytest.approx(0.215)
+    # The wheels (spheres of wheel_radius at track / 2) stand out beyond TOMMY's 0.20 m base.
+    assert collision_radius(TOMMY) >= max(TOMMY.radius, TOMMY.track / 2 + TOMMY.wheel_radius)
+    assert collision_radius(TOMMY) <= RADIUS
     plan = plan_viewpoint(
         LAB.environment,
         LAB.region("doorway"),
