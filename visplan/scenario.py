@@ -37,7 +37,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 from shapely.geometry import LineString, Point
 
 from visplan.errors import SceneError
@@ -48,8 +47,9 @@ from visplan.scene import (
     _list,
     _mapping,
     _name,
-    _StrictLoader,
+    available_data_files,
     load_scene,
+    read_yaml,
     resolve_data_file,
 )
 
@@ -674,12 +674,7 @@ def scenario_from_dict(data: Any, source: str = "<dict>", *, base: Path | None =
 
 def available_scenarios() -> list[str]:
     """The names of the scenario files shipped with visplan (without ``.yaml``)."""
-    from visplan.scene import _packaged
-
-    folder = _packaged("scenarios")
-    if folder is None or not folder.is_dir():
-        return []
-    return sorted(p.stem for p in folder.glob("*.yaml"))
+    return available_data_files("scenarios")
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -709,25 +704,7 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     if not isinstance(path, (str, Path)):
         raise SceneError(f"load_scenario: expected a path, got {type(path).__name__}")
-    try:
-        file = resolve_data_file(path, "scenarios")
-    except SceneError:
-        known = ", ".join(available_scenarios()) or "none"
-        raise SceneError(f"{path}: no such scenario file (shipped scenarios: {known})") from None
+    file = resolve_data_file(path, "scenarios")
     source = str(path)
-    try:
-        text = file.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{source}: cannot read the file ({exc})") from None
-    try:
-        data = yaml.load(text, Loader=_StrictLoader)
-    except SceneError as exc:
-        raise SceneError(f"{source}: {exc}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise SceneError(f"{source}: {where}malformed YAML ({problem})") from None
-    except RecursionError:
-        raise SceneError(f"{source}: the YAML nests too deeply") from None
+    data = read_yaml(file, source)
     return scenario_from_dict(data, source, base=file.parent)

@@ -41,8 +41,10 @@ __all__ = [
     "Door",
     "Obstacle",
     "Scene",
+    "available_data_files",
     "available_scenes",
     "load_scene",
+    "read_yaml",
     "resolve_data_file",
     "scene_from_dict",
 ]
@@ -396,12 +398,17 @@ def _packaged(kind: str) -> Path | None:
         return folder if folder.is_dir() else None
 
 
-def available_scenes() -> list[str]:
-    """The names of the scene files shipped with visplan (without ``.yaml``)."""
-    folder = _packaged("scenes")
+def available_data_files(kind: str = "scenes") -> list[str]:
+    """The names of the shipped files of a kind (``"scenes"`` or ``"scenarios"``), no suffix."""
+    folder = _packaged(kind)
     if folder is None or not folder.is_dir():
         return []
     return sorted(p.stem for p in folder.glob("*.yaml"))
+
+
+def available_scenes() -> list[str]:
+    """The names of the scene files shipped with visplan (without ``.yaml``)."""
+    return available_data_files("scenes")
 
 
 def resolve_data_file(path: str | Path, kind: str = "scenes") -> Path:
@@ -420,7 +427,7 @@ def resolve_data_file(path: str | Path, kind: str = "scenes") -> Path:
         for candidate in (folder / f"{stem}.yaml", folder / f"cornell_{stem}.yaml"):
             if candidate.is_file():
                 return candidate
-    known = ", ".join(available_scenes() if kind == "scenes" else []) or "none"
+    known = ", ".join(available_data_files(kind)) or "none"
     raise SceneError(f"{path}: no such {kind[:-1]} file (shipped {kind}: {known})")
 
 
@@ -451,7 +458,24 @@ def load_scene(path: str | Path) -> Scene:
     if not isinstance(path, (str, Path)):
         raise SceneError(f"load_scene: expected a path, got {type(path).__name__}")
     file = resolve_data_file(path, "scenes")
-    source = str(path)
+    return scene_from_dict(read_yaml(file, str(path)), str(path))
+
+
+def read_yaml(file: Path, source: str) -> Any:
+    """Parse a YAML data file strictly (duplicate keys are errors).
+
+    Parameters
+    ----------
+    file
+        The file to read.
+    source
+        How error messages name it (the path the user gave).
+
+    Raises
+    ------
+    SceneError
+        An unreadable file or malformed YAML, with ``source`` and the line.
+    """
     try:
         text = file.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -467,4 +491,4 @@ def load_scene(path: str | Path) -> Scene:
         raise SceneError(f"{source}: {where}malformed YAML ({problem})") from None
     except RecursionError:
         raise SceneError(f"{source}: the YAML nests too deeply") from None
-    return scene_from_dict(data, source)
+    return data
