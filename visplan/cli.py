@@ -18,7 +18,7 @@ from visplan.errors import VisplanError
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 #: Subcommand modules under visplan.commands, in the order --help lists them.
-COMMANDS: tuple[str, ...] = ("show", "plan", "region", "edr", "run")
+COMMANDS: tuple[str, ...] = ("show", "plan", "region", "edr", "run", "sweep")
 
 
 def build_parser() -> argparse.ArgumentParser:
