@@ -5,6 +5,18 @@ The sensing objective of the paper: the observer must stand where the goal regio
 uncertainty as in section 4) and face it. The environment wraps a :class:`sim.world.World`
 with TOMMY in it; the region is computed once per (scene, goal, uncertainty) with
 :func:`visplan.complete_visibility` and :func:`visplan.shrink` and cached.
+
+Example
+-------
+>>> import gymnasium, numpy as np, sim.envs
+>>> env = gymnasium.make("visplan/LabViewpoint-v0")
+>>> obs, info = env.reset(seed=0)
+>>> sorted(obs), [round(float(v), 2) for v in obs["odometry"]], info["success"]  # tommy-west
+(['goal', 'odometry'], [1.8, 4.2, 0.0], False)
+>>> obs, reward, terminated, truncated, info = env.step(np.array([0.3, 0.0], np.float32))
+>>> bool(reward > 0), terminated, truncated  # moved towards the viewpoint region
+(True, False, False)
+>>> env.close()
 """
 
 from __future__ import annotations
