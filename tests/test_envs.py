@@ -26,7 +26,10 @@ from sim.envs.viewpoint import ViewpointEnv
 from visplan import SceneError, load_scene
 
 # The action space is in physical units (m/s, rad/s) on purpose; check_env suggests [-1, 1].
-pytestmark = pytest.mark.filterwarnings("ignore:.*symmetric and normalized space")
+pytestmark = [
+    pytest.mark.filterwarnings("ignore:.*symmetric and normalized space"),
+    pytest.mark.filterwarnings("ignore:.*not in the possible render_modes"),
+]
 
 IDS = sorted(sim.envs.ENV_IDS)
 LAB = load_scene("cornell_lab")
@@ -139,6 +142,28 @@ def test_same_seed_same_images():
     a = _rollout("visplan/LabViewpointRandom-v0", 2, 6, camera=True)
     b = _rollout("visplan/LabViewpointRandom-v0", 2, 6, camera=True)
     assert all(_same(sa[0], sb[0]) for sa, sb in zip(a, b, strict=True))
+
+
+def test_odometry_noise_is_seeded_by_reset():
+    """With slip the odometry drifts from the truth, the same way for the same seed only."""
+
+    def odometry(seed: int) -> tuple[bytes, tuple]:
+        last = _rollout("visplan/LabViewpoint-v0", seed, 12, odometry_slip=0.05)[-1]
+        return last[0]["odometry"].tobytes(), last[4]
+
+    a, b = odometry(5), odometry(5)
+    assert a == b
+    env = gymnasium.make("visplan/LabViewpoint-v0", odometry_slip=0.05)
+    try:
+        finals = []
+        for seed in (1, 2):
+            env.reset(seed=seed)
+            for _ in range(12):
+                obs, *_ = env.step(np.array([0.3, 0.4], dtype=np.float32))
+            finals.append(obs["odometry"].tobytes())
+        assert finals[0] != finals[1]  # same actions, other seed: other slip draws
+    finally:
+        env.close()
 
 
 def test_random_starts_depend_on_the_seed_and_lie_outside_the_region():
@@ -332,6 +357,7 @@ def test_office_goal_and_start():
         ({"render_mode": "ansi"}, "render_mode"),
         ({"render_view": "top"}, "render_view"),
         ({"bump_penalty": -1.0}, "bump_penalty"),
+        ({"odometry_slip": -0.1}, "odometry_slip"),
     ],
 )
 def test_bad_kwargs_give_a_clear_error(kwargs, match):

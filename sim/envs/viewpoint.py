@@ -32,6 +32,7 @@ from shapely.geometry import Point
 from shapely.prepared import prep
 
 from sim.robots import TOMMY, Robot
+from sim.sensors import OdometryNoise
 from sim.tommy import collision_radius
 from sim.world import World
 from visplan.complete_visibility import complete_visibility
@@ -119,7 +120,8 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
     - ``"image"`` (only with ``camera=True``): ``(height, width, 3)`` uint8 RGB from TOMMY's
       camera, row 0 at the top.
 
-    Values are clipped to the space's bounds (the floor's bounding box grown by 1 m).
+    Values are clipped to the space's bounds (the floor: the room, the corridors beyond its
+    doors and 1 m more all round).
 
     ## Rewards
 
@@ -162,6 +164,9 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
       matplotlib map of the scene, the region, the goal and the true pose) or ``"camera"``
       (TOMMY's camera at ``image_size``).
     - ``start_clearance`` [m], default 0.1.
+    - ``odometry_slip``, default 0: standard deviation of the random fractional error of each
+      wheel's travel per control tick (:class:`sim.sensors.OdometryNoise`), drawn from the
+      world's seed, which :meth:`reset` derives from its own ``seed``.
 
     Pickling an environment pickles its arguments only: the copy is a fresh environment with
     the same configuration, to be reset (a PyBullet client cannot be pickled).
@@ -192,6 +197,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         render_mode: str | None = None,
         render_view: str = "map",
         start_clearance: float = 0.1,
+        odometry_slip: float = 0.0,
     ) -> None:
         self._kwargs: dict[str, Any] = {
             k: v for k, v in locals().items() if k not in ("self", "__class__")
@@ -227,6 +233,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         self.success_bonus = _number(success_bonus, "success_bonus", low=0.0, low_open=False)
         self.bump_penalty = _number(bump_penalty, "bump_penalty", low=0.0, low_open=False)
         self.start_clearance = _number(start_clearance, "start_clearance", low=0.0, low_open=False)
+        slip = _number(odometry_slip, "odometry_slip", low=0.0, low_open=False)
         if (
             not isinstance(image_size, (tuple, list))
             or len(image_size) != 2
@@ -262,10 +269,12 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
             spec = TOMMY.with_camera(TOMMY.camera.with_size(*self.image_size))
         self._spec = spec
 
-        x0, y0, x1, y1 = self.scene.environment.bounds
-        lo = np.array([x0 - 2.0, y0 - 2.0, -math.pi], dtype=np.float32)
-        hi = np.array([x1 + 2.0, y1 + 2.0, math.pi], dtype=np.float32)
-        reach = float(math.hypot(x1 - x0, y1 - y0)) + 4.0
+        # The floor covers the room, the corridors beyond its doors and a 1 m margin.
+        self._world = World(self.scene)
+        x0, y0, x1, y1 = self._world.floor_bounds
+        lo = np.array([x0, y0, -math.pi], dtype=np.float32)
+        hi = np.array([x1, y1, math.pi], dtype=np.float32)
+        reach = float(math.hypot(x1 - x0, y1 - y0))
         obs: dict[str, spaces.Space[Any]] = {
             "odometry": spaces.Box(lo, hi, dtype=np.float32),
             "goal": spaces.Box(-reach, reach, shape=(2,), dtype=np.float32),
@@ -278,11 +287,10 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         self._act_high = np.array([spec.max_speed, spec.max_turn_rate], dtype=np.float32)
         self.action_space = spaces.Box(-self._act_high, self._act_high, dtype=np.float32)
 
-        self._world = World(self.scene)
         self._steps_per_action = max(1, round(period / self._world.time_step))
         self.control_period = self._steps_per_action * self._world.time_step
         first = self._start_spec if self._start_spec is not None else self._free_pose()
-        self._tommy: Robot = self._world.add_robot(spec, first)
+        self._tommy: Robot = self._world.add_robot(spec, first, noise=OdometryNoise(slip=slip))
         self._steps = 0
         self._distance = 0.0
         self._needs_reset = True
