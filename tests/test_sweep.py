@@ -358,17 +358,22 @@ def test_run_task_returns_plain_json(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_ray_backend(tmp_path: Path) -> None:
+def test_ray_backend_from_the_command_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     pytest.importorskip("ray")
-    result = run_sweep(SweepSpec(("lab_east",), (0, 1), tmp_path, workers=2, backend="ray"))
+    out = tmp_path / "out"
+    argv = ["sweep", "lab_east", "--seeds", "0-1", "--workers", "2", "--backend", "ray"]
+    assert main([*argv, "-o", str(out)]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].split()[:3] == ["scenario", "runs", "detected"]
+    assert table[1].split()[:7] == ["lab-east", "2", "2", "0", "0", "0", "2"]
     from sim.runner import run_scenario
 
-    for report in result.reports:
-        direct = run_scenario(
-            load_scenario("lab_east"),
-            tmp_path / "direct" / str(report["seed"]),
-            seed=report["seed"],
-        ).to_dict()
-        assert _without_timing(report) == _without_timing(direct)
-    assert result.all_met
-    assert (tmp_path / "summary.csv").is_file()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["spec"]["backend"] == "ray"
+    assert [r["seed"] for r in summary["runs"]] == [0, 1]
+    for seed in (0, 1):
+        swept = json.loads((out / "lab-east" / f"seed-{seed}" / "report.json").read_text())
+        direct = run_scenario(load_scenario("lab_east"), tmp_path / str(seed), seed=seed).to_dict()
+        assert _without_timing(swept) == _without_timing(direct)
