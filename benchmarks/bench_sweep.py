@@ -31,6 +31,10 @@ def _sweep(n_runs: int, workers: int, out: Path) -> tuple[SweepResult, float]:
     return result, time.perf_counter() - t0
 
 
+def _mean_run(result: SweepResult) -> float:
+    return sum(r["wall_s"] or 0.0 for r in result.rows) / len(result.rows)
+
+
 def main(n_runs: int = 8) -> None:
     load = os.getloadavg()[0]
     print(f"{os.cpu_count()} CPUs, load average {load:.2f} before the benchmark")
@@ -38,14 +42,18 @@ def main(n_runs: int = 8) -> None:
         base, base_s = _sweep(n_runs, 1, Path(tmp) / "w1")
         two, two_s = _sweep(n_runs, 2, Path(tmp) / "w2")
     n = len(base.rows)
-    per_run = sum(r["wall_s"] or 0.0 for r in base.rows) / n
     same = [{k: v for k, v in r.items() if k != "wall_s"} for r in base.rows] == [
         {k: v for k, v in r.items() if k != "wall_s"} for r in two.rows
     ]
-    print(f"sweep of {n} runs ({', '.join(SCENARIOS)}), mean run wall time {per_run:.2f} s")
+    print(f"sweep of {n} runs ({', '.join(SCENARIOS)})")
     print(f"  1 worker  (baseline): {base_s:6.1f} s  {60.0 * n / base_s:6.1f} runs/min")
     print(f"  2 workers           : {two_s:6.1f} s  {60.0 * n / two_s:6.1f} runs/min")
     print(f"  ratio 2 workers / 1 worker: {base_s / two_s:.2f}x")
+    # A run's own wall time grows when the workers share busy cores (other processes).
+    print(
+        f"  mean wall time of a run inside the sweep: {_mean_run(base):.2f} s (1 worker), "
+        f"{_mean_run(two):.2f} s (2 workers)"
+    )
     print(f"  same per-run outcomes: {same}; all as expected: {base.all_met and two.all_met}")
 
 
