@@ -113,9 +113,11 @@ def parse_seeds(text: str) -> tuple[int, ...]:
         if len(seeds) + b - a + 1 > MAX_SEEDS:
             raise SceneError(f"--seeds: {text!r} gives more than {MAX_SEEDS} seeds")
         seeds.extend(range(a, b + 1))
-    dup = sorted({s for s in seeds if seeds.count(s) > 1}) if len(set(seeds)) < len(seeds) else []
-    if dup:
-        raise SceneError(f"--seeds: seed {dup[0]} is given twice (in {text!r})")
+    seen: set[int] = set()
+    for s in seeds:
+        if s in seen:
+            raise SceneError(f"--seeds: seed {s} is given twice (in {text!r})")
+        seen.add(s)
     return tuple(seeds)
 
 
