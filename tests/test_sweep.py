@@ -361,7 +361,9 @@ def test_run_task_returns_plain_json(tmp_path: Path) -> None:
 def test_ray_backend_from_the_command_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    pytest.importorskip("ray")
+    # ray comes with the test extra (pyproject.toml), so this runs against a real local Ray.
+    import ray  # noqa: F401
+
     out = tmp_path / "out"
     argv = ["sweep", "lab_east", "--seeds", "0-1", "--workers", "2", "--backend", "ray"]
     assert main([*argv, "-o", str(out)]) == 0
