@@ -71,6 +71,11 @@ How it is computed and how exact it is
   regions some true confusable placements can be missing. It never meets the recognizable
   region.
 
+* Intersecting many nearly equal regions whose thin shadow wedges cross can multiply their
+  vertices; when an intersection gets 20 times the vertices of its largest input it is opened
+  (inner bounds: parts thinner than ``SIMPLIFY`` = 1e-4 of the environment's size are removed)
+  or closed (the outer bound: gaps that thin are filled), so the bounds stay bounds.
+
 All regions exclude obstacles, the outside of the room and the area the target sweeps through
 ``G`` and ``H``. Units: metres and radians, world frame; the target in its body frame.
 """
@@ -612,10 +617,10 @@ def _convex_cells(part: Polygon) -> list[Polygon]:
 
 
 def _default_resolution(edges: list[_Edge], region: Polygon) -> float:
-    """A third of the shortest edge (notches need cells shorter than the edges), capped."""
-    shortest = min(e.length for e in edges)
+    """A third of the median edge (notches need cells shorter than the edges), capped."""
+    typical = float(np.median([e.length for e in edges]))
     x0, y0, x1, y1 = region.bounds
-    r = min(shortest / 3.0, max(x1 - x0, y1 - y0) / 4.0)
+    r = min(typical / 3.0, max(x1 - x0, y1 - y0) / 4.0)
     return max(r, math.sqrt(region.area / _MAX_DEFAULT_CELLS), 1e-6)
 
 
@@ -650,6 +655,50 @@ def _split(part: Polygon) -> list[Polygon]:
             if piece.area > 1e-12 * part.area:
                 out.extend(_convex_cells(piece))
     return out
+
+
+# -- intersections of many regions --------------------------------------------------------------
+
+#: Parts thinner than this fraction of the environment's size may be opened away (inner bounds)
+#: or closed over (outer bounds) when an intersection's complexity explodes.
+SIMPLIFY = 1e-4
+#: ... which happens when it has this many times the vertices of its largest input.
+_BLOWUP = 20
+
+
+def _budget(parts: list[BaseGeometry]) -> int:
+    return _BLOWUP * max(int(shapely.get_num_coordinates(p)) for p in parts) + 1000
+
+
+def _opened(geom: BaseGeometry, scale: float, budget: int | None = None) -> BaseGeometry:
+    """A subset of ``geom`` without parts thinner than ``SIMPLIFY * scale`` (if too complex).
+
+    The opening (erode, then dilate by a little less, so that the buffers' chords stay inside)
+    only removes points: inner bounds stay certified.
+    """
+    if budget is not None and shapely.get_num_coordinates(geom) <= budget:
+        return geom
+    r = SIMPLIFY * scale
+    return as_region(geom.buffer(-r, quad_segs=8).buffer(0.98 * r, quad_segs=8))
+
+
+def _closed(geom: BaseGeometry, scale: float) -> BaseGeometry:
+    """A superset of ``geom`` with gaps thinner than ``SIMPLIFY * scale`` closed (outer bounds)."""
+    r = SIMPLIFY * scale
+    return as_region(geom.buffer(1.02 * r, quad_segs=8).buffer(-r, quad_segs=8))
+
+
+def _meet(parts: list[BaseGeometry], scale: float, *, inner: bool) -> BaseGeometry:
+    """The intersection of ``parts``, simplified if it blows up: the intersections of many
+    nearly equal regions whose thin shadow wedges cross can gain vertices quadratically. An
+    inner bound is opened (a subset), an outer bound closed (a superset)."""
+    budget = _budget(parts)
+    acc = parts[0]
+    for part in parts[1:]:
+        acc = as_region(acc.intersection(part))
+        if shapely.get_num_coordinates(acc) > budget:
+            acc = _opened(acc, scale) if inner else _closed(acc, scale)
+    return acc
 
 
 # -- one side (G or H) --------------------------------------------------------------------------
@@ -716,7 +765,7 @@ def _side(
                 continue
             out.cells.append(cell)
             regions.append(seen)
-        out.inner = shapely.intersection_all(regions) if regions else None
+        out.inner = _meet(regions, env.scale, inner=True) if regions else None
     if samples:
         goods, confs = [], []
         for q in pts:
@@ -724,8 +773,9 @@ def _side(
             goods.append(good)
             if not conf.is_empty:
                 confs.append(conf)
-        out.outer = shapely.intersection_all(goods)
-        out.confusable = shapely.union_all(confs) if confs else Polygon()
+        out.outer = _meet(goods, env.scale, inner=False)
+        if confs:
+            out.confusable = _opened(shapely.union_all(confs), env.scale, _budget(confs))
         out.samples = pts
     return out
 
@@ -864,8 +914,8 @@ def edr_placements(
     goal, failure
         World regions of the reference point [m]: polygons, or points (the discrete case).
     resolution
-        The largest cell side for polygonal regions [m]; None: a third of the target's
-        shortest edge (capped so that a region has at most a few hundred cells).
+        The largest cell side for polygonal regions [m]; None: a third of the target's median
+        edge length (capped so that a region has at most a few hundred cells).
     angle_tolerance
         Edges whose outward normals differ by at most this much have "the same orientation"
         [rad] (the sensor's normal tolerance, paper 5).
