@@ -224,3 +224,15 @@ def test_rotating_target_bounds_are_certified() -> None:
     assert visplan.partial_visibility_bounds(env, PENTAGON, near, resolution=0.6)[1].area > 0
     with pytest.raises(SceneError, match="rotating and translating"):
         visplan.partial_visibility_bounds(env, PENTAGON, near, rotating=True)
+
+
+def test_grid_samples_keep_the_last_row_despite_rounding() -> None:
+    # 0.1 + 6 * 0.1 overshoots 0.7 in floating point: the far row must still be sampled.
+    from shapely.geometry import box
+
+    from visplan.swept_partial import _grid
+
+    cells, samples = _grid(box(0.1, 0.1, 0.7, 0.4), 0.1)
+    assert len(cells) == 6 * 3
+    assert len(samples) == 7 * 4
+    assert samples[:, 0].max() == 0.7 and samples[:, 1].max() == 0.4

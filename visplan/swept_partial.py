@@ -180,7 +180,10 @@ def _grid(g: Polygon, r: float) -> tuple[list[tuple[Polygon, Polygon]], np.ndarr
         part = as_region(g.intersection(sq))
         if part.area > 1e-12 * g.area:
             cells.append((sq, part))
-    gx, gy = np.meshgrid(x0 + r * np.arange(nx + 1), y0 + r * np.arange(ny + 1))
+    # Clamped: x0 + nx * r can overshoot x1 by a rounding error and drop the last row.
+    gx, gy = np.meshgrid(
+        np.minimum(x0 + r * np.arange(nx + 1), x1), np.minimum(y0 + r * np.arange(ny + 1), y1)
+    )
     corners = np.column_stack([gx.ravel(), gy.ravel()])
     inside = shapely.covers(g, shapely.points(corners))
     samples = np.vstack([corners[inside], _coords(g)])
