@@ -20,13 +20,10 @@ from typing import Any
 from shapely.geometry import mapping
 from shapely.geometry.base import BaseGeometry
 
-from visplan.commands.region import n_vertices, parse_polygon
+from visplan.commands.region import OUTPUTS, PICTURES, n_vertices, parse_polygon
 from visplan.errors import SceneError
 
 __all__ = ["register", "run"]
-
-_PICTURES = (".png", ".svg", ".pdf")
-_OUTPUTS = (*_PICTURES, ".geojson", ".json")
 
 
 def register(sub: Any) -> None:
@@ -87,9 +84,9 @@ def run(args: argparse.Namespace) -> int:
     from visplan.edr import ANGLE_TOLERANCE, edr_placements
     from visplan.scene import load_scene
 
-    if args.output is not None and Path(args.output).suffix.lower() not in _OUTPUTS:
+    if args.output is not None and Path(args.output).suffix.lower() not in OUTPUTS:
         raise SceneError(
-            f"--output: cannot write {args.output!r} (valid endings: {', '.join(_OUTPUTS)})"
+            f"--output: cannot write {args.output!r} (valid endings: {', '.join(OUTPUTS)})"
         )
     scene = load_scene(args.scene)
     target = parse_polygon(args.target_polygon)
@@ -130,7 +127,7 @@ def run(args: argparse.Namespace) -> int:
 def _write(args: argparse.Namespace, scene: Any, result: Any, target: Any) -> None:
     suffix = Path(args.output).suffix.lower()
     what = f"goal {args.goal!r}, failure {args.failure!r}"
-    if suffix in _PICTURES:
+    if suffix in PICTURES:
         from visplan.drawing.edr import edr_figure
 
         edr_figure(scene, args.output, f"{scene.name}: EDR placements, {what}", result, target)

@@ -24,10 +24,11 @@ from shapely.geometry.base import BaseGeometry
 from visplan.errors import SceneError
 from visplan.geometry import as_polygon, polygons_of
 
-__all__ = ["parse_polygon", "register", "run"]
+__all__ = ["OUTPUTS", "PICTURES", "parse_polygon", "register", "run"]
 
-_PICTURES = (".png", ".svg", ".pdf")
-_OUTPUTS = (*_PICTURES, ".geojson", ".json")
+#: The output endings the region-like commands write: pictures, then data.
+PICTURES = (".png", ".svg", ".pdf")
+OUTPUTS = (*PICTURES, ".geojson", ".json")
 
 
 def register(sub: Any) -> None:
@@ -128,10 +129,8 @@ def _feature(name: str, geom: BaseGeometry, **props: Any) -> dict[str, Any]:
 
 
 def _check_output(output: str | None) -> None:
-    if output is not None and Path(output).suffix.lower() not in _OUTPUTS:
-        raise SceneError(
-            f"--output: cannot write {output!r} (valid endings: {', '.join(_OUTPUTS)})"
-        )
+    if output is not None and Path(output).suffix.lower() not in OUTPUTS:
+        raise SceneError(f"--output: cannot write {output!r} (valid endings: {', '.join(OUTPUTS)})")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -216,7 +215,7 @@ def _run_complete(
 
 def _write(args: argparse.Namespace, scene: Any, details: Any, shrunk: Any, what: str) -> None:
     suffix = Path(args.output).suffix.lower()
-    if suffix in _PICTURES:
+    if suffix in PICTURES:
         from visplan.drawing.complete import region_figure
         from visplan.drawing.scene import save_figure
 

@@ -19,13 +19,12 @@ from typing import Any
 from shapely.geometry import Polygon, mapping
 from shapely.geometry.base import BaseGeometry
 
+from visplan.commands.region import OUTPUTS, PICTURES
 from visplan.errors import SceneError
 from visplan.geometry import Region, polygons_of
 from visplan.scene import Scene
 
 __all__ = ["n_vertices", "run_partial"]
-
-_PICTURES = (".png", ".svg", ".pdf")
 
 
 def n_vertices(geom: BaseGeometry) -> int:
@@ -102,7 +101,7 @@ def run_partial(
     output = getattr(args, "output", None)
     if output is not None:
         suffix = Path(output).suffix.lower()
-        if suffix not in (*_PICTURES, ".geojson", ".json"):
+        if suffix not in OUTPUTS:
             raise SceneError(
                 f"-o {output}: unknown output type {suffix!r} "
                 "(valid: .png, .svg, .pdf, .geojson, .json)"
@@ -176,7 +175,7 @@ def run_partial(
         features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
 
     if output is not None:
-        if Path(output).suffix.lower() in _PICTURES:
+        if Path(output).suffix.lower() in PICTURES:
             from visplan.drawing.partial import partial_figure
 
             what = "stationary"

@@ -32,7 +32,7 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the scene, draw it, write the picture and print a one-line summary."""
-    from visplan.drawing.scene import draw_scene, new_figure, save_figure
+    from visplan.drawing.scene import draw_scene, new_figure, save_figure, side_legend
     from visplan.scene import load_scene
 
     scene = load_scene(args.scene)
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     fig, ax = new_figure(env.bounds)
     draw_scene(ax, scene, labels=not args.no_labels)
     ax.set_title(f"{scene.name}: {len(scene.obstacles)} obstacles, {env.n_vertices} vertices")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    side_legend(ax)
     save_figure(fig, args.output)
     x0, y0, x1, y1 = env.bounds
     print(

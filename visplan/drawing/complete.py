@@ -11,7 +11,15 @@ from typing import TYPE_CHECKING, Any
 
 from shapely.geometry.base import BaseGeometry
 
-from visplan.drawing.scene import draw_polygon, draw_pose, draw_scene, frame, new_figure, outline
+from visplan.drawing.scene import (
+    draw_polygon,
+    draw_pose,
+    draw_scene,
+    frame,
+    new_figure,
+    outline,
+    side_legend,
+)
 from visplan.geometry import polygons_of
 
 if TYPE_CHECKING:
@@ -139,5 +147,5 @@ def region_figure(
     draw_complete_visibility(ax, details, shrunk=shrunk)
     if title:
         ax.set_title(title, fontsize=9)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    side_legend(ax)
     return fig

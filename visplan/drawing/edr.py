@@ -18,7 +18,7 @@ from shapely import affinity
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, save_figure
+from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, save_figure, side_legend
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
@@ -179,13 +179,6 @@ def edr_figure(scene: Scene, path: str, title: str, result: EDRPlacements, targe
     """Draw an EDR result on its scene and save it to ``path`` (.png/.svg/.pdf)."""
     fig, ax = new_figure(scene.environment.bounds)
     handles = draw_edr(ax, scene, result, target)
-    furniture, _ = ax.get_legend_handles_labels()
     ax.set_title(title, fontsize=9)
-    ax.legend(
-        handles=[*furniture, *handles],
-        loc="upper left",
-        bbox_to_anchor=(1.01, 1.0),
-        fontsize=7,
-        frameon=False,
-    )
+    side_legend(ax, handles)
     save_figure(fig, path)

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from shapely.geometry.base import BaseGeometry
 
-from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, save_figure
+from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, save_figure, side_legend
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
@@ -209,13 +209,6 @@ def partial_figure(
         handles = draw_partial(ax, scene, result, shrunk=shrunk)
     else:
         raise ValueError("partial_figure needs a result, or bounds and their goal")
-    furniture, _ = ax.get_legend_handles_labels()
     ax.set_title(title, fontsize=9)
-    ax.legend(
-        handles=[*furniture, *handles],
-        loc="upper left",
-        bbox_to_anchor=(1.01, 1.0),
-        fontsize=7,
-        frameon=False,
-    )
+    side_legend(ax, handles)
     save_figure(fig, path)

@@ -21,6 +21,7 @@ from visplan.drawing.scene import (
     new_figure,
     outline,
     save_figure,
+    side_legend,
 )
 
 if TYPE_CHECKING:
@@ -134,5 +135,5 @@ def plan_figure(scene: Scene, plan: ViewingPlan, path: str, *, labels: bool = Tr
     """Draw ``plan`` over ``scene`` and save it to ``path`` (.png, .svg or .pdf)."""
     fig, ax = new_figure(scene.environment.bounds)
     draw_plan(ax, scene, plan, labels=labels)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    side_legend(ax)
     save_figure(fig, path)

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from visplan.drawing.plan import draw_plan
-from visplan.drawing.scene import draw_pose, draw_scene, new_figure, save_figure
+from visplan.drawing.scene import draw_pose, draw_scene, new_figure, save_figure, side_legend
 
 if TYPE_CHECKING:
     from visplan.placement import ViewingPlan
@@ -89,5 +89,5 @@ def run_figure(
     ax.set_ylim(y0 - 2.2 * pad, y1 + pad)
     if title:
         ax.set_title(f"{title}\n{ax.get_title()}", fontsize=9)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    side_legend(ax)
     save_figure(fig, path)

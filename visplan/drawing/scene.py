@@ -29,6 +29,7 @@ __all__ = [
     "new_figure",
     "outline",
     "save_figure",
+    "side_legend",
 ]
 
 #: Fill colours of furniture by kind (also used by the simulator, as RGB in [0, 1]).
@@ -71,6 +72,18 @@ def save_figure(fig: Figure, path: str) -> None:
 
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
+
+
+def side_legend(ax: Axes, handles: list[Any] | None = None) -> None:
+    """The legend outside the map on the right: the furniture kinds drawn, then ``handles``."""
+    drawn, _ = ax.get_legend_handles_labels()
+    ax.legend(
+        handles=[*drawn, *(handles or [])],
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=7,
+        frameon=False,
+    )
 
 
 def draw_polygon(ax: Axes, geom: BaseGeometry, **style: Any) -> None:
