@@ -21,14 +21,11 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from oracles import sees_completely
 
 from visplan.scenario import load_scenario
