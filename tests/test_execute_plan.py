@@ -21,8 +21,9 @@ from sim.tommy import collision_radius, execute_plan, viewing_behaviour
 from sim.world import World
 from visplan import PlanningError, load_scene, plan_viewpoint
 
-POSITION_TOL = 0.05  # [m] (issue 6)
-HEADING_TOL = math.radians(3.0)  # [rad]
+POSITION_TOL = 0.01  # [m] what the README claims for a drive on odometry without slip
+HEADING_TOL = math.radians(0.1)  # [rad] likewise
+AIM_TOL = math.radians(3.0)  # [rad] the goal's centre seen from where TOMMY really is
 RADIUS = 0.23  # TOMMY's 0.215 m collision radius plus 1.5 cm (the CLI's default)
 EPS = 0.10
 
@@ -59,7 +60,7 @@ def _check_arrival(scene, goal: str, plan, ex, contacts) -> None:  # type: ignor
     region = scene.region(goal)
     assert sees_completely(scene.environment, region, np.array([[x, y]]))[0]
     c = np.asarray(region.exterior.coords)[:-1].mean(axis=0)
-    assert abs(math.remainder(math.atan2(c[1] - y, c[0] - x) - t, 2 * math.pi)) <= HEADING_TOL
+    assert abs(math.remainder(math.atan2(c[1] - y, c[0] - x) - t, 2 * math.pi)) <= AIM_TOL
     # The true track never brought the wheels' disc into an obstacle.
     track = np.array([p[1:3] for p in ex.track])
     assert len(track) > 10
@@ -69,9 +70,11 @@ def _check_arrival(scene, goal: str, plan, ex, contacts) -> None:  # type: ignor
 @pytest.mark.parametrize("start", ["tommy-west", "tommy-east"])
 def test_lab_tommy_reaches_the_viewpoint(start: str) -> None:
     plan, ex, contacts = _run(LAB, "doorway", start)
-    assert plan.planner == "one-step"
+    # From the east a straight move reaches the band; from the west the bookshelf is in the
+    # way once the viewpoint keeps its wheels clear of the couch by the uncertainty.
+    assert plan.planner == ("one-step" if start == "tommy-east" else "ompl")
     _check_arrival(LAB, "doorway", plan, ex, contacts)
-    assert 0 < ex.sim_time_s < 60
+    assert 0 < ex.sim_time_s < 90
 
 
 def test_office_side_room_ompl_plan_is_driven() -> None:

@@ -52,8 +52,10 @@ def _check_plan(
     # In the shrunk region: the whole uncertainty disc around it sees the goal completely.
     pts = np.vstack([[vx, vy], _ring(vx, vy, plan.position_uncertainty * 0.999)])
     assert sees_completely(env, hull, pts).all()
-    # The robot fits there, and along the whole path.
-    assert clearance(env, np.array([[vx, vy]]))[0] >= plan.robot_radius - 1e-6
+    # The robot fits there with the uncertainty to spare (wheels clear of the walls even when
+    # it stops eps off the viewpoint), and along the whole path.
+    need = plan.robot_radius + plan.position_uncertainty
+    assert clearance(env, np.array([[vx, vy]]))[0] >= need - 1e-6
     xy = np.array([p[:2] for p in plan.path])
     assert_path_free(env, xy, plan.robot_radius)
     # It looks at the goal's centroid.
@@ -88,7 +90,15 @@ def test_lab_viewpoint_sees_the_doorway(lab, start: str) -> None:  # type: ignor
     # Neither start sees the doorway (paper 6.5), so the robot has to move.
     sx, sy, _ = lab.pose(start)
     assert not sees_completely(lab.environment, door, np.array([[sx, sy]]))[0]
-    assert plan.planner == "one-step" and len(plan.path) == 2
+    # One straight move whenever the dense oracle finds one to a candidate, else a path.
+    s = np.array([sx, sy])
+    straight = any(
+        path_clearance(lab.environment, np.array([s, c])) >= TOMMY_R + 1e-4 for c in plan.candidates
+    )
+    if straight:
+        assert plan.planner == "one-step" and len(plan.path) == 2
+    else:
+        assert plan.planner == "ompl" and len(plan.path) > 2
 
 
 @pytest.mark.parametrize("start", ["tommy-west", "tommy-east"])

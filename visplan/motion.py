@@ -38,6 +38,7 @@ from visplan.errors import PlanningError
 from visplan.geometry import as_point, wrap_angle
 
 __all__ = [
+    "DEFAULT_ITERATIONS",
     "MIN_CHECK_STEP",
     "DiscChecker",
     "MotionPlan",
@@ -55,6 +56,10 @@ MIN_CHECK_STEP = 0.005
 
 #: Rounds of vertex reduction and shortcutting at most.
 _SIMPLIFY_ROUNDS = 5
+
+#: State and motion checks one OMPL planning round may make (and as many for simplifying):
+#: planning ends by this count, never by the clock.
+DEFAULT_ITERATIONS = 20_000
 
 
 def _radius(value: Any, what: str = "robot_radius") -> float:
@@ -257,7 +262,11 @@ class MotionPlan:
     check_step : float
         The motion-checking step of the last round [m].
     planning_time_s, simplify_time_s : float
-        Wall time spent in OMPL's solve and in simplification [s].
+        Wall time spent in OMPL's solve and in simplification [s] (for reports only: nothing
+        depends on them).
+    capped : bool
+        Whether the wall-clock safety cap (``time_limit``) ended a round before its budget of
+        checks did: only then may the result differ from machine to machine.
     """
 
     found: bool
@@ -268,6 +277,7 @@ class MotionPlan:
     check_step: float
     planning_time_s: float
     simplify_time_s: float
+    capped: bool = False
 
     @property
     def length(self) -> float:
@@ -288,6 +298,7 @@ def plan_motion(
     checker: DiscChecker | None = None,
     exact_motions: bool = True,
     restarts: int = 3,
+    iterations: int = DEFAULT_ITERATIONS,
 ) -> MotionPlan:
     """Plan a collision-free polyline for a disc robot from ``start`` to any of ``goals``.
 
@@ -312,9 +323,10 @@ def plan_motion(
         The disc's radius [m], > 0.
     seed
         Seeds OMPL's random number generator (``ompl.util.RNG.setSeed``, reseeded before each
-        run): the same seed gives the same path, unless the time limit cuts planning short.
+        run): the same seed gives the same path on any machine.
     time_limit
-        Seconds of planning a round, > 0.
+        Wall-clock safety cap of a round [s], > 0: a round ends by ``iterations`` first; if the
+        cap fires instead, :attr:`MotionPlan.capped` says so.
     max_attempts
         Planning rounds at most (>= 1).
     verbose
@@ -328,7 +340,11 @@ def plan_motion(
         (the classical set-up; the final exact check may then reject paths and force a retry).
     restarts
         Independent RRT-Connect runs (seeds derived from ``seed``); the shortest verified path
-        is returned. Planning stops early when a run finds nothing within the time limit.
+        is returned. Planning stops early when a run finds nothing within its budget.
+    iterations
+        The deterministic budget of a round: state and motion checks the planner may make
+        (and as many again for simplifying its path), >= 1. Planning ends by counting, not by
+        the clock, so the same seed gives the same path under any load.
 
     Returns
     -------
@@ -354,7 +370,11 @@ def plan_motion(
         raise PlanningError(f"time_limit: expected seconds, got {type(time_limit).__name__}")
     if not (math.isfinite(time_limit) and time_limit > 0.0):
         raise PlanningError(f"time_limit: must be a finite number of seconds > 0, got {time_limit}")
-    for name, value in (("max_attempts", max_attempts), ("restarts", restarts)):
+    for name, value in (
+        ("max_attempts", max_attempts),
+        ("restarts", restarts),
+        ("iterations", iterations),
+    ):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise PlanningError(f"{name}: expected an integer >= 1, got {value!r:.40}")
     check = checker if checker is not None else DiscChecker(env, r)
@@ -375,12 +395,15 @@ def plan_motion(
     t_plan = t_simp = 0.0
     rounds = 0
     reason = ""
+    capped = False
     for run_seed in seeds:
         for _ in range(max_attempts):
             rounds += 1
+            budget = _Budget(iterations, time_limit)
             found, pts, dt_plan, dt_simp, reason = _solve(
-                env, check, (sx, sy), goal_list, step, run_seed, time_limit, verbose, exact_motions
+                env, check, (sx, sy), goal_list, step, run_seed, budget, verbose, exact_motions
             )
+            capped = capped or budget.capped
             t_plan += dt_plan
             t_simp += dt_simp
             if not found:
@@ -398,8 +421,41 @@ def plan_motion(
         if not found and best is None:
             break  # a run that found nothing in time: more runs would only burn time
     if best is None:
-        return MotionPlan(False, (), -1, reason, rounds, step, t_plan, t_simp)
-    return MotionPlan(True, tuple(best[1]), best[2], "", rounds, step, t_plan, t_simp)
+        return MotionPlan(False, (), -1, reason, rounds, step, t_plan, t_simp, capped)
+    return MotionPlan(True, tuple(best[1]), best[2], "", rounds, step, t_plan, t_simp, capped)
+
+
+class _Budget:
+    """Counts the checks of one planning round; over when ``checks`` are spent, or (a safety
+    cap, reported) when ``wall_s`` seconds have passed."""
+
+    def __init__(self, checks: int, wall_s: float) -> None:
+        self.left = int(checks)
+        self.simplify_left = int(checks)
+        self.deadline = time.perf_counter() + float(wall_s)
+        self.wall_s = float(wall_s)
+        self.capped = False
+
+    def spend(self) -> None:
+        self.left -= 1
+
+    def over(self) -> bool:
+        if self.left <= 0:
+            return True
+        if time.perf_counter() > self.deadline:
+            self.capped = True
+            return True
+        return False
+
+    def simplify(self) -> bool:
+        """One check of the simplifier; False once its share is spent (or the cap fired)."""
+        self.simplify_left -= 1
+        if self.simplify_left < 0:
+            return False
+        if time.perf_counter() > self.deadline:
+            self.capped = True
+            return False
+        return True
 
 
 def _solve(
@@ -409,7 +465,7 @@ def _solve(
     goals: list[tuple[float, float]],
     step: float,
     seed: int,
-    time_limit: float,
+    budget: _Budget,
     verbose: bool,
     exact_motions: bool,
 ) -> tuple[bool, list[tuple[float, float]], float, float, str]:
@@ -431,12 +487,29 @@ def _solve(
     bounds.setHigh(1, y1)
     space.setBounds(bounds)
     si = ob.SpaceInformation(space)
-    si.setStateValidityChecker(lambda s: check.disc_free(s[0], s[1]))
+    phase = {"simplifying": False}
+
+    def valid(s: Any) -> bool:
+        # Every check counts against the budget; once the planner is done, the simplifier's
+        # share is spent by refusing what it has not checked (its path stays valid).
+        if phase["simplifying"]:
+            if not budget.simplify():
+                return False
+        else:
+            budget.spend()
+        return check.disc_free(s[0], s[1])
+
+    si.setStateValidityChecker(valid)
     si.setStateValidityCheckingResolution(min(1.0, step / space.getMaximumExtent()))
     if exact_motions:
 
         class _SweptDisc(ob.MotionValidator):
             def checkMotion(self, s1: Any, s2: Any) -> bool:  # noqa: N802 (OMPL API)
+                if phase["simplifying"]:
+                    if not budget.simplify():
+                        return False
+                else:
+                    budget.spend()
                 return check.segment_free((s1[0], s1[1]), (s2[0], s2[1]))
 
         validator = _SweptDisc(si)
@@ -460,13 +533,19 @@ def _solve(
     planner.setup()
     t0 = time.perf_counter()
     try:
-        planner.solve(float(time_limit))
+        planner.solve(ob.PlannerTerminationCondition(budget.over))
     except RuntimeError as exc:  # OMPL reports a malformed problem as a C++ exception
         return False, [], time.perf_counter() - t0, 0.0, f"OMPL failed: {exc}"
     t_plan = time.perf_counter() - t0
     if not pdef.hasExactSolution():
-        return False, [], t_plan, 0.0, f"OMPL found no path within {time_limit:g} s"
+        why = (
+            f"the wall-clock safety cap of {budget.wall_s:g} s"
+            if budget.capped
+            else "its budget of checks"
+        )
+        return False, [], t_plan, 0.0, f"OMPL found no path within {why}"
     path = pdef.getSolutionPath()
+    phase["simplifying"] = True
     t1 = time.perf_counter()
     # Shortcuts only, no B-spline smoothing: every vertex is a stop and a turn in place.
     simplifier = og.PathSimplifier(si)

@@ -41,10 +41,11 @@ from shapely.geometry import Point, Polygon
 
 from visplan.complete_visibility import complete_visibility, swept_hull, swept_target
 from visplan.environment import Environment
-from visplan.errors import PlanningError
+from visplan.errors import PlanningError, SceneError
 from visplan.geometry import Region, as_polygon, as_pose, as_region, polygons_of
-from visplan.motion import DiscChecker, path_length, plan_motion, poses_along
-from visplan.uncertainty import QUAD_SEGMENTS, shrink
+from visplan.motion import DEFAULT_ITERATIONS, DiscChecker, path_length, plan_motion, poses_along
+from visplan.sensing import SensingModel, SensingRegion, sensing_region
+from visplan.uncertainty import _ARC_FACTOR, QUAD_SEGMENTS, shrink
 
 __all__ = [
     "FAILURES",
@@ -65,10 +66,8 @@ FAILURES: dict[str, str] = {
     "no-path": "the motion planner found no verified path within its time limit",
 }
 
-#: Outward buffers are polygonised with vertices on the arc; growing the radius by this factor
-#: puts every chord outside the true disc, so the keep-out area around the target is
-#: conservative (the same argument as in :mod:`visplan.uncertainty`).
-_ARC_FACTOR = 1.0 / math.cos(3.0 * math.pi / (8.0 * QUAD_SEGMENTS))
+#: How a sensing model may shape the viewpoint (see :func:`plan_viewpoint`).
+SENSING_RULES = ("required", "fallback")
 
 
 @dataclass(frozen=True)
@@ -129,6 +128,19 @@ class ViewingPlan:
     target_hull : Polygon
         The hull of the (swept) target [m], for drawing.
     timings : PlanTimings
+    constraints : tuple of dict
+        Each constraint in the order applied (complete visibility, field of view, recognition
+        range, shrink, fit, reachability): ``name``, the ``area_m2`` left after it and the
+        ``removed_m2`` it took away (and the distances of the range constraints).
+    sensing_region : Polygon or MultiPolygon or None
+        The robot positions satisfying the sensing constraints (None without a sensing model).
+    sensing_satisfied : bool or None
+        Whether some visible placement satisfied them (None without a sensing model); False
+        with ``sensing_rule="fallback"``: the plan follows the paper's rule only.
+    recognition_range : (float, float) or None
+        The least and greatest camera distance to the goal [m] the sensing model allows.
+    motion_capped : bool
+        OMPL's wall-clock safety cap fired (the plan may then differ between machines).
 
     Two plans compare equal when everything but the candidates (an array, read-only) and the
     timings is equal: the same inputs and seed give equal plans.
@@ -155,6 +167,11 @@ class ViewingPlan:
     reachable_region: Region
     target_hull: Polygon
     timings: PlanTimings = field(compare=False)
+    constraints: tuple[dict[str, Any], ...] = field(default=(), compare=False)
+    sensing_region: Region | None = None
+    sensing_satisfied: bool | None = None
+    recognition_range: tuple[float, float] | None = None
+    motion_capped: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """The plan as plain JSON-ready values, in the run report's terms (DESIGN.md).
@@ -162,7 +179,9 @@ class ViewingPlan:
         ``outcome`` (``"planned"`` or ``"unreachable"``), ``failure``, ``reason``, ``start``,
         ``placement`` (``x``, ``y``, ``theta``, ``distance_to_goal``; None when unreachable),
         ``goal_centroid``, ``motion`` (``planner``, ``path`` as ``[x, y, theta]`` lists,
-        ``length``), ``parameters`` and ``timing`` (seconds).
+        ``length``), ``parameters``, ``constraints`` (see :attr:`constraints`),
+        ``sensing_satisfied``, ``recognition_range`` [m], ``motion_capped`` and ``timing``
+        (seconds).
 
         Examples
         --------
@@ -197,6 +216,12 @@ class ViewingPlan:
                 "seed": self.seed,
                 "candidates": len(self.candidates),
             },
+            "constraints": [dict(c) for c in self.constraints],
+            "sensing_satisfied": self.sensing_satisfied,
+            "recognition_range": (
+                None if self.recognition_range is None else list(self.recognition_range)
+            ),
+            "motion_capped": self.motion_capped,
             "timing": {
                 "visibility_s": tm.visibility_s,
                 "shrink_s": tm.shrink_s,
@@ -224,6 +249,17 @@ class ViewingPlan:
             lines += [
                 f"  ({px:.3f}, {py:.3f}, {math.degrees(pt):.1f} deg)" for px, py, pt in self.path
             ]
+        for c in self.constraints:
+            removed = c.get("removed_m2")
+            extra = ""
+            if "max_distance_m" in c:
+                extra = f" (within {c['max_distance_m']:.2f} m)"
+            if "min_distance_m" in c:
+                extra = f" (at least {c['min_distance_m']:.2f} m)"
+            took = "" if removed is None else f", removed {removed:.2f} m^2"
+            lines.append(f"  {c['name']}{extra}: {c['area_m2']:.2f} m^2 left{took}")
+        if self.sensing_satisfied is False:
+            lines.append("  no placement satisfies the sensing constraints: the paper's rule used")
         tm = self.timings
         lines.append(
             f"regions    visibility {self.visibility_region.area:.2f} m^2, shrunk "
@@ -300,6 +336,132 @@ def _component(fit: Region, x: float, y: float, slack: float) -> Region:
     return best if best.distance(p) <= slack else Polygon()
 
 
+@dataclass
+class _Regions:
+    """The regions of phases 1 and 2 (module docstring), and what each constraint removed."""
+
+    visibility: Region
+    hull: Polygon
+    centroid: tuple[float, float]
+    sensed: Region
+    shrunk: Region
+    placement: Region
+    reach: Region
+    constraints: list[dict[str, Any]]
+    sensing: SensingRegion | None
+    sensing_satisfied: bool | None
+    t_vis: float
+
+
+def _regions(
+    env: Environment,
+    goal: Polygon,
+    start: Pose,
+    *,
+    r: float,
+    eps: float,
+    target: Any,
+    rotating: bool,
+    sensing: SensingModel | None,
+    sensing_rule: str,
+    check: DiscChecker,
+) -> _Regions:
+    """Phases 1 and 2: the visibility region, the sensing constraints, the shrink and the fit."""
+    t0 = time.perf_counter()
+    if target is None:
+        if rotating:
+            raise PlanningError("rotating: only a target moving through the goal can rotate")
+        region = complete_visibility(env, goal)
+        hull = swept_hull(goal)
+        centroid_pt = goal.centroid
+    else:
+        region = complete_visibility(env, target, goal, rotating=rotating)
+        hull = swept_hull(target, goal, rotating=rotating)
+        centroid_pt = swept_target(target, goal, rotating=rotating).centroid
+    centroid = (float(centroid_pt.x), float(centroid_pt.y))
+    t_vis = time.perf_counter() - t0
+    constraints: list[dict[str, Any]] = [
+        {"name": "complete visibility", "area_m2": region.area, "removed_m2": None}
+    ]
+
+    def step(name: str, before: Region, after: Region, **extra: Any) -> Region:
+        constraints.append(
+            {
+                "name": name,
+                "area_m2": after.area,
+                "removed_m2": max(0.0, before.area - after.area),
+                **extra,
+            }
+        )
+        return after
+
+    sensed: Region = region
+    found: SensingRegion | None = None
+    satisfied: bool | None = None
+    if sensing is not None:
+        found = sensing_region(env, goal, sensing)
+        near, far = found.recognition_range
+        fov = step("field of view", region, as_region(region.intersection(found.field_of_view)))
+        close = step(
+            "near enough to recognize",
+            fov,
+            as_region(fov.intersection(found.far)),
+            max_distance_m=far,
+        )
+        sensed = step(
+            "far enough to frame",
+            close,
+            as_region(close.intersection(found.near)),
+            min_distance_m=near,
+        )
+        satisfied = not sensed.is_empty
+        if not satisfied and sensing_rule == "fallback":
+            sensed = region  # the paper's rule, as the user allowed; the plan says so
+    shrunk = step("shrunk by the position uncertainty", sensed, shrink(sensed, eps))
+    # The robot must fit at the viewpoint even when it stops eps off it: its disc (wheels
+    # included) stays clear by the position uncertainty too.
+    clear = shrink(env.free_space, r + eps)
+    keep_out = hull.buffer(r * _ARC_FACTOR, quad_segs=QUAD_SEGMENTS)
+    placement = step(
+        "the robot fits, clear by the uncertainty",
+        shrunk,
+        as_region(shrunk.intersection(clear).difference(keep_out)),
+    )
+    sx, sy, _ = start
+    fit = shrink(env.free_space, r)
+    start_free = check.disc_free(sx, sy)
+    # A start exactly r from an obstacle may fall just outside the conservative erosion.
+    component = _component(fit, sx, sy, 0.01 * r + env.tolerance) if start_free else Polygon()
+    reach = as_region(placement.intersection(component)) if not component.is_empty else Polygon()
+    step("reachable from the start", placement, reach)
+    return _Regions(
+        region,
+        hull,
+        centroid,
+        sensed,
+        shrunk,
+        placement,
+        reach,
+        constraints,
+        found,
+        satisfied,
+        t_vis,
+    )
+
+
+def _candidates(reach: Region, spacing: float, start: Pose, check: DiscChecker) -> np.ndarray:
+    """Phase 3's candidates: boundary points of ``reach``, nearest to the start first, where the
+    disc fits."""
+    sx, sy, _ = start
+    cands = boundary_candidates(reach, spacing) if not reach.is_empty else np.zeros((0, 2))
+    if len(cands):
+        order = np.argsort(np.hypot(cands[:, 0] - sx, cands[:, 1] - sy), kind="stable")
+        cands = cands[order]
+        cands = cands[[check.disc_free(float(x), float(y)) for x, y in cands]]
+    cands.setflags(write=False)
+    return cands
+
+
 def plan_viewpoint(
     env: Environment,
     goal_region: Any,
@@ -314,6 +476,9 @@ def plan_viewpoint(
     time_limit: float = 5.0,
     use_ompl: bool = True,
     verbose: bool = False,
+    sensing: SensingModel | None = None,
+    sensing_rule: str = "required",
+    iterations: int = DEFAULT_ITERATIONS,
 ) -> ViewingPlan:
     """Choose a viewing pose for the goal and a motion to it (paper 6.2 and 6.3).
 
@@ -329,7 +494,8 @@ def plan_viewpoint(
         The robot's disc radius ``r`` [m], > 0: the disc must fit at every point of the motion
         and at the viewpoint.
     position_uncertainty
-        The worst-case placement error ``eps`` [m], >= 0: the visibility region is shrunk by it.
+        The worst-case placement error ``eps`` [m], >= 0: the visibility region is shrunk by it,
+        and the disc at the viewpoint keeps that much clearance.
     target
         None: the goal region itself is the (stationary) target to watch. Otherwise a target
         polygon in its body frame (reference point at the origin) translating through the goal.
@@ -340,35 +506,48 @@ def plan_viewpoint(
     seed
         Seed of the OMPL planner: the same seed gives the same plan.
     time_limit
-        Seconds OMPL may plan (a round; see :func:`visplan.motion.plan_motion`).
+        Wall-clock safety cap of one OMPL round [s] (planning ends by ``iterations`` first).
     use_ompl
         False: only the paper's one-step search; ``failure == "no-path"`` if it finds nothing.
     verbose
         Let OMPL log at its INFO level.
+    sensing
+        The camera, the target's model and the matcher's tolerances
+        (:class:`visplan.sensing.SensingModel`): the viewpoint must also keep the goal in the
+        field of view and lie within the recognition range. None: the paper's rule alone.
+    sensing_rule
+        ``"required"``: no viewpoint satisfying the sensing constraints is ``region-empty``
+        with the reason; ``"fallback"``: then plan with the paper's rule and say so
+        (:attr:`ViewingPlan.sensing_satisfied` False).
+    iterations
+        OMPL's deterministic budget of checks per round (:func:`visplan.motion.plan_motion`).
 
     Returns
     -------
     ViewingPlan
-        With ``reachable`` and, when False, ``failure`` and ``reason``.
+        With ``reachable`` and, when False, ``failure`` and ``reason``;
+        :attr:`ViewingPlan.constraints` says what each constraint removed.
 
     Raises
     ------
     SceneError
         A malformed goal, target or start pose (NaN, wrong length), a negative or non-finite
-        ``position_uncertainty``, or a goal that overlaps an obstacle.
+        ``position_uncertainty``, a goal that overlaps an obstacle, or ``env`` not an
+        Environment.
     PlanningError
-        A radius, spacing or time limit that is not a positive finite number; a bad seed;
-        ``rotating`` without a target.
+        A radius, spacing, time limit or budget out of range; a bad seed; ``rotating``
+        without a target; an unknown ``sensing_rule``.
 
     Notes
     -----
     The robot's disc must fit: the free space is eroded by ``r`` with :func:`visplan.shrink`
     (points of the result are at least ``r`` from every wall and obstacle; arcs are approximated
     from inside, so the erosion is at most about 0.3 % of ``r`` too deep), and the placement
-    region is that erosion intersected with the shrunk visibility region, minus the target's
-    hull grown by ``r`` (the robot must not stand where the target goes). The start's connected
-    component of the eroded free space decides ``start-enclosed`` without running a planner.
-    Candidates and motions are then checked exactly (:class:`visplan.motion.DiscChecker`).
+    region is the shrunk visibility region intersected with the free space eroded by
+    ``r + eps``, minus the target's hull grown by ``r`` (the robot must not stand where the
+    target goes). The start's connected component of the free space eroded by ``r`` decides
+    ``start-enclosed`` without running a planner. Candidates and motions are then checked
+    exactly (:class:`visplan.motion.DiscChecker`).
 
     Examples
     --------
@@ -377,14 +556,14 @@ def plan_viewpoint(
     >>> plan = plan_viewpoint(env, [[8, 1], [9, 1], [9, 2], [8, 2]], (1, 1, 0),
     ...                       robot_radius=0.2, position_uncertainty=0.1)
     >>> plan.reachable, plan.planner, [round(v, 2) for v in plan.viewpoint]
-    (True, 'one-step', [3.93, 4.52, -0.58])
+    (True, 'one-step', [3.97, 4.49, -0.58])
     >>> plan_viewpoint(env, [[8, 1], [9, 1], [9, 2], [8, 2]], (1, 1, 0), robot_radius=0.2,
     ...                position_uncertainty=3.0).failure
     'region-empty'
     """
     t_start = time.perf_counter()
     if not isinstance(env, Environment):
-        raise PlanningError(f"env: expected a visplan.Environment, got {type(env).__name__}")
+        raise SceneError(f"env: expected a visplan.Environment, got {type(env).__name__}")
     goal = as_polygon(goal_region, "goal_region")
     start = as_pose(start_pose, "start_pose")
     r = _positive(robot_radius, "robot_radius")
@@ -392,119 +571,62 @@ def plan_viewpoint(
     _positive(time_limit, "time_limit")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise PlanningError(f"seed: expected an integer >= 0, got {seed!r:.40}")
-
-    if target is None:
-        if rotating:
-            raise PlanningError("rotating: only a target moving through the goal can rotate")
-        region = complete_visibility(env, goal)
-        hull = swept_hull(goal)
-        centroid_pt = goal.centroid
-    else:
-        region = complete_visibility(env, target, goal, rotating=rotating)
-        hull = swept_hull(target, goal, rotating=rotating)
-        centroid_pt = swept_target(target, goal, rotating=rotating).centroid
-    centroid = (float(centroid_pt.x), float(centroid_pt.y))
-    t_vis = time.perf_counter()
-
-    shrunk = shrink(region, position_uncertainty)
-    eps = float(position_uncertainty)
-    fit = shrink(env.free_space, r)
-    keep_out = hull.buffer(r * _ARC_FACTOR, quad_segs=QUAD_SEGMENTS)
-    placement = as_region(shrunk.intersection(fit).difference(keep_out))
-    sx, sy, st = start
-    check = DiscChecker(env, r)
-    start_free = check.disc_free(sx, sy)
-    # A start exactly r from an obstacle may fall just outside the conservative erosion.
-    component = _component(fit, sx, sy, 0.01 * r + env.tolerance) if start_free else Polygon()
-    reach = as_region(placement.intersection(component)) if not component.is_empty else Polygon()
-    t_shrink = time.perf_counter()
-
-    cands = boundary_candidates(reach, step) if not reach.is_empty else np.zeros((0, 2))
-    if len(cands):
-        order = np.argsort(np.hypot(cands[:, 0] - sx, cands[:, 1] - sy), kind="stable")
-        cands = cands[order]
-        cands = cands[[check.disc_free(float(x), float(y)) for x, y in cands]]
-    cands.setflags(write=False)
-
-    def result(
-        failure: str,
-        reason: str,
-        points: list[tuple[float, float]] | None = None,
-        planner: str | None = None,
-        t_one: float = 0.0,
-        t_motion: float = 0.0,
-    ) -> ViewingPlan:
-        viewpoint = None
-        dist = None
-        path: tuple[Pose, ...] = ()
-        if points:
-            vx, vy = points[-1]
-            heading = math.atan2(centroid[1] - vy, centroid[0] - vx)
-            path = poses_along(points, st, heading)
-            if len(path) == 1:  # already in the region: the motion is a turn in place
-                path = (start, (vx, vy, path[0][2]))
-            viewpoint = path[-1]
-            dist = math.hypot(centroid[0] - vx, centroid[1] - vy)
-        return ViewingPlan(
-            reachable=not failure,
-            failure=failure,
-            reason=reason,
-            viewpoint=viewpoint,
-            distance_to_goal=dist,
-            goal_centroid=centroid,
-            path=path,
-            planner=planner,
-            path_length=path_length(points) if points else 0.0,
-            start_pose=start,
-            robot_radius=r,
-            position_uncertainty=eps,
-            spacing=step,
-            seed=int(seed),
-            candidates=cands,
-            visibility_region=region,
-            shrunk_region=shrunk,
-            placement_region=placement,
-            reachable_region=reach,
-            target_hull=hull,
-            timings=PlanTimings(
-                visibility_s=t_vis - t_start,
-                shrink_s=t_shrink - t_vis,
-                one_step_s=t_one,
-                motion_s=t_motion,
-                total_s=time.perf_counter() - t_start,
-            ),
+    if sensing_rule not in SENSING_RULES:
+        raise PlanningError(
+            f"sensing_rule: {sensing_rule!r:.40} is not one of {', '.join(SENSING_RULES)}"
         )
-
-    if not start_free:
-        return result(
+    eps = float(position_uncertainty)
+    _check_candidate_count(env, step)
+    check = DiscChecker(env, r)
+    reg = _regions(
+        env,
+        goal,
+        start,
+        r=r,
+        eps=position_uncertainty,
+        target=target,
+        rotating=rotating,
+        sensing=sensing,
+        sensing_rule=sensing_rule,
+        check=check,
+    )
+    t_vis = reg.t_vis
+    t_shrink = time.perf_counter() - t_start - t_vis
+    cands = _candidates(reg.reach, step, start, check)
+    build = _Builder(start, r, eps, step, int(seed), cands, reg, t_start, t_vis, t_shrink)
+    sx, sy, _ = start
+    if not check.disc_free(sx, sy):
+        return build.result(
             "start-not-free",
             f"start not free: a disc of radius {r:g} m at ({sx:g}, {sy:g}) overlaps a wall or "
             "an obstacle",
         )
-    if region.is_empty:
-        return result("region-empty", "region empty: no placement sees the goal completely")
-    if placement.is_empty:
-        return result(
+    if reg.visibility.is_empty:
+        return build.result("region-empty", "region empty: no placement sees the goal completely")
+    if reg.sensing_satisfied is False and sensing_rule == "required":
+        return build.result("region-empty", _sensing_failure(reg))
+    if reg.placement.is_empty:
+        return build.result(
             "region-empty",
-            f"region empty: nothing of the visibility region ({region.area:.3g} m^2) is left "
-            f"after shrinking by {eps:g} m and fitting a disc of {r:g} m",
+            f"region empty: nothing of the visibility region ({reg.visibility.area:.3g} m^2) is "
+            f"left after the constraints: {_removed(reg.constraints)}",
         )
-    if reach.is_empty or not len(cands):
-        return result(
+    if reg.reach.is_empty or not len(cands):
+        return build.result(
             "start-enclosed",
             f"start enclosed: the free space reachable by a disc of {r:g} m from "
-            f"({sx:g}, {sy:g}) does not meet the placement region ({placement.area:.3g} m^2)",
+            f"({sx:g}, {sy:g}) does not meet the placement region ({reg.placement.area:.3g} m^2)",
         )
 
     t1 = time.perf_counter()
-    if reach.covers(Point(sx, sy)):
-        return result("", "", [(sx, sy)], "one-step", time.perf_counter() - t1)
+    if reg.reach.covers(Point(sx, sy)):
+        return build.result("", "", [(sx, sy)], "one-step", time.perf_counter() - t1)
     hit = _first_one_step(check, (sx, sy), cands)
     t_one = time.perf_counter() - t1
     if hit is not None:
-        return result("", "", [(sx, sy), hit], "one-step", t_one)
+        return build.result("", "", [(sx, sy), hit], "one-step", t_one)
     if not use_ompl:
-        return result(
+        return build.result(
             "no-path",
             f"no one-step motion to any of {len(cands)} candidates (OMPL not used)",
             t_one=t_one,
@@ -520,16 +642,133 @@ def plan_viewpoint(
         time_limit=float(time_limit),
         verbose=verbose,
         checker=check,
+        iterations=iterations,
     )
+    build.capped = motion.capped
     if not motion.found:
-        return result(
+        return build.result(
             "no-path",
             f"no path: no one-step motion to any of {len(cands)} candidates, and {motion.reason}",
             t_one=t_one,
             t_motion=time.perf_counter() - t2,
         )
     points = _improve_end(check, list(motion.points), cands)
-    return result("", "", points, "ompl", t_one, time.perf_counter() - t2)
+    return build.result("", "", points, "ompl", t_one, time.perf_counter() - t2)
+
+
+#: Candidate viewpoints one plan may consider at most (``spacing`` against the room's size).
+MAX_CANDIDATES = 200_000
+
+
+def _check_candidate_count(env: Environment, spacing: float) -> None:
+    """Refuse a spacing that would lay out more candidates than :data:`MAX_CANDIDATES`."""
+    perimeter = env.free_space.length
+    estimate = perimeter / spacing
+    if estimate > MAX_CANDIDATES:
+        raise PlanningError(
+            f"spacing: {spacing:g} m lays out about {estimate:.3g} candidates along "
+            f"{perimeter:.3g} m of free-space boundary (at most {MAX_CANDIDATES}); use a spacing "
+            f"of at least {perimeter / MAX_CANDIDATES:.2g} m"
+        )
+
+
+def _removed(constraints: list[dict[str, Any]]) -> str:
+    parts = [
+        f"{c['name']} removed {c['removed_m2']:.3g} m^2"
+        for c in constraints
+        if c.get("removed_m2") is not None
+    ]
+    return "; ".join(parts)
+
+
+def _sensing_failure(reg: _Regions) -> str:
+    assert reg.sensing is not None
+    near, far = reg.sensing.recognition_range
+    if far < near:
+        why = (
+            f"the camera cannot tell the target in the goal from one behind it at any distance "
+            f"(it must stand at least {near:.2f} m away to frame it)"
+        )
+    else:
+        why = f"it must stand {near:.2f}-{far:.2f} m from the goal, with the goal in view"
+    return (
+        f"region empty: no placement that sees the goal completely satisfies the sensing "
+        f"constraints ({why}): {_removed(reg.constraints)}"
+    )
+
+
+@dataclass
+class _Builder:
+    """Phase 4: turns a chosen path (or a failure) into a :class:`ViewingPlan`."""
+
+    start: Pose
+    r: float
+    eps: float
+    spacing: float
+    seed: int
+    cands: np.ndarray
+    reg: _Regions
+    t_start: float
+    t_vis: float
+    t_shrink: float
+    capped: bool = False
+
+    def result(
+        self,
+        failure: str,
+        reason: str,
+        points: list[tuple[float, float]] | None = None,
+        planner: str | None = None,
+        t_one: float = 0.0,
+        t_motion: float = 0.0,
+    ) -> ViewingPlan:
+        reg = self.reg
+        cx, cy = reg.centroid
+        viewpoint = None
+        dist = None
+        path: tuple[Pose, ...] = ()
+        if points:
+            vx, vy = points[-1]
+            heading = math.atan2(cy - vy, cx - vx)
+            path = poses_along(points, self.start[2], heading)
+            if len(path) == 1:  # already in the region: the motion is a turn in place
+                path = (self.start, (vx, vy, path[0][2]))
+            viewpoint = path[-1]
+            dist = math.hypot(cx - vx, cy - vy)
+        return ViewingPlan(
+            reachable=not failure,
+            failure=failure,
+            reason=reason,
+            viewpoint=viewpoint,
+            distance_to_goal=dist,
+            goal_centroid=reg.centroid,
+            path=path,
+            planner=planner,
+            path_length=path_length(points) if points else 0.0,
+            start_pose=self.start,
+            robot_radius=self.r,
+            position_uncertainty=self.eps,
+            spacing=self.spacing,
+            seed=self.seed,
+            candidates=self.cands,
+            visibility_region=reg.visibility,
+            shrunk_region=reg.shrunk,
+            placement_region=reg.placement,
+            reachable_region=reg.reach,
+            target_hull=reg.hull,
+            timings=PlanTimings(
+                visibility_s=self.t_vis,
+                shrink_s=self.t_shrink,
+                one_step_s=t_one,
+                motion_s=t_motion,
+                total_s=time.perf_counter() - self.t_start,
+            ),
+            constraints=tuple(reg.constraints),
+            sensing_region=None if reg.sensing is None else reg.sensing.region,
+            sensing_satisfied=reg.sensing_satisfied,
+            recognition_range=None if reg.sensing is None else reg.sensing.recognition_range,
+            motion_capped=self.capped,
+        )
 
 
 def _first_one_step(

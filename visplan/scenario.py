@@ -1,8 +1,8 @@
 """Scenario files: one run of the paper's surveillance experiment, as data (paper section 6).
 
 A scenario names a scene, TOMMY's start, the goal region LILY stops in, LILY's script, people
-who walk through, the noise, the planner's and the vision loop's settings, the limits of the
-run, and what the run is expected to show::
+who walk through, decoys, the noise, the planner's and the vision loop's settings, the limits
+of the run, and what the run is expected to show::
 
     name: lab-west
     scene: cornell_lab                  # a scene file or a shipped scene's name
@@ -11,22 +11,31 @@ run, and what the run is expected to show::
     goal: doorway                       # a region named in the scene
     lily:                               # null: LILY never comes
       start: [12.0, 6.0, 3.14159]       # [m, m, rad]; omitted: 1 m beyond the door, facing in
-      start_time: 0.0                   # [s] of simulated time after TOMMY sets off
+      start_time: [0.0, 30.0]           # [s] a range: drawn from the run's seed
     people:
-      - {kind: stop-in-door, start_time: 20.0, wait: 4.0}
-    noise: {odometry_slip: 0.002, position_uncertainty: 0.1}
+      - {kind: stop-in-door, start_time: 20.0, wait: 4.0, clothing: random}
+    decoys:
+      - {kind: lily, at: [12.2, 6.0]}   # a copy of LILY standing in the corridor
+    noise: {odometry_slip: 0.002, position_uncertainty: 0.1, camera: {sigma: [0, 4]}}
     planner: {robot_radius: 0.23, spacing: 0.1, time_limit: 5.0}
     vision: {model_distance: 4.0, fraction: 0.8, threshold: 2.0, frame_period: 0.2}
     limits: {watch_s: 30.0, sim_s: 150.0, wall_s: 120.0}
     expect: {outcome: detected, planner: one-step, within_s: 5.0, false_matches: 0}
 
-:func:`load_scenario` validates everything (unknown keys, wrong types, unknown pose, region
-or door names) and returns a frozen :class:`Scenario`; a mistake is a
-:class:`~visplan.errors.SceneError` naming the file, the entry and the reason, as for scene
-files (:mod:`visplan.scene`). This module is pure: the simulator (:mod:`sim.runner`) reads the
-dataclasses, never the YAML.
+Every key, with its type, unit, default and range, is declared once, on the dataclass field it
+fills (:func:`visplan.schema.key`); ``docs/scenario-format.md`` is generated from those
+declarations. A number that a seed may vary can be written as ``[low, high]``
+(:class:`visplan.schema.Span`): each run draws it from its seed (:mod:`visplan.conditions`),
+so a sweep over seeds explores the conditions, not only the odometry noise.
 
-Units: metres, radians (angles in files may be written in radians only), simulated seconds.
+:func:`load_scenario` validates everything (unknown keys, wrong types, ranges, unknown pose,
+region or door names) and returns a frozen :class:`Scenario`; a mistake is a
+:class:`~visplan.errors.SceneError` naming the file, the entry and the reason, as for scene
+files (:mod:`visplan.scene`). This module is pure: the simulator reads the dataclasses, never
+the YAML.
+
+Units: metres, radians (angles in files are radians), simulated seconds; colours are
+``[r, g, b]`` in 0-1 or a name of :data:`COLOURS`.
 """
 
 from __future__ import annotations
@@ -44,26 +53,29 @@ from visplan.geometry import as_point, as_pose
 from visplan.scene import (
     Scene,
     _entry,
-    _list,
-    _mapping,
-    _name,
     available_data_files,
     load_scene,
     read_yaml,
     resolve_data_file,
 )
+from visplan.schema import Span, brief, key, load_section, number
 
 __all__ = [
+    "COLOURS",
     "OUTCOMES",
     "PERSON_KINDS",
+    "CameraNoise",
     "CameraSettings",
+    "DecoySettings",
     "Expectation",
+    "Lighting",
     "LilySettings",
     "Limits",
     "Noise",
     "PersonSettings",
     "PlannerSettings",
     "Scenario",
+    "TommySettings",
     "VisionSettings",
     "available_scenarios",
     "load_scenario",
@@ -77,7 +89,113 @@ OUTCOMES = ("detected", "not_detected", "unreachable", "error")
 #: or any polyline (:mod:`sim.people`).
 PERSON_KINDS = ("through-door", "stop-in-door", "walk")
 
+#: What a decoy looks like: ``lily``, a motionless copy of LILY (her shape and colours);
+#: ``block``, a yellow drum of her base's size with a red lid of her disc's size.
+DECOY_KINDS = ("lily", "block")
+
+#: Named colours [r, g, b] in 0-1; ``lily-red`` and ``lily-yellow`` are LILY's own.
+COLOURS: dict[str, tuple[float, float, float]] = {
+    "grey-green": (0.30, 0.42, 0.32),
+    "lily-red": (0.80, 0.08, 0.08),
+    "lily-yellow": (0.95, 0.78, 0.10),
+    "navy": (0.10, 0.15, 0.35),
+    "black": (0.08, 0.08, 0.08),
+    "white": (0.92, 0.92, 0.92),
+    "grey": (0.50, 0.50, 0.50),
+    "khaki": (0.65, 0.58, 0.40),
+    "brown": (0.40, 0.26, 0.15),
+    "green": (0.20, 0.55, 0.25),
+    "blue": (0.20, 0.40, 0.80),
+    "orange": (0.95, 0.50, 0.10),
+    "purple": (0.45, 0.20, 0.55),
+    "pink": (0.95, 0.60, 0.70),
+}
+
 Pose = tuple[float, float, float]
+RGB = tuple[float, float, float]
+
+#: How far beyond a door LILY, a person or a decoy may stand [m]: the simulator's corridors
+#: are 2 m long.
+LILY_START_RANGE = 2.0
+
+
+# -- value parsers for keys of their own shape -------------------------------------------------
+
+
+def _pose_or_none(value: Any, what: str) -> Pose | None:
+    return as_pose(value, what)
+
+
+def _pair(value: Any, what: str) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise SceneError(f"{what}: expected [left, right], got {brief(value)}")
+    return (
+        number(value[0], f"{what}[0]", low=-0.5, high=0.5),
+        number(value[1], f"{what}[1]", low=-0.5, high=0.5),
+    )
+
+
+def _colour(value: Any, what: str) -> RGB:
+    if isinstance(value, str):
+        if value not in COLOURS:
+            raise SceneError(f"{what}: unknown colour {brief(value)} (known: {', '.join(COLOURS)})")
+        return COLOURS[value]
+    if not isinstance(value, list) or len(value) != 3:
+        raise SceneError(f"{what}: a colour is [r, g, b] in 0-1 or a name, got {brief(value)}")
+    r, g, b = (number(v, f"{what}[{i}]", low=0.0, high=1.0) for i, v in enumerate(value))
+    return (r, g, b)
+
+
+def _clothing(value: Any, what: str) -> str | tuple[RGB, RGB]:
+    if value in ("default", "random", "lily"):
+        return str(value)
+    if not isinstance(value, list) or len(value) != 2:
+        raise SceneError(
+            f"{what}: expected default, random, lily or [shirt, trousers], got {brief(value)}"
+        )
+    return (_colour(value[0], f"{what}[0]"), _colour(value[1], f"{what}[1]"))
+
+
+def _path(value: Any, what: str) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, list):
+        raise SceneError(f"{what}: expected a list of [x, y], got {type(value).__name__}")
+    if not value:
+        raise SceneError(f"{what}: needs at least one point")
+    if len(value) > 10_000:
+        raise SceneError(f"{what}: at most 10000 points, got {len(value)}")
+    return tuple(as_point(p, f"{what}[{i}]") for i, p in enumerate(value))
+
+
+def _decoy_at(value: Any, what: str) -> Pose:
+    if isinstance(value, list) and len(value) == 2:
+        x, y = as_point(value, what)
+        return (x, y, 0.0)
+    return as_pose(value, what)
+
+
+# -- the sections ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TommySettings:
+    """Where TOMMY starts: the named pose, moved by the seed within a disc and a heading range.
+
+    Attributes
+    ----------
+    start_spread : float
+        Radius [m] of the disc about the given start from which each run's start is drawn
+        (0: the start itself). A drawn point whose disc is not free is drawn again.
+    heading_spread : float
+        Each run's start heading is the given one plus an angle drawn from
+        ``[-heading_spread, heading_spread]`` [rad].
+    """
+
+    start_spread: float = key(
+        0.0, "radius of the disc the start is drawn from", unit="m", low=0.0, high=2.0
+    )
+    heading_spread: float = key(
+        0.0, "half-range of the start heading", unit="rad", low=0.0, high=math.pi
+    )
 
 
 @dataclass(frozen=True)
@@ -89,23 +207,56 @@ class LilySettings:
     start : (x, y, theta) or None
         Her start pose [m, m, rad], in the corridor beyond a door; None: 1 m beyond the door
         nearest the goal, facing into the room (worked out by the simulator from the map).
-    start_time : float
-        Simulated time [s] at which she appears there and sets off (0: as TOMMY sets off).
+    start_time : float or Span
+        Simulated time [s] at which she appears there and sets off (0: as TOMMY sets off); a
+        range is drawn from the run's seed.
     enter : float or None
         Distance she drives in [m]; None: from her start to the goal's centroid, along her
         heading (from the map).
     back, leave : float
         Distances reversed after the bump and driven after turning 180 degrees [m].
-    speed : float
+    speed : float or Span
         Her driving speed [m/s].
+    stop_spread : float
+        Her stop point moves along her path by a distance drawn from ``[-stop_spread,
+        stop_spread]`` [m].
+    lateral_spread : float
+        Her start moves sideways (along the door) by a distance drawn from ``[-lateral_spread,
+        lateral_spread]`` [m], so she enters off the door's centre line.
     """
 
-    start: Pose | None = None
-    start_time: float = 0.0
-    enter: float | None = None
-    back: float = 0.5
-    leave: float = 1.0
-    speed: float = 0.25
+    start: Pose | None = key(
+        None,
+        "start pose in the corridor",
+        kind="custom",
+        parse=_pose_or_none,
+        optional=True,
+        unit="m, m, rad",
+        type_text="[x, y, theta]",
+    )
+    start_time: float | Span = key(
+        0.0, "when she appears and sets off", kind="span", unit="s", low=0.0, high=1e5
+    )
+    enter: float | None = key(
+        None,
+        "distance driven in (null: to the goal's centroid)",
+        unit="m",
+        low=0.0,
+        high=100.0,
+        open_low=True,
+        optional=True,
+    )
+    back: float = key(0.5, "distance reversed after the bump", unit="m", low=0.0, high=100.0)
+    leave: float = key(1.0, "distance driven out after turning", unit="m", low=0.0, high=100.0)
+    speed: float | Span = key(
+        0.25, "driving speed", kind="span", unit="m/s", low=0.0, high=0.6, open_low=True
+    )
+    stop_spread: float = key(
+        0.0, "half-range of the stop point along her path", unit="m", low=0.0, high=2.0
+    )
+    lateral_spread: float = key(
+        0.0, "half-range of her start along the door", unit="m", low=0.0, high=2.0
+    )
 
 
 @dataclass(frozen=True)
@@ -117,7 +268,7 @@ class PersonSettings:
     name : str
     kind : str
         One of :data:`PERSON_KINDS`.
-    start_time : float
+    start_time : float or Span
         When the walk starts [s]; the person stands at the first point before.
     speed : float
         Walking speed [m/s].
@@ -136,19 +287,124 @@ class PersonSettings:
         (negative: inside the room).
     path : tuple of (x, y)
         ``walk``: the polyline [m].
+    clothing : str or (shirt, trousers)
+        ``default`` (grey-green all over), ``random`` (shirt and trousers drawn from
+        :data:`COLOURS` by the run's seed, LILY's red and yellow included), ``lily`` (a red
+        shirt and yellow trousers: LILY's colours), or two colours.
+    height : float or Span
+        Height of the person [m].
     """
 
     name: str
     kind: str
-    start_time: float = 0.0
-    speed: float = 1.0
-    door: str | None = None
-    inside: float = 1.5
-    outside: float = 1.6
-    pause: float = 1.0
-    wait: float = 5.0
-    depth: float = -0.5
-    path: tuple[tuple[float, float], ...] = ()
+    start_time: float | Span = key(
+        0.0, "when the walk starts", kind="span", unit="s", low=0.0, high=1e5
+    )
+    speed: float = key(1.0, "walking speed", unit="m/s", low=0.0, high=5.0, open_low=True)
+    door: str | None = key(None, "the door (through-door, stop-in-door)", kind="str", optional=True)
+    inside: float = key(1.5, "through-door: how far into the room", unit="m", low=0.0, high=100.0)
+    outside: float = key(
+        1.6, "where the walk starts and ends beyond the door", unit="m", low=0.0, high=100.0
+    )
+    pause: float = key(1.0, "through-door: time spent inside", unit="s", low=0.0, high=1e5)
+    wait: float = key(
+        5.0, "stop-in-door: time standing in the doorway", unit="s", low=0.0, high=1e5
+    )
+    depth: float = key(
+        -0.5,
+        "stop-in-door: where to stand along the door's outward normal",
+        unit="m",
+        low=-100.0,
+        high=100.0,
+    )
+    path: tuple[tuple[float, float], ...] = key(
+        (), "walk: the polyline", kind="custom", parse=_path, unit="m", type_text="[[x, y], ...]"
+    )
+    clothing: str | tuple[RGB, RGB] = key(
+        "default",
+        "default, random, lily or [shirt, trousers]",
+        kind="custom",
+        parse=_clothing,
+        type_text="choice or [colour, colour]",
+    )
+    height: float | Span = key(
+        1.69, "height of the person", kind="span", unit="m", low=1.0, high=2.2
+    )
+
+
+@dataclass(frozen=True)
+class DecoySettings:
+    """Something that looks like LILY, standing still where it is put (never the target).
+
+    Attributes
+    ----------
+    name : str
+    kind : str
+        One of :data:`DECOY_KINDS`.
+    at : (x, y, theta)
+        Where it stands [m, m, rad]: in free space, or beyond a door (in the corridor).
+    """
+
+    name: str
+    kind: str = key("lily", "what it looks like", kind="choice", choices=DECOY_KINDS)
+    at: Pose = key(
+        (0.0, 0.0, 0.0),
+        "where it stands",
+        kind="custom",
+        parse=_decoy_at,
+        unit="m, m, rad",
+        type_text="[x, y] or [x, y, theta]",
+    )
+
+
+@dataclass(frozen=True)
+class CameraNoise:
+    """The camera's imperfections, per run (drawn from the seed) and per frame.
+
+    Attributes
+    ----------
+    sigma : float or Span
+        Standard deviation of the sensor noise added to every pixel and channel [0-255].
+    gain : float or Span
+        Exposure: every pixel is multiplied by it.
+    bias : float or Span
+        Brightness offset added to every pixel [0-255].
+    blur : float or Span
+        Standard deviation of a Gaussian blur (focus) [px]; 0: none.
+    flicker : float
+        Standard deviation of a per-frame change of the gain (auto-exposure hunting).
+    """
+
+    sigma: float | Span = key(
+        0.0, "sensor noise, standard deviation", kind="span", unit="grey levels", low=0.0, high=40.0
+    )
+    gain: float | Span = key(1.0, "exposure multiplier", kind="span", low=0.2, high=3.0)
+    bias: float | Span = key(
+        0.0, "brightness offset", kind="span", unit="grey levels", low=-100.0, high=100.0
+    )
+    blur: float | Span = key(
+        0.0, "focus blur, standard deviation", kind="span", unit="px", low=0.0, high=5.0
+    )
+    flicker: float = key(0.0, "per-frame change of the gain, standard deviation", low=0.0, high=0.5)
+
+
+@dataclass(frozen=True)
+class Lighting:
+    """The renderer's light, per run (drawn from the seed).
+
+    Attributes
+    ----------
+    ambient, diffuse : float or Span
+        Ambient and diffuse coefficients of the light.
+    direction : float or Span
+        Azimuth of the light's direction [rad] (its elevation stays fixed).
+    """
+
+    ambient: float | Span = key(0.6, "ambient light", kind="span", low=0.0, high=1.0)
+    diffuse: float | Span = key(0.4, "diffuse light", kind="span", low=0.0, high=1.0)
+    direction: float | Span = key(
+        -0.6435, "azimuth of the light", kind="span", unit="rad", low=-math.pi, high=math.pi
+    )
 
 
 @dataclass(frozen=True)
@@ -163,32 +419,106 @@ class Noise:
         Systematic fractional errors of TOMMY's believed wheel radii (left, right).
     position_uncertainty : float
         The planner's worst-case placement error ``eps`` [m]: the visibility region is shrunk
-        by it (paper 4 and 6.2).
+        by it (paper 4 and 6.2), and the vision loop allows TOMMY's believed position to be
+        that far off.
+    heading_uncertainty : float
+        The worst-case error of TOMMY's believed heading at the viewpoint [rad]: the field of
+        view keeps that margin, and the vision loop allows it.
+    camera : CameraNoise
+    lighting : Lighting
     """
 
-    odometry_slip: float = 0.0
-    wheel_radius_error: tuple[float, float] = (0.0, 0.0)
-    position_uncertainty: float = 0.1
+    odometry_slip: float = key(
+        0.0, "TOMMY's random wheel slip, standard deviation", low=0.0, high=0.5
+    )
+    wheel_radius_error: tuple[float, float] = key(
+        (0.0, 0.0),
+        "systematic wheel radius errors",
+        kind="custom",
+        parse=_pair,
+        type_text="[left, right]",
+    )
+    position_uncertainty: float = key(
+        0.1, "worst-case placement error eps", unit="m", low=0.0, high=100.0
+    )
+    heading_uncertainty: float = key(
+        0.02, "worst-case heading error at the viewpoint", unit="rad", low=0.0, high=0.5
+    )
+    camera: CameraNoise = key(
+        None, "the camera's imperfections", kind="section", factory=CameraNoise
+    )
+    lighting: Lighting = key(None, "the light", kind="section", factory=Lighting)
+
+
+#: How the viewpoint planner uses the camera and the target's size (:mod:`visplan.sensing`).
+SENSING_RULES = ("required", "fallback", "off")
 
 
 @dataclass(frozen=True)
 class PlannerSettings:
-    """:func:`visplan.plan_viewpoint` settings: disc radius [m], candidate spacing [m], OMPL
-    time limit [s] and whether OMPL may be used when no one-step motion exists."""
+    """:func:`visplan.plan_viewpoint` settings.
 
-    robot_radius: float = 0.23
-    spacing: float = 0.1
-    time_limit: float = 5.0
-    use_ompl: bool = True
+    Attributes
+    ----------
+    robot_radius : float
+        TOMMY's disc [m] (raised to its collision radius, wheels included).
+    spacing : float
+        Distance between candidate viewpoints along the placement region's edges [m].
+    time_limit : float
+        Wall-clock safety cap of one OMPL planning call [s]; planning ends by ``iterations``
+        first, so a seed gives the same plan on any machine. When the cap fires, the run
+        reports it.
+    iterations : int
+        The deterministic budget of one OMPL call (validity checks of its planner loop).
+    use_ompl : bool
+        Whether OMPL may be used when no one-step motion exists.
+    sensing : str
+        ``required``: a viewpoint must also satisfy the field-of-view and recognition-range
+        constraints (:mod:`visplan.sensing`), or the run is unreachable with the reason;
+        ``fallback``: if none does, use the paper's rule (complete visibility only) and say so;
+        ``off``: the paper's rule only.
+    """
+
+    robot_radius: float = key(
+        0.23, "TOMMY's disc radius", unit="m", low=0.0, high=10.0, open_low=True
+    )
+    spacing: float = key(
+        0.1, "distance between candidate viewpoints", unit="m", low=0.005, high=10.0
+    )
+    time_limit: float = key(
+        5.0, "wall-clock safety cap of one OMPL call", unit="s", low=0.0, high=600.0, open_low=True
+    )
+    iterations: int = key(
+        20000,
+        "deterministic budget of one OMPL call (validity checks)",
+        kind="int",
+        low=100,
+        high=10_000_000,
+    )
+    use_ompl: bool = key(True, "OMPL may plan when no one-step motion exists", kind="bool")
+    sensing: str = key(
+        "required",
+        "how the camera and target size shape the viewpoint",
+        kind="choice",
+        choices=SENSING_RULES,
+    )
 
 
 @dataclass(frozen=True)
 class CameraSettings:
     """TOMMY's camera: image size [px] and horizontal field of view [rad]."""
 
-    width: int = 320
-    height: int = 240
-    hfov: float = math.radians(60.0)
+    width: int = key(320, "image width", kind="int", unit="px", low=16, high=1280)
+    height: int = key(240, "image height", kind="int", unit="px", low=16, high=960)
+    hfov: float = key(
+        math.radians(60.0), "horizontal field of view", unit="rad", low=0.0, high=3.0, open_low=True
+    )
+
+
+#: The vision loop's decision rules: ``footprint`` (a match must be the target standing in the
+#: goal, :mod:`visplan.recognition`) or ``paper`` (the paper's translation-only match at the
+#: planned distance, :func:`visplan.vision.locate`).
+VISION_RULES = ("footprint", "paper")
 
 
 @dataclass(frozen=True)
@@ -205,27 +535,60 @@ class VisionSettings:
     frame_period : float
         Simulated time between grabbed frames [s].
     crop_margin : float
-        Pixels added around the projected goal (and half the model's size) when cropping:
-        room for dead-reckoning errors [px].
+        ``paper`` rule: pixels added around the projected goal (and half the model's size)
+        when cropping [px].
     camera : CameraSettings
+    rule : str
+        One of :data:`VISION_RULES`.
+    reverse_fraction : float
+        ``footprint`` rule: at least this fraction of the edge pixels inside the model's box
+        must lie within ``threshold`` of a model point.
+    confirm_frames : int
+        ``footprint`` rule: consecutive frames with an accepted sighting that make a detection.
+    blur : float
+        Gaussian smoothing before Canny [px] (0: none).
     """
 
-    model_distance: float = 4.0
-    fraction: float = 0.8
-    threshold: float = 2.0
-    frame_period: float = 0.2
-    crop_margin: float = 10.0
-    camera: CameraSettings = field(default_factory=CameraSettings)
+    model_distance: float = key(
+        4.0, "distance of LILY's calibration picture", unit="m", low=0.5, high=20.0
+    )
+    fraction: float = key(
+        0.8, "fraction of model points that must fit", low=0.0, high=1.0, open_low=True
+    )
+    threshold: float = key(
+        2.0, "largest distance of a fitting point to an edge", unit="px", low=0.0, high=20.0
+    )
+    frame_period: float = key(
+        0.2, "time between frames", unit="s", low=0.0, high=10.0, open_low=True
+    )
+    crop_margin: float = key(
+        10.0, "paper rule: pixels around the projected goal", unit="px", low=0.0, high=1000.0
+    )
+    camera: CameraSettings = key(None, "TOMMY's camera", kind="section", factory=CameraSettings)
+    rule: str = key("footprint", "the decision rule", kind="choice", choices=VISION_RULES)
+    reverse_fraction: float = key(
+        0.5, "footprint rule: fraction of box edges the model explains", low=0.0, high=1.0
+    )
+    confirm_frames: int = key(
+        2, "footprint rule: consecutive frames that confirm", kind="int", low=1, high=100
+    )
+    blur: float = key(0.0, "Gaussian smoothing before Canny", unit="px", low=0.0, high=5.0)
 
 
 @dataclass(frozen=True)
 class Limits:
     """How long a run may take: watching without a match [s of simulated time], the whole run
-    [s of simulated time] and the wall clock [s]."""
+    [s of simulated time] and the wall clock [s] (a safety cap, reported when it fires)."""
 
-    watch_s: float = 30.0
-    sim_s: float = 180.0
-    wall_s: float = 120.0
+    watch_s: float = key(
+        30.0, "watching without a detection", unit="s", low=0.0, high=1e5, open_low=True
+    )
+    sim_s: float = key(
+        180.0, "the whole run, simulated", unit="s", low=0.0, high=1e5, open_low=True
+    )
+    wall_s: float = key(
+        120.0, "the whole run, wall clock (safety cap)", unit="s", low=0.0, high=1e5, open_low=True
+    )
 
 
 @dataclass(frozen=True)
@@ -247,11 +610,26 @@ class Expectation:
         LILY ends outside the room (after the detection, the bump and her exit).
     """
 
-    outcome: str = "detected"
-    planner: str | None = None
-    within_s: float | None = None
-    false_matches: int | None = 0
-    lily_leaves: bool = False
+    outcome: str = key("detected", "the outcome", kind="choice", choices=OUTCOMES)
+    planner: str | None = key(
+        None,
+        "one-step or ompl (null: either)",
+        kind="choice",
+        choices=("one-step", "ompl"),
+        optional=True,
+    )
+    within_s: float | None = key(
+        None,
+        "detection after LILY is in position and watched",
+        unit="s",
+        low=0.0,
+        high=1e5,
+        optional=True,
+    )
+    false_matches: int | None = key(
+        0, "at most this many false matches", kind="int", low=0, optional=True
+    )
+    lily_leaves: bool = key(False, "LILY ends outside the room", kind="bool")
 
 
 @dataclass(frozen=True)
@@ -267,16 +645,18 @@ class Scenario:
     scene_file : str
         How the file named the scene.
     seed : int
-        Seed of the run (odometry noise, OMPL).
+        Seed of the run: the odometry noise, OMPL, and every range of the file.
     tommy_start : (x, y, theta)
-        TOMMY's start pose [m, m, rad].
+        TOMMY's start pose [m, m, rad] (before the seed's spread).
     tommy_start_name : str or None
         The scene's name for it, if it was given by name.
+    tommy : TommySettings
     goal : str
         The name of the goal region.
     lily : LilySettings or None
         None: LILY never comes.
     people : tuple of PersonSettings
+    decoys : tuple of DecoySettings
     noise : Noise
     planner : PlannerSettings
     vision : VisionSettings
@@ -302,49 +682,11 @@ class Scenario:
     limits: Limits = field(default_factory=Limits)
     expect: Expectation = field(default_factory=Expectation)
     source: str = "<dict>"
+    tommy: TommySettings = field(default_factory=TommySettings)
+    decoys: tuple[DecoySettings, ...] = ()
 
 
-# -- value checks (raise SceneError naming the key; the entry is added by _entry) -------------
-
-
-def _number(
-    value: Any, what: str, *, low: float = -math.inf, high: float = math.inf, open_low: bool = False
-) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SceneError(f"{what}: expected a number, got {type(value).__name__}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise SceneError(f"{what}: expected a finite number, got {value!r}")
-    if (x <= low if open_low else x < low) or x > high:
-        lo = "(" if open_low else "["
-        raise SceneError(f"{what}: {value!r} is not in {lo}{low:g}, {high:g}]")
-    return x
-
-
-def _optional_number(value: Any, what: str, **kw: Any) -> float | None:
-    return None if value is None else _number(value, what, **kw)
-
-
-def _bool(value: Any, what: str) -> bool:
-    if not isinstance(value, bool):
-        raise SceneError(f"{what}: expected true or false, got {value!r:.40}")
-    return value
-
-
-def _int(value: Any, what: str, low: int = 0) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise SceneError(f"{what}: expected an integer, got {value!r:.40}")
-    if value < low:
-        raise SceneError(f"{what}: expected an integer >= {low}, got {value}")
-    return value
-
-
-def _section(top: Mapping[str, Any], key: str, allowed: set[str]) -> Mapping[str, Any]:
-    value = top.get(key)
-    if value is None:
-        return {}
-    return _mapping(value, key, allowed, set())
-
+# -- the top level -----------------------------------------------------------------------------
 
 _TOP = {
     "name",
@@ -355,17 +697,87 @@ _TOP = {
     "goal",
     "lily",
     "people",
+    "decoys",
     "noise",
     "planner",
     "vision",
     "limits",
     "expect",
 }
-_TOMMY = {"start"}
-_LILY = {"start", "start_time", "enter", "back", "leave", "speed"}
-_PERSON = {
-    "name",
-    "kind",
+
+#: Keys of a person that only some kinds use.
+_DOOR_KEYS = ("door", "inside", "outside", "pause", "wait", "depth")
+
+
+def _plain_name(value: Any, what: str) -> str:
+    """A name that is safe as a folder name and on a terminal."""
+    if not isinstance(value, str) or not value.strip():
+        raise SceneError(f"{what}: a name must be a non-empty string, got {brief(value)}")
+    if len(value) > 100:
+        raise SceneError(f"{what}: a name has at most 100 characters, got {len(value)}")
+    if any(ord(c) < 32 or ord(c) == 127 for c in value):
+        raise SceneError(f"{what}: a name may not hold control characters: {brief(value)}")
+    if "/" in value or "\\" in value or value.strip() in (".", ".."):
+        raise SceneError(f"{what}: a name may not be a path: {brief(value)}")
+    return value
+
+
+def _check_beyond_door(scene: Scene, x: float, y: float, what: str) -> None:
+    """(x, y) lies outside the room, within :data:`LILY_START_RANGE` of a door."""
+    p = Point(x, y)
+    if (
+        not scene.doors
+        or min(LineString([d.a, d.b]).distance(p) for d in scene.doors) > LILY_START_RANGE
+    ):
+        raise SceneError(
+            f"{what} ({x:g}, {y:g}) is more than {LILY_START_RANGE:g} m beyond every door"
+        )
+
+
+def _check_lily_start(scene: Scene, lily: LilySettings, goal: str) -> None:
+    """LILY starts outside the room, beyond a door, with the goal ahead of her."""
+    assert lily.start is not None
+    x, y, th = lily.start
+    if scene.environment.boundary.covers(Point(x, y)):
+        raise SceneError(f"start ({x:g}, {y:g}) is inside the room: LILY comes from beyond a door")
+    _check_beyond_door(scene, x, y, "start")
+    c = scene.region(goal).centroid
+    if lily.enter is None and (c.x - x) * math.cos(th) + (c.y - y) * math.sin(th) <= 0:
+        raise SceneError(f"start: the goal {goal!r} is behind LILY (heading {th:g} rad)")
+
+
+def _person(value: Any, index: int, scene: Scene) -> PersonSettings:
+    if not isinstance(value, Mapping):
+        raise SceneError(f"entry: expected a mapping, got {type(value).__name__}")
+    if "kind" not in value:
+        raise SceneError("entry: missing required key 'kind'")
+    kind = value["kind"]
+    if kind not in PERSON_KINDS:
+        raise SceneError(
+            f"kind {brief(kind)} is not recognized (valid kinds: {', '.join(PERSON_KINDS)})"
+        )
+    name = _plain_name(value.get("name", f"person-{index}"), "name")
+    rest = {k: v for k, v in value.items() if k not in ("name", "kind")}
+    if kind == "walk":
+        if "path" not in rest:
+            raise SceneError("a walk needs a path [[x, y], ...]")
+        for k in _DOOR_KEYS:
+            if k in rest:
+                raise SceneError(f"{k!r} does not apply to a walk")
+    else:
+        if "path" in rest:
+            raise SceneError(f"'path' does not apply to {kind!r} (only to a walk)")
+        if not scene.doors:
+            raise SceneError(f"scene {scene.name!r} has no doors for a {kind!r} walk")
+    p = load_section(_PersonKeys, rest, "entry")
+    if p.door is not None:
+        known = [d.name for d in scene.doors]
+        if p.door not in known:
+            raise SceneError(f"door: unknown door {p.door!r} (known doors: {', '.join(known)})")
+    return PersonSettings(name=name, kind=kind, **{k: getattr(p, k) for k in _PERSON_FIELDS})
+
+
+_PERSON_FIELDS = (
     "start_time",
     "speed",
     "door",
@@ -375,96 +787,62 @@ _PERSON = {
     "wait",
     "depth",
     "path",
-}
-_NOISE = {"odometry_slip", "wheel_radius_error", "position_uncertainty"}
-_PLANNER = {"robot_radius", "spacing", "time_limit", "use_ompl"}
-_VISION = {"model_distance", "fraction", "threshold", "frame_period", "crop_margin", "camera"}
-_CAMERA = {"width", "height", "hfov"}
-_LIMITS = {"watch_s", "sim_s", "wall_s"}
-_EXPECT = {"outcome", "planner", "within_s", "false_matches", "lily_leaves"}
+    "clothing",
+    "height",
+)
 
 
-def _lily(value: Any) -> LilySettings:
-    m = _mapping(value, "lily", _LILY, set())
-    d = LilySettings()
-    start = None if m.get("start") is None else as_pose(m["start"], "start")
-    return LilySettings(
-        start=start,
-        start_time=_number(m.get("start_time", d.start_time), "start_time", low=0.0, high=1e5),
-        enter=_optional_number(m.get("enter"), "enter", low=0.0, high=100.0, open_low=True),
-        back=_number(m.get("back", d.back), "back", low=0.0, high=100.0),
-        leave=_number(m.get("leave", d.leave), "leave", low=0.0, high=100.0),
-        speed=_number(m.get("speed", d.speed), "speed", low=0.0, high=0.6, open_low=True),
-    )
+@dataclass(frozen=True)
+class _PersonKeys(PersonSettings):
+    """The keyed part of a person (name and kind are read first)."""
+
+    name: str = ""
+    kind: str = ""
 
 
-#: How far beyond a door LILY may start [m]: the simulator's corridors are 2 m long.
-LILY_START_RANGE = 2.0
-
-
-def _check_lily_start(scene: Scene, lily: LilySettings, goal: str) -> None:
-    """LILY starts outside the room, beyond a door, with the goal ahead of her."""
-    assert lily.start is not None
-    x, y, th = lily.start
-    p = Point(x, y)
-    if scene.environment.boundary.covers(p):
-        raise SceneError(f"start ({x:g}, {y:g}) is inside the room: LILY comes from beyond a door")
-    if (
-        not scene.doors
-        or min(LineString([d.a, d.b]).distance(p) for d in scene.doors) > LILY_START_RANGE
-    ):
-        raise SceneError(
-            f"start ({x:g}, {y:g}) is more than {LILY_START_RANGE:g} m beyond every door"
-        )
-    c = scene.region(goal).centroid
-    if lily.enter is None and (c.x - x) * math.cos(th) + (c.y - y) * math.sin(th) <= 0:
-        raise SceneError(f"start: the goal {goal!r} is behind LILY (heading {th:g} rad)")
-
-
-def _person(value: Any, index: int, scene: Scene) -> PersonSettings:
-    m = _mapping(value, "entry", _PERSON, {"kind"})
-    kind = m["kind"]
-    if kind not in PERSON_KINDS:
-        raise SceneError(
-            f"kind {kind!r} is not recognized (valid kinds: {', '.join(PERSON_KINDS)})"
-        )
-    d = PersonSettings("", kind)
-    name = _name(m.get("name", f"person-{index}"), "name")
-    door = m.get("door")
-    if kind == "walk":
-        if "path" not in m:
-            raise SceneError("a walk needs a path [[x, y], ...]")
-        for key in ("door", "inside", "outside", "pause", "wait", "depth"):
-            if key in m:
-                raise SceneError(f"{key!r} does not apply to a walk")
-        pts = _list(m["path"], "path")
-        if not pts:
-            raise SceneError("path: needs at least one point")
-        path = tuple(as_point(p, f"path[{i}]") for i, p in enumerate(pts))
+def _decoy(value: Any, index: int, scene: Scene) -> DecoySettings:
+    if not isinstance(value, Mapping):
+        raise SceneError(f"entry: expected a mapping, got {type(value).__name__}")
+    name = _plain_name(value.get("name", f"decoy-{index}"), "name")
+    rest = {k: v for k, v in value.items() if k != "name"}
+    d = load_section(_DecoyKeys, rest, "entry", required=("at",))
+    x, y, _ = d.at
+    if scene.environment.boundary.covers(Point(x, y)):
+        if not scene.environment.is_free(x, y):
+            raise SceneError(f"at ({x:g}, {y:g}) is not in free space")
     else:
-        if "path" in m:
-            raise SceneError(f"'path' does not apply to {kind!r} (only to a walk)")
-        if not scene.doors:
-            raise SceneError(f"scene {scene.name!r} has no doors for a {kind!r} walk")
-        if door is not None:
-            door = _name(door, "door")
-            known = [dd.name for dd in scene.doors]
-            if door not in known:
-                raise SceneError(f"door: unknown door {door!r} (known doors: {', '.join(known)})")
-        path = ()
-    return PersonSettings(
-        name=name,
-        kind=kind,
-        start_time=_number(m.get("start_time", d.start_time), "start_time", low=0.0, high=1e5),
-        speed=_number(m.get("speed", d.speed), "speed", low=0.0, high=5.0, open_low=True),
-        door=door,
-        inside=_number(m.get("inside", d.inside), "inside", low=0.0, high=100.0),
-        outside=_number(m.get("outside", d.outside), "outside", low=0.0, high=100.0),
-        pause=_number(m.get("pause", d.pause), "pause", low=0.0, high=1e5),
-        wait=_number(m.get("wait", d.wait), "wait", low=0.0, high=1e5),
-        depth=_number(m.get("depth", d.depth), "depth", low=-100.0, high=100.0),
-        path=path,
-    )
+        _check_beyond_door(scene, x, y, "at")
+    return DecoySettings(name=name, kind=d.kind, at=d.at)
+
+
+@dataclass(frozen=True)
+class _DecoyKeys(DecoySettings):
+    name: str = ""
+
+
+def _entries(top: Mapping[str, Any], key_name: str, source: str, parse: Any, scene: Scene) -> list:
+    with _entry(source, key_name):
+        entries = top.get(key_name)
+        if entries is None:
+            entries = []
+        if not isinstance(entries, list):
+            raise SceneError(f"value: expected a list, got {type(entries).__name__}")
+        if len(entries) > 1000:
+            raise SceneError(f"at most 1000 entries, got {len(entries)}")
+    out = []
+    names: set[str] = set()
+    for i, entry in enumerate(entries):
+        label = f"{key_name}[{i}]"
+        if isinstance(entry, Mapping) and isinstance(entry.get("name"), str):
+            label += f" {brief(entry['name'])}"
+        with _entry(source, label):
+            item = parse(entry, i, scene)
+            if item.name in names:
+                kind = "person" if key_name == "people" else "decoy"
+                raise SceneError(f"duplicate {kind} name {item.name!r}")
+            names.add(item.name)
+            out.append(item)
+    return out
 
 
 def scenario_from_dict(data: Any, source: str = "<dict>", *, base: Path | None = None) -> Scenario:
@@ -486,170 +864,60 @@ def scenario_from_dict(data: Any, source: str = "<dict>", *, base: Path | None =
         With ``source``, the entry and the reason.
     """
     with _entry(source, "scenario"):
-        top = _mapping(data, "top level", _TOP, {"name", "scene", "tommy", "goal"})
+        if not isinstance(data, Mapping):
+            raise SceneError(f"top level: expected a mapping, got {type(data).__name__}")
+        for k in data:
+            if not isinstance(k, str):
+                raise SceneError(f"top level: keys must be strings, got {brief(k)}")
+        unknown = sorted(set(data) - _TOP)
+        if unknown:
+            raise SceneError(
+                f"top level: unknown key {brief(unknown[0])} (allowed: {', '.join(sorted(_TOP))})"
+            )
+        missing = [k for k in ("name", "scene", "tommy", "goal") if k not in data]
+        if missing:
+            raise SceneError(f"top level: missing required key {missing[0]!r}")
+    top = data
     with _entry(source, "name"):
-        name = _name(top["name"], "name")
+        name = _plain_name(top["name"], "name")
     description = top.get("description") or ""
     if not isinstance(description, str):
         raise SceneError(f"{source}: description: expected a string")
-    with _entry(source, "scene"):
-        scene_file = _name(top["scene"], "scene")
-        candidate = Path(scene_file)
-        if base is not None and not candidate.is_absolute() and (base / candidate).is_file():
-            candidate = base / candidate
-    try:
-        scene = load_scene(candidate)
-    except SceneError as exc:
-        raise SceneError(f"{source}: scene: {exc}") from None
+    scene, scene_file = _scene(top, source, base)
     seed = 0
     if "seed" in top:
         with _entry(source, "seed"):
-            seed = _int(top["seed"], "value")
-    start_name: str | None = None
-    with _entry(source, "tommy"):
-        tm = _mapping(top["tommy"], "tommy", _TOMMY, {"start"})
-        if isinstance(tm["start"], str):
-            start_name = tm["start"]
-            start = scene.pose(start_name)
-        else:
-            start = as_pose(tm["start"], "start")
-            if not scene.environment.is_free(start[0], start[1]):
-                raise SceneError(f"start ({start[0]:g}, {start[1]:g}) is not in free space")
+            seed = int(number(top["seed"], "value", low=0, integer=True))
+    start_name, start, tommy = _tommy(top["tommy"], source, scene)
     with _entry(source, "goal"):
-        goal = _name(top["goal"], "name")
+        if not isinstance(top["goal"], str) or not top["goal"].strip():
+            raise SceneError(f"name: a name must be a non-empty string, got {brief(top['goal'])}")
+        goal = top["goal"]
         scene.region(goal)
     lily: LilySettings | None = None
     with _entry(source, "lily"):
         if "lily" not in top:
             lily = LilySettings()
         elif top["lily"] is not None:
-            lily = _lily(top["lily"])
+            lily = load_section(LilySettings, top["lily"], "lily")
             if lily.start is None and not scene.doors:
                 raise SceneError(f"scene {scene.name!r} has no door: give LILY's start pose")
             if lily.start is not None:
                 _check_lily_start(scene, lily, goal)
-    people: list[PersonSettings] = []
-    with _entry(source, "people"):
-        entries = _list(top.get("people"), "value")
-    names: set[str] = set()
-    for i, entry in enumerate(entries):
-        label = f"people[{i}]"
-        if isinstance(entry, Mapping) and isinstance(entry.get("name"), str):
-            label += f" {entry['name']!r}"
-        with _entry(source, label):
-            person = _person(entry, i, scene)
-            if person.name in names:
-                raise SceneError(f"duplicate person name {person.name!r}")
-            names.add(person.name)
-            people.append(person)
+    people = _entries(top, "people", source, _person, scene)
+    decoys = _entries(top, "decoys", source, _decoy, scene)
     with _entry(source, "noise"):
-        nm = _section(top, "noise", _NOISE)
-        dn = Noise()
-        wre = nm.get("wheel_radius_error", list(dn.wheel_radius_error))
-        if not isinstance(wre, list) or len(wre) != 2:
-            raise SceneError("wheel_radius_error: expected [left, right]")
-        noise = Noise(
-            odometry_slip=_number(
-                nm.get("odometry_slip", dn.odometry_slip), "odometry_slip", low=0.0, high=0.5
-            ),
-            wheel_radius_error=(
-                _number(wre[0], "wheel_radius_error[0]", low=-0.5, high=0.5),
-                _number(wre[1], "wheel_radius_error[1]", low=-0.5, high=0.5),
-            ),
-            position_uncertainty=_number(
-                nm.get("position_uncertainty", dn.position_uncertainty),
-                "position_uncertainty",
-                low=0.0,
-                high=100.0,
-            ),
-        )
+        noise = load_section(Noise, top.get("noise"), "noise")
     with _entry(source, "planner"):
-        pm = _section(top, "planner", _PLANNER)
-        dp = PlannerSettings()
-        planner = PlannerSettings(
-            robot_radius=_number(
-                pm.get("robot_radius", dp.robot_radius),
-                "robot_radius",
-                low=0.0,
-                high=10.0,
-                open_low=True,
-            ),
-            spacing=_number(
-                pm.get("spacing", dp.spacing), "spacing", low=0.0, high=10.0, open_low=True
-            ),
-            time_limit=_number(
-                pm.get("time_limit", dp.time_limit),
-                "time_limit",
-                low=0.0,
-                high=600.0,
-                open_low=True,
-            ),
-            use_ompl=_bool(pm.get("use_ompl", dp.use_ompl), "use_ompl"),
-        )
+        planner = load_section(PlannerSettings, top.get("planner"), "planner")
     with _entry(source, "vision"):
-        vm = _section(top, "vision", _VISION)
-        dv = VisionSettings()
-        cm = {} if vm.get("camera") is None else _mapping(vm["camera"], "camera", _CAMERA, set())
-        dc = CameraSettings()
-        vision = VisionSettings(
-            model_distance=_number(
-                vm.get("model_distance", dv.model_distance),
-                "model_distance",
-                low=0.5,
-                high=20.0,
-            ),
-            fraction=_number(
-                vm.get("fraction", dv.fraction), "fraction", low=0.0, high=1.0, open_low=True
-            ),
-            threshold=_number(vm.get("threshold", dv.threshold), "threshold", low=0.0, high=20.0),
-            frame_period=_number(
-                vm.get("frame_period", dv.frame_period),
-                "frame_period",
-                low=0.0,
-                high=10.0,
-                open_low=True,
-            ),
-            crop_margin=_number(
-                vm.get("crop_margin", dv.crop_margin), "crop_margin", low=0.0, high=1000.0
-            ),
-            camera=CameraSettings(
-                width=_int(cm.get("width", dc.width), "camera.width", low=16),
-                height=_int(cm.get("height", dc.height), "camera.height", low=16),
-                hfov=_number(
-                    cm.get("hfov", dc.hfov), "camera.hfov", low=0.0, high=3.0, open_low=True
-                ),
-            ),
-        )
+        vision = load_section(VisionSettings, top.get("vision"), "vision")
         if vision.camera.width > 1280 or vision.camera.height > 960:
             raise SceneError("camera: at most 1280 x 960 pixels")
     with _entry(source, "limits"):
-        lm = _section(top, "limits", _LIMITS)
-        dl = Limits()
-        limits = Limits(
-            **{
-                k: _number(lm.get(k, getattr(dl, k)), k, low=0.0, high=1e5, open_low=True)
-                for k in ("watch_s", "sim_s", "wall_s")
-            }
-        )
+        limits = load_section(Limits, top.get("limits"), "limits")
     with _entry(source, "expect"):
-        em = _section(top, "expect", _EXPECT)
-        de = Expectation()
-        outcome = em.get("outcome", de.outcome)
-        if outcome not in OUTCOMES:
-            raise SceneError(
-                f"outcome: {outcome!r} is not recognized (valid: {', '.join(OUTCOMES)})"
-            )
-        exp_planner = em.get("planner")
-        if exp_planner not in (None, "one-step", "ompl"):
-            raise SceneError(f"planner: {exp_planner!r} is not recognized (one-step, ompl)")
-        fm = em.get("false_matches", de.false_matches)
-        expect = Expectation(
-            outcome=outcome,
-            planner=exp_planner,
-            within_s=_optional_number(em.get("within_s"), "within_s", low=0.0, high=1e5),
-            false_matches=None if fm is None else _int(fm, "false_matches"),
-            lily_leaves=_bool(em.get("lily_leaves", de.lily_leaves), "lily_leaves"),
-        )
+        expect = load_section(Expectation, top.get("expect"), "expect")
         if expect.outcome == "detected" and lily is None:
             raise SceneError("outcome 'detected' expected, but LILY never comes (lily: null)")
     return Scenario(
@@ -660,9 +928,11 @@ def scenario_from_dict(data: Any, source: str = "<dict>", *, base: Path | None =
         seed=seed,
         tommy_start=start,
         tommy_start_name=start_name,
+        tommy=tommy,
         goal=goal,
         lily=lily,
         people=tuple(people),
+        decoys=tuple(decoys),
         noise=noise,
         planner=planner,
         vision=vision,
@@ -670,6 +940,40 @@ def scenario_from_dict(data: Any, source: str = "<dict>", *, base: Path | None =
         expect=expect,
         source=source,
     )
+
+
+def _scene(top: Mapping[str, Any], source: str, base: Path | None) -> tuple[Scene, str]:
+    with _entry(source, "scene"):
+        scene_file = top["scene"]
+        if not isinstance(scene_file, str) or not scene_file.strip():
+            raise SceneError(f"name: a name must be a non-empty string, got {brief(scene_file)}")
+        candidate = Path(scene_file)
+        if base is not None and not candidate.is_absolute() and (base / candidate).is_file():
+            candidate = base / candidate
+    try:
+        scene = load_scene(candidate)
+    except SceneError as exc:
+        raise SceneError(f"{source}: scene: {exc}") from None
+    return scene, scene_file
+
+
+def _tommy(value: Any, source: str, scene: Scene) -> tuple[str | None, Pose, TommySettings]:
+    with _entry(source, "tommy"):
+        if not isinstance(value, Mapping):
+            raise SceneError(f"tommy: expected a mapping, got {type(value).__name__}")
+        if "start" not in value:
+            raise SceneError("tommy: missing required key 'start'")
+        rest = {k: v for k, v in value.items() if k != "start"}
+        settings = load_section(TommySettings, rest, "tommy")
+        start_name: str | None = None
+        if isinstance(value["start"], str):
+            start_name = value["start"]
+            start = scene.pose(start_name)
+        else:
+            start = as_pose(value["start"], "start")
+            if not scene.environment.is_free(start[0], start[1]):
+                raise SceneError(f"start ({start[0]:g}, {start[1]:g}) is not in free space")
+    return start_name, start, settings
 
 
 def available_scenarios() -> list[str]:
