@@ -2,7 +2,8 @@
 
 In the paper's runs, people entered and left through the doorway while TOMMY watched it, and
 TOMMY never reported a false match. A :class:`Person` here is a kinematic body (a torso
-cylinder 0.22 m in radius and a head, 1.69 m tall) whose pose is a pure function of the
+cylinder 0.22 m in radius, legs and torso in the colours of an :class:`Outfit`, and a head;
+1.69 m tall by default) whose pose is a pure function of the
 simulated time, set after every physics step: deterministic, and solid to the robots (a robot
 that runs into a person is bumped). People pass through furniture if a path says so: paths are
 the scenario's responsibility.
@@ -19,18 +20,18 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from visplan.conditions import door_normal
 from visplan.errors import SceneError
 
 if TYPE_CHECKING:
     from sim.bullet import BulletClient
     from visplan.scene import Door, Scene
 
-__all__ = ["Person", "PersonPath", "stop_in_door", "through_door", "walk"]
+__all__ = ["Outfit", "Person", "PersonPath", "stop_in_door", "through_door", "walk"]
 
 TORSO_RADIUS = 0.22  # [m]
-TORSO_HEIGHT = 1.45  # [m]
-HEAD_RADIUS = 0.12  # [m]
-HEIGHT = TORSO_HEIGHT + 2 * HEAD_RADIUS  # [m]
+TORSO_HEIGHT = 1.45  # [m] legs and torso of a person of the default height
+HEAD_RADIUS = 0.12  # [m] at the default height
 
 
 @dataclass(frozen=True)
@@ -103,32 +104,59 @@ class PersonPath:
         return pos[0], pos[1], heading
 
 
-class Person:
-    """A kinematic person in a world (created by :meth:`sim.world.World.add_person`)."""
+@dataclass(frozen=True)
+class Outfit:
+    """What a person looks like: shirt and trousers colours (r, g, b in 0-1) and height [m]."""
 
-    def __init__(self, name: str, path: PersonPath) -> None:
+    shirt: tuple[float, float, float] = (0.30, 0.42, 0.32)
+    trousers: tuple[float, float, float] = (0.30, 0.42, 0.32)
+    height: float = TORSO_HEIGHT + 2 * HEAD_RADIUS
+
+    def __post_init__(self) -> None:
+        if not (1.0 <= self.height <= 2.5):
+            raise SceneError(f"Outfit: height {self.height} m is not in [1, 2.5]")
+
+
+class Person:
+    """A kinematic person in a world (created by :meth:`sim.world.World.add_person`): legs in
+    the trousers' colour up to 52 % of the height, a torso in the shirt's, and a head."""
+
+    def __init__(self, name: str, path: PersonPath, outfit: Outfit | None = None) -> None:
         self.name = name
         self.path = path
+        self.outfit = outfit or Outfit()
         self._client: BulletClient | None = None
+        scale = self.outfit.height / (TORSO_HEIGHT + 2 * HEAD_RADIUS)
+        self._head = HEAD_RADIUS * scale
+        body = self.outfit.height - 2 * self._head
+        self._legs = 0.52 * self.outfit.height
+        self._torso = body - self._legs
 
     def _build(self, client: BulletClient, now: float) -> None:
         from sim.bullet import Shape
 
         self._client = client
         x, y, h = self.path.pose_at(now)
+        o = self.outfit
         client.add_compound(
             self.name,
             [
                 Shape(
                     "cylinder",
-                    (TORSO_RADIUS, TORSO_HEIGHT),
-                    (0, 0, TORSO_HEIGHT / 2),
-                    (0.30, 0.42, 0.32, 1.0),
+                    (TORSO_RADIUS, self._legs),
+                    (0, 0, self._legs / 2),
+                    (*o.trousers, 1.0),
+                ),
+                Shape(
+                    "cylinder",
+                    (TORSO_RADIUS, self._torso),
+                    (0, 0, self._legs + self._torso / 2),
+                    (*o.shirt, 1.0),
                 ),
                 Shape(
                     "sphere",
-                    (HEAD_RADIUS,),
-                    (0, 0, TORSO_HEIGHT + HEAD_RADIUS),
+                    (self._head,),
+                    (0, 0, self._legs + self._torso + self._head),
                     (0.85, 0.68, 0.55, 1.0),
                 ),
             ],
@@ -139,7 +167,8 @@ class Person:
     def _move(self, now: float) -> None:
         assert self._client is not None
         x, y, h = self.path.pose_at(now)
-        self._client.reset_pose(self.name, (x, y, TORSO_HEIGHT / 2), h)
+        # The body's origin is its first shape's centre (sim.bullet.BulletClient.add_compound).
+        self._client.reset_pose(self.name, (x, y, self._legs / 2), h)
 
     def true_pose(self) -> tuple[float, float, float]:
         """Where the person is ``(x, y, heading)`` [m, m, rad] (ground truth)."""
@@ -159,8 +188,6 @@ def _door(scene: Scene, door: str | None) -> Door:
 
 
 def _along(scene: Scene, d: Door, depth: float) -> tuple[float, float]:
-    from sim.world import door_normal
-
     n = door_normal(scene, d)
     mx, my = d.midpoint
     return mx + n[0] * depth, my + n[1] * depth

@@ -16,20 +16,22 @@ reports only.
 
 from __future__ import annotations
 
+import contextlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.sensors import Bumper, Camera, CameraSpec, FloorPaint, Odometry, OdometryNoise
+from visplan.conditions import CameraValues
 from visplan.errors import SceneError
 
 if TYPE_CHECKING:
     from sim.bullet import BulletClient
 
-__all__ = ["LILY", "TOMMY", "Part", "Robot", "RobotSpec", "urdf"]
+__all__ = ["LILY", "TOMMY", "GroundTruthError", "Part", "Robot", "RobotSpec", "urdf"]
 
 RGBA = tuple[float, float, float, float]
 
@@ -301,6 +303,10 @@ def urdf(spec: RobotSpec) -> str:
     )
 
 
+class GroundTruthError(RuntimeError):
+    """The simulator's ground truth was read where only sensors may be (a behaviour)."""
+
+
 class Robot:
     """A differential-drive robot living in a :class:`sim.world.World`.
 
@@ -342,13 +348,24 @@ class Robot:
         self.bumper = Bumper(exclude=("floor", name))
         self._bump_exclude = tuple(self.bumper.exclude)
         self.camera: Camera | None = None
+        self._truth_locked = False
+        self._truth_depth = 0
 
     # -- world side (called by World) --------------------------------------------------------
 
     def _build(
-        self, client: BulletClient, rng: np.random.Generator, floor: FloorPaint | None = None
+        self,
+        client: BulletClient,
+        rng: np.random.Generator,
+        floor: FloorPaint | None = None,
+        *,
+        render: Callable[..., Any] | None = None,
+        camera_noise: CameraValues | None = None,
+        camera_rng: np.random.Generator | None = None,
     ) -> None:
-        """Create the body at :attr:`start` in ``client`` and reset the sensors."""
+        """Create the body at :attr:`start` in ``client`` and reset the sensors (``render``:
+        the world's lit renderer; ``camera_noise`` and ``camera_rng``: the camera's
+        imperfections and their random stream)."""
         self._client = client
         x, y, th = self.start
         client.load_urdf_text(self.name, urdf(self.spec), (x, y, self.spec.wheel_radius + 1e-4), th)
@@ -367,8 +384,10 @@ class Robot:
                 self.spec.camera,
                 lambda: client.pose(self.name),
                 self.spec.wheel_radius,
-                client.render,
+                render if render is not None else client.render,
                 floor,
+                camera_noise,
+                camera_rng,
             )
 
     def _sense_contacts(self, now: float) -> None:
@@ -413,18 +432,45 @@ class Robot:
 
     # -- ground truth (tests and reports only) -----------------------------------------------
 
+    # -- ground truth (recorders and reports only) --------------------------------------------
+
+    def lock_ground_truth(self, locked: bool = True) -> None:
+        """With ``locked``, reading the ground truth raises :class:`GroundTruthError` except
+        inside :meth:`ground_truth`: the scenario runner locks every robot, so a behaviour
+        that peeks at where a robot really is fails loudly instead of passing its tests."""
+        self._truth_locked = bool(locked)
+
+    @contextlib.contextmanager
+    def ground_truth(self) -> Iterator[None]:
+        """Let the code inside read the ground truth (recorders, reports, tests)."""
+        self._truth_depth += 1
+        try:
+            yield
+        finally:
+            self._truth_depth -= 1
+
+    def _check_truth(self) -> None:
+        if self._truth_locked and self._truth_depth == 0:
+            raise GroundTruthError(
+                f"{self.name}'s true pose was read outside a ground-truth recorder: behaviours "
+                "perceive only through odometry, bumper, camera and map"
+            )
+
     def true_pose(self) -> tuple[float, float, float]:
         """The simulator's true planar pose ``(x, y, theta)`` [m, m, rad]; NOT for behaviours."""
         assert self._client is not None
+        self._check_truth()
         return self._client.pose2d(self.name)
 
     def true_pose3d(self) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
         """True base position [m] and quaternion; NOT for behaviours."""
         assert self._client is not None
+        self._check_truth()
         return self._client.pose(self.name)
 
     def true_speed(self) -> float:
         """True horizontal speed of the base [m/s]; NOT for behaviours."""
         assert self._client is not None
+        self._check_truth()
         (vx, vy, _), _ = self._client.velocity(self.name)
         return math.hypot(vx, vy)

@@ -27,8 +27,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import cv2
 import numpy as np
 
+from visplan.camera import CameraSpec
+from visplan.conditions import CameraValues
 from visplan.errors import SceneError
 
 __all__ = ["Bumper", "Camera", "CameraSpec", "FloorPaint", "Odometry", "OdometryNoise"]
@@ -174,67 +177,6 @@ class Bumper:
 
 
 @dataclass(frozen=True)
-class CameraSpec:
-    """A pinhole camera fixed on a robot.
-
-    Attributes
-    ----------
-    width, height : int
-        Image size [px].
-    hfov : float
-        Horizontal field of view [rad]; square pixels, principal point at the image centre.
-    forward : float
-        Distance of the optical centre ahead of the wheel axle, along the robot's heading [m].
-    mount_height : float
-        Height of the optical centre above the floor [m] (robot standing level).
-    pitch : float
-        Downward tilt of the optical axis [rad] (0 is level).
-    near, far : float
-        Clipping distances of the renderer [m].
-    """
-
-    width: int = 320
-    height: int = 240
-    hfov: float = math.radians(60.0)
-    forward: float = 0.12
-    mount_height: float = 0.48
-    pitch: float = 0.0
-    near: float = 0.03
-    far: float = 40.0
-
-    def __post_init__(self) -> None:
-        if self.width < 1 or self.height < 1:
-            raise SceneError(f"CameraSpec: bad image size {self.width}x{self.height}")
-        if not 0.0 < self.hfov < math.pi:
-            raise SceneError(f"CameraSpec: hfov {self.hfov} must be in (0, pi) rad")
-        if not 0.0 < self.near < self.far:
-            raise SceneError("CameraSpec: need 0 < near < far")
-
-    @property
-    def focal(self) -> float:
-        """Focal length in pixels (fx = fy) [px]."""
-        return 0.5 * self.width / math.tan(0.5 * self.hfov)
-
-    @property
-    def vfov(self) -> float:
-        """Vertical field of view [rad]."""
-        return 2.0 * math.atan(0.5 * self.height / self.focal)
-
-    def with_size(self, width: int, height: int) -> CameraSpec:
-        """The same camera (same horizontal field of view) at another resolution."""
-        return CameraSpec(
-            width,
-            height,
-            self.hfov,
-            self.forward,
-            self.mount_height,
-            self.pitch,
-            self.near,
-            self.far,
-        )
-
-
-@dataclass(frozen=True)
 class FloorPaint:
     """A plain, uniformly lit floor that the camera paints in instead of rasterising it.
 
@@ -287,6 +229,11 @@ class Camera:
         ``(h, w, 3)`` uint8, and with ``depth=True`` also its depth buffer.
     floor : FloorPaint, optional
         The floor to paint in (the world does not draw it); None if the renderer draws it.
+    noise : visplan.conditions.CameraValues, optional
+        The sensor's imperfections (blur, exposure, flicker, brightness, sensor noise), applied
+        to every frame in that order; None or clean: the renderer's image as it is.
+    rng : numpy.random.Generator, optional
+        The stream of the per-frame noise (the world's, from its seed).
     """
 
     def __init__(
@@ -296,11 +243,16 @@ class Camera:
         axle_height: float,
         render: Callable[..., Any],
         floor: FloorPaint | None = None,
+        noise: CameraValues | None = None,
+        rng: np.random.Generator | None = None,
     ) -> None:
         self.spec = spec
         self._base_pose = base_pose
         self._render = render
         self.floor = floor
+        self.noise = None if noise is None or noise.clean else noise
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._bank: np.ndarray | None = None
         w, h, f = spec.width, spec.height, spec.focal
         u = (np.arange(w) + 0.5 - 0.5 * w) / f
         v = (np.arange(h) + 0.5 - 0.5 * h) / f
@@ -332,15 +284,11 @@ class Camera:
             ``(x, y, theta)`` of the robot standing level (for instance its odometry estimate).
             By default, the robot's true 3-D pose (tests and rendering only).
         """
-        if robot_pose is None:
-            pos, quat = self._base_pose()
-            r_wb = _quat_matrix(quat)
-            t_wb = np.asarray(pos, dtype=float)
-        else:
-            x, y, th = robot_pose
-            c, s = math.cos(th), math.sin(th)
-            r_wb = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-            t_wb = np.array([x, y, self.spec.mount_height - self._offset[2]])
+        if robot_pose is not None:  # the pinhole model of a level robot (visplan.camera)
+            return self.spec.eye(robot_pose), self.spec.rotation(float(robot_pose[2]))
+        pos, quat = self._base_pose()
+        r_wb = _quat_matrix(quat)
+        t_wb = np.asarray(pos, dtype=float)
         return t_wb + r_wb @ self._offset, r_wb @ self._r_bc
 
     def project(
@@ -401,10 +349,36 @@ class Camera:
         self.frames += 1
         args = (self.spec.width, self.spec.height, self.view_matrix(), self.projection_matrix())
         if self.floor is None:
-            return np.asarray(self._render(*args))
+            return self._degrade(np.asarray(self._render(*args)))
         rgb, depth = self._render(*args, depth=True)
         self._paint_floor(rgb, depth)
-        return np.asarray(rgb)
+        return self._degrade(np.asarray(rgb))
+
+    def _degrade(self, rgb: np.ndarray) -> np.ndarray:
+        """The frame as a real camera would give it (see ``noise``)."""
+        n = self.noise
+        if n is None:
+            return rgb
+        img: np.ndarray = rgb.astype(np.float32)
+        if n.blur > 0:
+            img = cv2.GaussianBlur(img, (0, 0), n.blur)
+        gain = n.gain
+        if n.flicker > 0:
+            gain *= max(0.05, 1.0 + n.flicker * float(self._rng.standard_normal()))
+        img = img * np.float32(gain) + np.float32(n.bias)
+        if n.sigma > 0:
+            img += self._noise(img.shape) * np.float32(n.sigma)
+        return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+    def _noise(self, shape: tuple[int, ...]) -> np.ndarray:
+        """A frame of unit Gaussian noise: one of a few frames drawn once, shifted by a random
+        offset each time (drawing a fresh frame of normals costs more than rendering one)."""
+        if self._bank is None or self._bank.shape[1:] != shape:
+            self._bank = self._rng.standard_normal((4, *shape), dtype=np.float32)
+        k = int(self._rng.integers(len(self._bank)))
+        dy = int(self._rng.integers(shape[0]))
+        dx = int(self._rng.integers(shape[1]))
+        return np.roll(self._bank[k], (dy, dx), axis=(0, 1))
 
     def _paint_floor(self, rgb: np.ndarray, depth: np.ndarray) -> None:
         """Fill the background pixels whose rays meet the floor (see :class:`FloorPaint`)."""

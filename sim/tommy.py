@@ -73,7 +73,8 @@ class TrackRecorder(Behaviour):
 
     def on_tick(self, now: float) -> Status:
         if now >= self._next - 1e-12:
-            self.poses.append((now, *self.target.true_pose()))
+            with self.target.ground_truth():
+                self.poses.append((now, *self.target.true_pose()))
             self._next = now + self.period
         return Status.RUNNING
 
@@ -204,7 +205,8 @@ def execute_plan(
     wall0 = time.perf_counter()
     t0 = world.time
     if not plan.reachable or plan.viewpoint is None:
-        pose = robot.true_pose()
+        with robot.ground_truth():
+            pose = robot.true_pose()
         return Execution(
             "unreachable",
             f"{plan.failure}: {plan.reason}",
@@ -221,8 +223,12 @@ def execute_plan(
     behaviour = viewing_behaviour(robot, plan, speed=speed, turn_rate=turn_rate)
     if timeout_s is None:
         # At most half a turn before each stretch and at the end.
+        from sim.drive import DriveSettings, drive_timeout
+
         turns = math.pi * len(plan.path)
-        timeout_s = 30.0 + 3.0 * plan.path_length / speed + 3.0 * turns / turn_rate
+        timeout_s = drive_timeout(
+            plan.path_length, turns, DriveSettings(speed=speed, turn_rate=turn_rate)
+        )
     presses0 = robot.bumper.presses
     recorder = TrackRecorder(robot)
     world.spawn(recorder)
@@ -230,7 +236,8 @@ def execute_plan(
         result = world.run(behaviour, timeout_s=timeout_s)
     finally:
         world.cancel(recorder)
-    final = robot.true_pose()
+    with robot.ground_truth():  # for the report: the behaviour itself never read it
+        final = robot.true_pose()
     px, py, pt = plan.viewpoint
     if result.status is Status.SUCCEEDED:
         status, reason = "arrived", ""

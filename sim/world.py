@@ -73,6 +73,7 @@ Example
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Iterable
@@ -86,12 +87,13 @@ from shapely.geometry.polygon import orient
 
 from sim.bullet import BulletClient, Shape
 from sim.motion import Behaviour, Status
-from sim.people import Person, PersonPath
+from sim.people import Outfit, Person, PersonPath
 from sim.robots import Robot, RobotSpec
 from sim.sensors import Camera, CameraSpec, FloorPaint, OdometryNoise
+from visplan.conditions import CameraValues, LightingValues, door_normal
 from visplan.drawing.scene import KIND_COLOURS
 from visplan.errors import SceneError
-from visplan.scene import Door, Scene
+from visplan.scene import Scene
 
 __all__ = [
     "Event",
@@ -262,38 +264,6 @@ def convex_pieces(geom: Polygon | MultiPolygon, min_area: float = 1e-8) -> list[
     return out
 
 
-def door_normal(scene: Scene, door: Door) -> tuple[float, float]:
-    """Unit normal of a door pointing out of the room (into its corridor)."""
-    (ax, ay), (bx, by) = door.a, door.b
-    length = math.hypot(bx - ax, by - ay)
-    n = ((by - ay) / length, -(bx - ax) / length)
-    mx, my = door.midpoint
-    probe = shapely.Point(
-        mx + 1e-3 * scene.environment.scale * n[0], my + 1e-3 * scene.environment.scale * n[1]
-    )
-    if scene.environment.boundary.contains(probe):
-        n = (-n[0], -n[1])
-    return n
-
-
-def _door_frame_rect(
-    door: Door, n: tuple[float, float], depth0: float, depth1: float, half_width: float
-) -> Polygon:
-    """Rectangle across a door: from ``depth0`` to ``depth1`` along the outward normal."""
-    mx, my = door.midpoint
-    tx, ty = -n[1], n[0]
-    pts = [
-        (mx + n[0] * d + tx * w, my + n[1] * d + ty * w)
-        for d, w in (
-            (depth0, -half_width),
-            (depth1, -half_width),
-            (depth1, half_width),
-            (depth0, half_width),
-        )
-    ]
-    return orient(Polygon(pts), 1.0)
-
-
 def wall_rectangles(scene: Scene, wall_thickness: float, corridor_length: float) -> list[Polygon]:
     """The walls as rectangles [m]: one per boundary edge (split at doors) and per corridor wall.
 
@@ -407,6 +377,8 @@ class World:
     paint_floor : bool
         Let cameras paint the plain floor in rather than have the tiny renderer draw it (the
         same image, about 1.5 times faster; see :class:`sim.sensors.FloorPaint`).
+    lighting : visplan.conditions.LightingValues, optional
+        The light every camera renders with; the default light by default.
 
     See the module docstring for the stepping order, behaviours and reset.
     """
@@ -421,6 +393,7 @@ class World:
         wall_thickness: float = 0.1,
         corridor_length: float = 2.0,
         paint_floor: bool = True,
+        lighting: LightingValues | None = None,
     ) -> None:
         if not isinstance(scene, Scene):
             raise SceneError(f"World: expected a visplan.Scene, got {type(scene).__name__}")
@@ -445,7 +418,17 @@ class World:
         self._wall_rects = wall_rectangles(scene, self.wall_thickness, self.corridor_length)
         self._walls = wall_footprint(scene, self.wall_thickness, self.corridor_length)
         self._pieces = self._static_pieces()
+        self.lighting = lighting or LightingValues()
         self.bullet = BulletClient(time_step=self.time_step)
+        light = self.lighting
+        a = light.direction
+        # Every camera renders with the world's light (the floor's colour is measured with it).
+        self.render = functools.partial(
+            self.bullet.render,
+            light_direction=(0.5 * math.cos(a), 0.5 * math.sin(a), 1.0),
+            ambient=light.ambient,
+            diffuse=light.diffuse,
+        )
         try:
             self._build_static()
         except BaseException:
@@ -520,9 +503,7 @@ class World:
         """Render a few pixels of the lit floor, looking straight down at free space."""
         p = self.scene.environment.free_space.representative_point()
         spec = CameraSpec(4, 4, math.radians(2.0), forward=0.0, mount_height=0.3, pitch=math.pi / 2)
-        probe = Camera(
-            spec, lambda: ((p.x, p.y, 0.0), (0.0, 0.0, 0.0, 1.0)), 0.0, self.bullet.render
-        )
+        probe = Camera(spec, lambda: ((p.x, p.y, 0.0), (0.0, 0.0, 0.0, 1.0)), 0.0, self.render)
         image = probe.capture()
         rgb = np.median(image.reshape(-1, 3), axis=0).astype(int)
         return FloorPaint((int(rgb[0]), int(rgb[1]), int(rgb[2])), self.floor_bounds, 0.0)
@@ -534,6 +515,7 @@ class World:
         *,
         name: str | None = None,
         noise: OdometryNoise | None = None,
+        camera_noise: CameraValues | None = None,
     ) -> Robot:
         """Place a robot at ``pose`` ``(x, y, theta)`` [m, m, rad]; its odometry starts there.
 
@@ -547,6 +529,8 @@ class World:
             Body name; ``spec.name`` by default.
         noise : OdometryNoise, optional
             Odometry errors; none by default.
+        camera_noise : visplan.conditions.CameraValues, optional
+            The camera's imperfections (its random stream comes from the world's seed).
         """
         x, y, th = (float(v) for v in pose)
         if not all(math.isfinite(v) for v in (x, y, th)):
@@ -555,19 +539,72 @@ class World:
         if name in self.robots or name in self.bullet.bodies:
             raise SceneError(f"add_robot: a body called {name!r} exists already")
         robot = Robot(name, spec, (x, y, th), noise or OdometryNoise(), self._log)
-        robot._build(self.bullet, self._rng_for(len(self.robots)), self.floor_paint)
+        index = len(self.robots)
+        robot._build(
+            self.bullet,
+            self._rng_for(index),
+            self.floor_paint,
+            render=self.render,
+            camera_noise=camera_noise,
+            camera_rng=np.random.default_rng([self.seed, index, 0xCA]),
+        )
         self.robots[name] = robot
         return robot
 
-    def add_person(self, path: PersonPath, *, name: str | None = None) -> Person:
-        """Add a kinematic person walking ``path`` (see :mod:`sim.people`)."""
+    def add_person(
+        self, path: PersonPath, *, name: str | None = None, outfit: Outfit | None = None
+    ) -> Person:
+        """Add a kinematic person walking ``path`` dressed in ``outfit`` (:mod:`sim.people`)."""
         name = name or f"person-{len(self.people)}"
         if name in self.people or name in self.bullet.bodies:
             raise SceneError(f"add_person: a body called {name!r} exists already")
-        person = Person(name, path)
+        person = Person(name, path, outfit)
         person._build(self.bullet, self.time)
         self.people[name] = person
         return person
+
+    def add_decoy(self, kind: str, pose: Iterable[float], *, name: str) -> str:
+        """Place something that looks like LILY and stands still (a distractor, never the target).
+
+        Parameters
+        ----------
+        kind : str
+            ``"lily"``: a motionless copy of LILY (her body, her colours; a robot that is never
+            driven). ``"block"``: a yellow drum of her base's size under a red lid of her
+            disc's size, static.
+        pose : (x, y, theta)
+            [m, m, rad].
+        name : str
+            Body name.
+
+        Returns
+        -------
+        str
+            The body name.
+        """
+        from sim.robots import LILY
+
+        x, y, th = (float(v) for v in pose)
+        if name in self.robots or name in self.bullet.bodies:
+            raise SceneError(f"add_decoy: a body called {name!r} exists already")
+        if kind == "lily":
+            self.add_robot(LILY, (x, y, th), name=name)
+            return name
+        if kind != "block":
+            raise SceneError(f"add_decoy: unknown kind {kind!r} (lily, block)")
+        base_h = LILY.clearance + LILY.base_height
+        lid = next(p for p in LILY.parts if p.kind == "cylinder")
+        lid_r, red = lid.size[0], lid.rgba
+        self.bullet.add_compound(
+            name,
+            [
+                Shape("cylinder", (LILY.radius, base_h), (0, 0, base_h / 2), LILY.colour),
+                Shape("cylinder", (lid_r, 0.06), (0, 0, base_h + 0.03), red),
+            ],
+            position=(x, y, 0.0),
+            yaw=th,
+        )
+        return name
 
     def _rng_for(self, index: int) -> np.random.Generator:
         return np.random.default_rng([self.seed, index])
@@ -655,7 +692,14 @@ class World:
         self.bullet.reset()
         self._build_static()
         for i, robot in enumerate(self.robots.values()):
-            robot._build(self.bullet, self._rng_for(i), self.floor_paint)
+            robot._build(
+                self.bullet,
+                self._rng_for(i),
+                self.floor_paint,
+                render=self.render,
+                camera_noise=robot.camera.noise if robot.camera is not None else None,
+                camera_rng=np.random.default_rng([self.seed, i, 0xCA]),
+            )
         for person in self.people.values():
             person._build(self.bullet, 0.0)
 

@@ -11,8 +11,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
+from visplan.atomic import save_figure as save_atomic
 from visplan.drawing.plan import draw_plan
-from visplan.drawing.scene import draw_pose, draw_scene, new_figure, save_figure, side_legend
+from visplan.drawing.scene import draw_pose, draw_scene, new_figure, side_legend
 
 if TYPE_CHECKING:
     from visplan.placement import ViewingPlan
@@ -31,6 +32,8 @@ def run_figure(
     tommy_track: Sequence[Sequence[float]] = (),
     lily_track: Sequence[Sequence[float]] = (),
     detection_pose: Sequence[float] | None = None,
+    lily_estimate: Sequence[float] | None = None,
+    goal: str | None = None,
     title: str = "",
     path: str,
 ) -> None:
@@ -46,6 +49,10 @@ def run_figure(
         True positions ``(x, y)`` [m] over the run, in time order.
     detection_pose
         TOMMY's true pose ``(x, y, theta)`` when it detected LILY, if it did.
+    lily_estimate
+        Where the vision loop put LILY on the floor ``(x, y)`` [m], if it did.
+    goal
+        The goal region's name (its recognition range is drawn when the plan has one).
     title
         A line above the plan's own title.
     """
@@ -80,6 +87,30 @@ def run_figure(
             label="LILY (true path)",
         )
         ax.plot([lily_track[0][0]], [lily_track[0][1]], "s", color=_LILY, markersize=5, zorder=11)
+    if plan is not None and plan.recognition_range is not None and goal is not None:
+        near, far = plan.recognition_range
+        region = plan.sensing_region
+        if region is not None and not region.is_empty:
+            for poly in getattr(region, "geoms", [region]):
+                xs, ys = poly.exterior.xy
+                ax.plot(xs, ys, ":", color="#6a3d9a", linewidth=1.0, zorder=9)
+            ax.plot(
+                [],
+                [],
+                ":",
+                color="#6a3d9a",
+                label=f"recognition range ({near:.1f}-{far:.1f} m, in view)",
+            )
+    if lily_estimate is not None:
+        ax.plot(
+            [lily_estimate[0]],
+            [lily_estimate[1]],
+            "x",
+            color="#e31a1c",
+            markersize=7,
+            zorder=13,
+            label="LILY where TOMMY saw her",
+        )
     if detection_pose is not None:
         x, y, t = (float(v) for v in detection_pose[:3])
         draw_pose(ax, (x, y, t), colour="#e31a1c", size=0.5, zorder=12)
@@ -90,4 +121,9 @@ def run_figure(
     if title:
         ax.set_title(f"{title}\n{ax.get_title()}", fontsize=9)
     side_legend(ax)
-    save_figure(fig, path)
+    import matplotlib.pyplot as plt
+
+    try:
+        save_atomic(fig, path, dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
