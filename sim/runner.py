@@ -49,7 +49,7 @@ from sim.motion import Behaviour, Rotate, Status
 from sim.report import FrameKeeper, RunReport, check_expectation, plain, rounded
 from sim.robots import LILY, TOMMY, Robot
 from sim.sensors import OdometryNoise
-from sim.stage import LilyArrives, person_path, stage
+from sim.stage import LilyArrives, PeopleTracks, person_path, stage
 from sim.tommy import TrackRecorder, collision_radius
 from sim.watch import Sighted, WatchDoorway, WatchGoal
 from sim.world import World
@@ -153,6 +153,7 @@ class _Run:
         self.world: World | None = None
         self.tommy: Robot | None = None
         self.director: LilyArrives | None = None
+        self.people_tracks: PeopleTracks | None = None
         self.tracks: dict[str, TrackRecorder] = {}
         self.execution: dict[str, Any] = {}
         self.drives: list[dict[str, Any]] = []
@@ -229,7 +230,7 @@ class _Run:
         sc = self.scenario
         assert self.conditions is not None
         sensing = None
-        if sc.planner.sensing != "off":
+        if sc.planner.sensing != "paper":
             sensing = SensingModel(
                 self.camera,
                 target,
@@ -267,7 +268,7 @@ class _Run:
         )
         tommy.lock_ground_truth()
         self.tracks["tommy"] = world.spawn(TrackRecorder(tommy, 0.1))  # type: ignore[assignment]
-        self.director = stage(world, sc, c)
+        self.director, self.people_tracks = stage(world, sc, c)
         return world
 
     def _drive_settings(self) -> DriveSettings:
@@ -605,6 +606,9 @@ class _Run:
             tracks = {name: rec.poses for name, rec in self.tracks.items()}
             if self.director is not None and self.director.track is not None:
                 tracks["lily"] = self.director.track.poses
+            if self.people_tracks is not None:
+                for name, poses in self.people_tracks.poses.items():
+                    tracks[f"person:{name}"] = poses
             truth["tracks"] = {
                 name: [[rounded(v, 3) for v in p] for p in poses] for name, poses in tracks.items()
             }

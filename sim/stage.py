@@ -20,7 +20,7 @@ from visplan.conditions import RunConditions
 from visplan.scenario import PersonSettings, Scenario
 from visplan.scene import Scene
 
-__all__ = ["LilyArrives", "person_path", "stage"]
+__all__ = ["LilyArrives", "PeopleTracks", "person_path", "stage"]
 
 
 def person_path(scene: Scene, person: PersonSettings, start_time: float) -> PersonPath:
@@ -103,13 +103,39 @@ class LilyArrives(Behaviour):
         return Status.SUCCEEDED
 
 
-def stage(world: World, scenario: Scenario, conditions: RunConditions) -> LilyArrives | None:
+class PeopleTracks(Behaviour):
+    """A recorder of every person's true position every ``period`` [s], for the report."""
+
+    name = "people-tracks"
+
+    def __init__(self, world: World, period: float = 0.1) -> None:
+        super().__init__(None)
+        self.world = world
+        self.period = float(period)
+        self.poses: dict[str, list[tuple[float, float, float, float]]] = {
+            name: [] for name in world.people
+        }
+        self._next = 0.0
+
+    def on_tick(self, now: float) -> Status:
+        if now >= self._next - 1e-12:
+            for name, person in self.world.people.items():
+                self.poses[name].append((now, *person.true_pose()))
+            self._next = now + self.period
+        return Status.RUNNING
+
+
+def stage(
+    world: World, scenario: Scenario, conditions: RunConditions
+) -> tuple[LilyArrives | None, PeopleTracks]:
     """Put the people and the decoys in ``world`` and schedule LILY's arrival.
 
     Returns
     -------
     LilyArrives or None
         The stage hand that brings LILY (None when she never comes).
+    PeopleTracks
+        The recorder of the people's true tracks.
     """
     for person, drawn in zip(scenario.people, conditions.people, strict=True):
         world.add_person(
@@ -121,8 +147,10 @@ def stage(world: World, scenario: Scenario, conditions: RunConditions) -> LilyAr
         world.add_decoy(decoy.kind, decoy.at, name=decoy.name)
         if decoy.name in world.robots:
             world.robots[decoy.name].lock_ground_truth()
+    tracks = PeopleTracks(world)
+    world.spawn(tracks)
     if scenario.lily is None:
-        return None
+        return None, tracks
     director = LilyArrives(world, conditions, scenario)
     world.spawn(director)
-    return director
+    return director, tracks

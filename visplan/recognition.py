@@ -285,11 +285,16 @@ class Scores:
     fraction, contact, reverse : ndarray, shape (levels, width)
         Forward fraction (all model points, ground-contact points) and reverse fraction; NaN
         where the cell was not evaluated (outside the zone, or its box leaves the frame).
+    distance : ndarray, shape (levels, width)
+        Mean distance [px] from the model's points to the nearest edge, each clipped at the
+        threshold (where the cell passed the forward tests; NaN elsewhere): among cells that
+        fit as many points, the one that fits them closest is the best estimate.
     """
 
     fraction: np.ndarray
     contact: np.ndarray
     reverse: np.ndarray
+    distance: np.ndarray
 
 
 class FootprintSearch:
@@ -534,6 +539,8 @@ class FootprintSearch:
         limit = math.floor(self.threshold * self.threshold + 1e-9)
         d64 = np.minimum(dist.astype(np.float64), 1e6)
         near = (np.rint(d64 * d64) <= limit).astype(np.float32)
+        clipped = np.minimum(dist, np.float32(self.threshold)).astype(np.float32)
+        mean_d = np.full((k, self.width), np.nan)
         e32 = edges.astype(np.float32)
         done = np.zeros(k, dtype=bool)
         todo = list(range(0, k, max(1, int(stride))))
@@ -542,9 +549,9 @@ class FootprintSearch:
             if done[i]:
                 continue
             done[i] = True
-            if self._score_level(i, near, e32, (fh, fw), frac, cont, rev):
+            if self._score_level(i, near, e32, (fh, fw), frac, cont, rev, mean_d, clipped):
                 todo += [j for j in (i - 1, i + 1) if 0 <= j < k and not done[j]]
-        return Scores(frac, cont, rev)
+        return Scores(frac, cont, rev, mean_d)
 
     def _score_level(
         self,
@@ -555,6 +562,8 @@ class FootprintSearch:
         frac: np.ndarray,
         cont: np.ndarray,
         rev: np.ndarray,
+        dist: np.ndarray,
+        clipped: np.ndarray,
     ) -> bool:
         """Test level ``i``'s cells; True if some cell fits the whole model."""
         lv = self.levels[i]
@@ -588,6 +597,8 @@ class FootprintSearch:
             close = np.rint(cv2.matchTemplate(es, lv.reach, cv2.TM_CCORR)[0])
             rv = np.where(inside > 0, close / np.maximum(inside, 1.0), 1.0)
             rev[i, cols[ok]] = rv[ok]
+            spread = cv2.matchTemplate(clipped[r : r + h, a:b], lv.template, cv2.TM_CCORR)[0]
+            dist[i, cols[ok]] = (spread / lv.model.n_points)[ok]
         return True
 
     def matching(self, scores: Scores) -> np.ndarray:
@@ -653,12 +664,13 @@ def decide(search: FootprintSearch, scores: Scores, accept: Region) -> list[Sigh
     frac = scores.fraction
     cont = scores.contact
     rev = np.nan_to_num(scores.reverse, nan=0.0)
+    spread = np.nan_to_num(scores.distance, nan=np.inf)
     # Each component's best cell and the model box it puts in the frame.
     best_cells = []
     boxes = []
     for lab in range(1, n):
         ks, cs = np.nonzero(labels == lab)
-        i = np.lexsort((-rev[ks, cs], -cont[ks, cs], -frac[ks, cs]))[0]
+        i = np.lexsort((-rev[ks, cs], spread[ks, cs], -cont[ks, cs], -frac[ks, cs]))[0]
         best_cells.append((int(ks[i]), int(cs[i])))
         boxes.append(search.box(int(ks[i]), int(cs[i])))
     # Components whose boxes cover mostly the same pixels explain the same edges: they are one
@@ -690,7 +702,7 @@ def decide(search: FootprintSearch, scores: Scores, accept: Region) -> list[Sigh
         ks, cs = np.nonzero(own)
         bk, bc = max(
             (best_cells[p] for p in parts),
-            key=lambda kc: (frac[kc], cont[kc], rev[kc]),
+            key=lambda kc: (frac[kc], cont[kc], -spread[kc], rev[kc]),
         )
         # The target's own cell may be the neighbour of a matching one (levels and columns are
         # sampled): the floor area of a component is that of its cells and their neighbours,

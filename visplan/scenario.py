@@ -451,7 +451,7 @@ class Noise:
 
 
 #: How the viewpoint planner uses the camera and the target's size (:mod:`visplan.sensing`).
-SENSING_RULES = ("required", "fallback", "off")
+SENSING_RULES = ("required", "fallback", "paper")
 
 
 @dataclass(frozen=True)
@@ -476,7 +476,7 @@ class PlannerSettings:
         ``required``: a viewpoint must also satisfy the field-of-view and recognition-range
         constraints (:mod:`visplan.sensing`), or the run is unreachable with the reason;
         ``fallback``: if none does, use the paper's rule (complete visibility only) and say so;
-        ``off``: the paper's rule only.
+        ``paper``: the paper's rule only (complete visibility).
     """
 
     robot_radius: float = key(

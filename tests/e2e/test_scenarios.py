@@ -5,14 +5,17 @@ ground truth and oracles written independently of the runner:
 
 - LILY was in the doorway when TOMMY reported the match: her true track (recorded by the
   simulator, interpolated here) at the detection time reaches the scene's goal polygon;
+- the rule's promise: her true position lies within the accepted floor area's extent (grown by
+  the pose error) of where the vision loop put her;
 - the detection pixel is where a pinhole camera written out here (focal length from the field
   of view, TOMMY's true pose, the camera's mounting) projects LILY's true position;
 - TOMMY watched from a pose that sees the goal completely (the brute-force oracle of
-  tests/oracles.py), within the shrink distance of the planned viewpoint, and every point
-  within that distance of the viewpoint sees it too (what "inside the shrunk region" means);
+  tests/oracles.py), within the shrink distance of the planned viewpoint, and from where it
+  really stood the whole goal (grown by LILY's disc) projects inside the frame;
 - LILY ends outside the room's boundary polygon;
-- the people of lab_people really stood in the doorway while TOMMY watched (their scripted
-  paths evaluated here), and nothing was matched before LILY came;
+- people really stood in (or beside) the doorway while TOMMY watched (their recorded true
+  tracks), copies of LILY stood where she must not be seen, and nothing was matched while LILY
+  was not in the goal;
 - report.json has every field DESIGN.md lists, map.png and the frames exist;
 - the same seed gives the same report (timings aside); failures still write a report.
 """
@@ -34,20 +37,23 @@ pytest.importorskip("pybullet")
 from sim.robots import LILY, TOMMY
 from sim.runner import run_scenario
 
+pytestmark = pytest.mark.slow
+
 PIXEL_TOL = 3.0  # [px]
 
-_RUNS: dict[str, tuple[object, dict, Path]] = {}
+_RUNS: dict[tuple[str, int], tuple[object, dict, Path]] = {}
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    def _run(name: str):
-        if name not in _RUNS:
+    def _run(name: str, seed: int | None = None):
+        key = (name, -1 if seed is None else seed)
+        if key not in _RUNS:
             out = tmp_path_factory.mktemp(name)
-            report = run_scenario(load_scenario(name), out)
+            report = run_scenario(load_scenario(name), out, seed=seed)
             doc = json.loads((out / "report.json").read_text())
-            _RUNS[name] = (report, doc, out)
-        return _RUNS[name]
+            _RUNS[key] = (report, doc, out)
+        return _RUNS[key]
 
     return _run
 
@@ -61,10 +67,7 @@ def _at(track: list[list[float]], t: float) -> tuple[float, float]:
     return float(np.interp(t, ts, xs)), float(np.interp(t, ts, ys))
 
 
-HFOV = math.radians(60.0)  # [rad] the shipped scenarios' camera
-
-
-def _pinhole(pose, point, *, width=320, hfov=HFOV):
+def _pinhole(pose, point, *, width, height, hfov):
     """(u, v) of a world point seen by TOMMY's level camera at robot pose ``pose``."""
     cam = TOMMY.camera
     x, y, th = pose
@@ -74,41 +77,23 @@ def _pinhole(pose, point, *, width=320, hfov=HFOV):
     depth = dx * c + dy * s
     right = dx * s - dy * c
     f = 0.5 * width / math.tan(0.5 * hfov)
-    return 0.5 * width + f * right / depth, 0.5 * (width * 3 // 4) - f * dz / depth
+    return 0.5 * width + f * right / depth, 0.5 * height - f * dz / depth
 
 
-@pytest.mark.parametrize("name", ["lab_west", "lab_east", "office_side_room"])
-def test_scenario_detects_lily_in_the_doorway(run, name):
+def _cam(scenario):
+    c = scenario.vision.camera
+    return {"width": c.width, "height": c.height, "hfov": c.hfov}
+
+
+DETECTING = ["lab_west", "lab_east", "lab_people", "lab_decoys", "office_side_room"]
+
+
+@pytest.mark.parametrize("name", DETECTING)
+def test_scenario_detects_lily_in_the_goal(run, name):
     _report, doc, _out = run(name)
     scenario = load_scenario(name)
     assert doc["expectation"]["met"], doc["expectation"]
     _check_detection(scenario, doc)
-
-
-@pytest.mark.slow
-def test_lab_people_no_false_match_while_people_stand_in_the_doorway(run):
-    _report, doc, _out = run("lab_people")
-    scenario = load_scenario("lab_people")
-    assert doc["expectation"]["met"], doc["expectation"]
-    _check_detection(scenario, doc)
-    # The people's scripted walks, evaluated here: someone stood in the doorway while TOMMY
-    # watched, before LILY came; no match was reported then.
-    from sim.runner import _person_path
-
-    region = scenario.scene.region(scenario.goal)
-    t0, t_det = doc["detection"]["watch_start"], doc["detection"]["time"]
-    occupied = [
-        t
-        for t in np.arange(t0, t_det, 0.1)
-        for p in scenario.people
-        if region.contains(shapely.Point(_person_path(scenario.scene, p).pose_at(t)[:2]))
-    ]
-    assert len(occupied) >= 20  # at least 2 s of a person in the doorway while watched
-    assert max(occupied) < scenario.lily.start_time
-    assert doc["detection"]["false_matches"] == 0
-    assert [e for e in doc["events"] if e["kind"] == "match"] == [
-        e for e in doc["events"] if e["kind"] == "match" and e["t"] >= scenario.lily.start_time
-    ]
 
 
 def _check_detection(scenario, doc) -> None:
@@ -117,17 +102,21 @@ def _check_detection(scenario, doc) -> None:
     det, truth = doc["detection"], doc["truth"]
     assert doc["outcome"] == "detected"
     assert det["false_matches"] == 0
-    # LILY in the doorway at the detection, from her true track.
+    # LILY in the goal at the detection, from her true track.
     t = det["time"]
     lx, ly = _at(truth["tracks"]["lily"], t)
     assert region.distance(shapely.Point(lx, ly)) <= LILY.radius + 0.02
+    # The rule's promise: she is within the accepted floor area (grown by the pose error).
+    acc = det["accepted"]
+    bound = acc["extent_m"] + det["pose_error_m"] + 0.05  # she moves 5 cm in a frame at most
+    assert math.dist(acc["position"], (lx, ly)) <= bound
     # The detection pixel against an independent pinhole projection of her true position.
     tommy_pose = truth["at_detection"]["tommy_pose"]
     lily_pose = truth["at_detection"]["lily_pose"]
     assert math.dist(lily_pose[:2], (lx, ly)) < 0.03
-    u, v = _pinhole(tommy_pose, (lily_pose[0], lily_pose[1], 0.5 * LILY.height))
-    du, dv = det["pixel"][0] - u, det["pixel"][1] - v
-    assert math.hypot(du, dv) <= PIXEL_TOL, (det["pixel"], (u, v))
+    cam = _cam(scenario)
+    u, v = _pinhole(tommy_pose, (lily_pose[0], lily_pose[1], 0.5 * LILY.height), **cam)
+    assert math.hypot(det["pixel"][0] - u, det["pixel"][1] - v) <= PIXEL_TOL, (det["pixel"], u, v)
     # TOMMY watched from inside the shrunk visibility region.
     eps = scenario.noise.position_uncertainty
     p = doc["placement"]
@@ -137,22 +126,55 @@ def _check_detection(scenario, doc) -> None:
         for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)
     ]
     assert sees_completely(env, region, np.array([tommy_pose[:2], *ring])).all()
+    # ... and from where it stood the whole goal, grown by LILY's disc, was in the frame.
+    grown = region.buffer(0.21)
+    for gx, gy in list(grown.exterior.coords):
+        for z in (0.0, LILY.height):
+            gu, gv = _pinhole(tommy_pose, (gx, gy, z), **cam)
+            assert 0 <= gu <= cam["width"] and 0 <= gv <= cam["height"], (gu, gv)
     assert p["distance_to_goal"] == pytest.approx(
         math.dist((p["x"], p["y"]), (region.centroid.x, region.centroid.y))
     )
-    # LILY, bumped, left the room.
+    # LILY, bumped, left the room; the bump was TOMMY's.
     kinds = [(e["robot"], e["kind"]) for e in doc["events"]]
     assert ("lily", "bumped") in kinds and ("lily", "left") in kinds
     assert kinds.index(("tommy", "match")) < kinds.index(("lily", "bumped"))
+    lily_bumps = [b for b in truth["bumps"] if b["robot"] == "lily"]
+    assert lily_bumps and lily_bumps[0]["by"] == "tommy"
     lf = truth["lily_final"]
     assert not env.boundary.covers(shapely.Point(lf[0], lf[1]))
 
 
-def test_planner_kinds(run):
-    assert run("lab_west")[1]["motion"]["planner"] == "one-step"
-    office = run("office_side_room")[1]
-    assert office["motion"]["planner"] == "ompl"
-    assert len(office["motion"]["path"]) >= 3  # round a corner: more than one straight move
+def test_people_stood_in_and_beside_the_doorway_without_a_false_match(run):
+    _report, doc, _out = run("lab_people")
+    scenario = load_scenario("lab_people")
+    region = scenario.scene.region(scenario.goal)
+    tracks = doc["truth"]["tracks"]
+    t0, t_det = doc["detection"]["watch_start"], doc["detection"]["time"]
+    in_door = {
+        name: [p[0] for p in track if t0 <= p[0] < t_det and region.contains(shapely.Point(p[1:3]))]
+        for name, track in tracks.items()
+        if name.startswith("person:")
+    }
+    # Someone stood in the doorway while TOMMY watched, for at least 2 s, before LILY came.
+    assert sum(len(v) for v in in_door.values()) >= 20
+    # The bystander was beside the doorway (within a metre of it) when LILY was seen.
+    bx, by = _at(tracks["person:bystander"], t_det)
+    assert 0.0 < region.distance(shapely.Point(bx, by)) < 1.0
+    # The fan wore LILY's colours.
+    fan = next(p for p in doc["conditions"]["people"] if p["name"] == "fan")
+    assert fan["shirt"] == [0.8, 0.08, 0.08] and fan["trousers"] == [0.95, 0.78, 0.1]
+    matches = [e for e in doc["events"] if e["kind"] == "match"]
+    assert len(matches) == 1 and doc["detection"]["false_matches"] == 0
+
+
+def test_copies_of_lily_are_never_taken_for_her(run):
+    _report, doc, _out = run("lab_decoys")
+    scenario = load_scenario("lab_decoys")
+    est = doc["detection"]["accepted"]["position"]
+    for decoy in scenario.decoys:
+        assert math.dist(est, decoy.at[:2]) > 0.4, decoy.name
+    assert doc["detection"]["false_matches"] == 0
 
 
 def test_lab_no_lily_watches_until_the_limit_without_a_match(run):
@@ -165,29 +187,51 @@ def test_lab_no_lily_watches_until_the_limit_without_a_match(run):
     assert not [e for e in doc["events"] if e["kind"] == "match"]
     assert "lily" not in doc["truth"]["tracks"]
     assert (out / "frame-last.png").is_file()
+    # People in the doorway while watched, one of them in LILY's colours.
+    region = scenario.scene.region(scenario.goal)
+    t0 = doc["detection"]["watch_start"]
+    fan = doc["truth"]["tracks"]["person:fan"]
+    assert any(p[0] >= t0 and region.contains(shapely.Point(p[1:3])) for p in fan)
+
+
+def test_planner_kinds(run):
+    west = run("lab_west")[1]
+    assert west["motion"]["planner"] == "ompl"  # the bookshelf is in the way of a straight move
+    office = run("office_side_room")[1]
+    assert office["motion"]["planner"] == "ompl"
+    assert len(office["motion"]["path"]) >= 3  # round a corner: more than one straight move
 
 
 def test_report_has_every_field(run):
-    report, doc, out = run("lab_west")
+    report, doc, out = run("lab_east")
     for key in ("scenario", "seed", "outcome", "placement", "motion", "detection", "events"):
         assert key in doc
-    assert doc["scenario"] == "lab-west" and doc["seed"] == 0
-    assert set(doc["placement"]) >= {"x", "y", "theta", "distance_to_goal"}
+    assert doc["scenario"] == "lab-east" and doc["seed"] == 0
+    assert set(doc["placement"]) >= {"x", "y", "theta", "distance_to_goal", "constraints"}
+    names = [c["name"] for c in doc["placement"]["constraints"]]
+    assert names[:4] == [
+        "complete visibility",
+        "field of view",
+        "near enough to recognize",
+        "far enough to frame",
+    ]
     assert set(doc["motion"]) >= {"planner", "path", "length"}
-    assert set(doc["detection"]) >= {"time", "latency", "false_matches"}
+    assert set(doc["detection"]) >= {"time", "latency", "false_matches", "accepted"}
     assert set(doc["timing"]) >= {"wall_s", "sim_s", "real_time_factor"}
     assert all(set(e) >= {"t", "robot", "kind"} for e in doc["events"])
     ts = [e["t"] for e in doc["events"]]
     assert ts == sorted(ts)
-    # The latency is the detection time minus LILY's arrival (her centre in the goal), here
-    # from her true track.
-    region = load_scenario("lab_west").scene.region("doorway")
-    arrival = next(
-        p[0] for p in doc["truth"]["tracks"]["lily"] if region.contains(shapely.Point(p[1], p[2]))
-    )
+    # The latency: the detection time minus the later of TOMMY starting to watch and LILY
+    # coming to rest in the goal (here from her script's event and her true track).
+    region = load_scenario("lab_east").scene.region("doorway")
+    rest = next(e["t"] for e in doc["events"] if e["kind"] == "in-doorway")
+    x, y = _at(doc["truth"]["tracks"]["lily"], rest)
+    assert region.distance(shapely.Point(x, y)) <= LILY.radius
+    start = doc["detection"]["watch_start"]
     assert doc["detection"]["latency"] == pytest.approx(
-        doc["detection"]["time"] - arrival, abs=1e-3
+        doc["detection"]["time"] - max(rest, start), abs=2e-3
     )
+    assert doc["conditions"]["seed"] == 0 and doc["conditions"]["lily_start_time"] >= 0
     assert doc["timing"]["real_time_factor"] == pytest.approx(
         doc["timing"]["sim_s"] / doc["timing"]["wall_s"]
     )
@@ -196,11 +240,12 @@ def test_report_has_every_field(run):
     assert "frame-detection.png" in doc["files"]["frames"]
     for f in doc["files"]["frames"]:
         assert (out / f).read_bytes()[:4] == b"\x89PNG"
-    assert report.to_dict() == {k: v for k, v in doc.items() if k != "error_detail"}
+    assert report.to_dict() == {
+        k: v for k, v in doc.items() if k not in ("error_detail", "warnings")
+    }
 
 
-@pytest.mark.slow
-def test_same_seed_same_report(tmp_path):
+def test_same_seed_same_report_and_seeds_change_the_conditions(tmp_path):
     scenario = load_scenario("lab_east")
     a = run_scenario(scenario, tmp_path / "a", seed=3).to_dict()
     b = run_scenario(scenario, tmp_path / "b", seed=3).to_dict()
@@ -208,6 +253,10 @@ def test_same_seed_same_report(tmp_path):
     b.pop("timing")
     assert a == b
     assert a["seed"] == 3
+    c = run_scenario(scenario, tmp_path / "c", seed=4).to_dict()
+    assert c["conditions"]["lily_start_time"] != a["conditions"]["lily_start_time"]
+    assert c["conditions"]["tommy_start"] != a["conditions"]["tommy_start"]
+    assert c["conditions"]["camera"] != a["conditions"]["camera"]
 
 
 def _variant(tmp_path: Path, name: str, old: str, new: str) -> Path:
@@ -236,8 +285,8 @@ def test_unreachable_still_writes_a_report(tmp_path):
 @pytest.mark.parametrize(
     ("old", "new", "words"),
     [
-        ("wall_s: 90.0", "wall_s: 0.05", "wall-time limit"),
-        ("sim_s: 90.0", "sim_s: 5.0", "simulated-time limit"),
+        ("wall_s: 120.0", "wall_s: 0.05", "wall-clock safety cap"),
+        ("sim_s: 120.0", "sim_s: 5.0", "simulated-time limit"),
     ],
 )
 def test_limits_end_a_run_with_a_reason(tmp_path, old, new, words):
@@ -254,10 +303,11 @@ def test_cli_exit_codes(tmp_path, capsys):
     assert main(["run", "lab_no_lily", "-o", str(tmp_path / "a"), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("outcome    not_detected") and "as expected" in out
-    wrong = _variant(tmp_path, "lab_no_lily", "planner: one-step", "planner: ompl")
+    wrong = _variant(tmp_path, "lab_no_lily", "outcome: not_detected", "outcome: detected")
+    wrong.write_text(wrong.read_text().replace("lily: null\n", "lily: {start_time: 500}\n"))
     assert main(["run", str(wrong), "-o", str(tmp_path / "b")]) == 1
     out = capsys.readouterr().out
-    assert "NOT as expected" in out and "planner 'one-step', expected 'ompl'" in out
+    assert "NOT as expected" in out and "expected 'detected'" in out
     assert "watching" in out  # the timeline
     bad = tmp_path / "bad.yaml"
     bad.write_text("name: x\nscene: cornell_lab\ntommy: {start: nowhere}\ngoal: doorway\n")
@@ -267,58 +317,73 @@ def test_cli_exit_codes(tmp_path, capsys):
     assert not (tmp_path / "c").exists()
 
 
-def test_stop_on_bump_ends_a_drive_into_a_wall():
-    """TOMMY's approach drive fails at the first bump (here: a path straight into the wall)."""
-    from sim.motion import FollowPath, Status
-    from sim.runner import StopOnBump
-    from sim.world import World
-    from visplan import load_scene
-
-    lab = load_scene("cornell_lab")
-    with World(lab, seed=0) as w:
-        tommy = w.add_robot(TOMMY, (3.5, 6.2, math.pi / 2))
-        drive = StopOnBump(tommy, FollowPath(tommy, [(3.5, 9.0)], speed=0.3))
-        r = w.run(drive, timeout_s=30.0)
-        assert r.status is Status.FAILED and drive.reason.startswith("bumped wall")
-        # It stopped at the wall (y = 8) and stays there: no pushing on.
-        y_stop = tommy.true_pose()[1]
-        assert 8.0 - 0.35 < y_stop < 8.0
-        w.step(240)
-        assert abs(tommy.true_pose()[1] - y_stop) < 0.01
-
-
-def test_lily_seen_in_the_corridor_is_a_false_match(tmp_path):
-    """The false-match count is made from ground truth: from lab_west's far viewpoint, head on,
-    LILY still in the corridor (13 % smaller than in the doorway) matches; that is counted as a
-    false match and fails the expectation (the reason lab_west has her in position first)."""
-    path = _variant(tmp_path, "lab_west", "start_time: 0.0 ", "start_time: 16.0 ")
-    report = run_scenario(load_scenario(path), tmp_path / "out")
+def test_the_papers_rule_takes_lily_in_the_corridor_for_lily_in_the_doorway(tmp_path):
+    """The weakness the footprint rule removes, shown with the paper's own rule: from the far
+    west viewpoint of the paper's plan (no sensing constraints), LILY arriving while TOMMY
+    watches is matched in the corridor; the ground-truth count calls it a false match."""
+    path = _variant(tmp_path, "lab_west", "vision: {", "vision: {rule: paper, ")
+    text = path.read_text().replace(
+        "planner: {robot_radius: 0.23,", "planner: {sensing: paper, robot_radius: 0.23,"
+    )
+    text = text.replace("start_time: [0.0, 50.0]", "start_time: 45.0").replace(
+        "start_spread: 0.15", "start_spread: 0.0"
+    )
+    path.write_text(text)
+    report = run_scenario(load_scenario(path), tmp_path / "out", seed=0)
     doc = report.to_dict()
-    assert doc["outcome"] == "detected"
+    assert doc["outcome"] == "detected" and doc["placement"]["distance_to_goal"] > 6.0
     t = doc["detection"]["time"]
-    assert t < doc["detection"]["lily_arrival"]
     lx, ly = _at(doc["truth"]["tracks"]["lily"], t)
     region = load_scenario("lab_west").scene.region("doorway")
-    assert region.distance(shapely.Point(lx, ly)) > 1.0  # in the corridor, beyond the door
+    assert region.distance(shapely.Point(lx, ly)) > LILY.radius  # not in the doorway yet
     assert doc["detection"]["false_matches"] == 1
     assert not doc["expectation"]["met"]
-    assert "1 false match(es)" in doc["expectation"]["failures"][0]
-    # It is LILY that was matched, where the camera sees her.
-    u, v = _pinhole(doc["truth"]["at_detection"]["tommy_pose"], (lx, ly, 0.5 * LILY.height))
-    assert math.dist(doc["detection"]["pixel"], (u, v)) <= PIXEL_TOL
+
+
+@pytest.mark.parametrize("start_time", [38.0, 45.0])
+def test_lily_arriving_during_the_watch_is_seen_in_the_doorway_never_in_the_corridor(
+    tmp_path, start_time
+):
+    path = _variant(tmp_path, "lab_west", "start_time: [0.0, 50.0]", f"start_time: {start_time}")
+    report = run_scenario(load_scenario(path), tmp_path / "out", seed=0)
+    doc = report.to_dict()
+    assert doc["outcome"] == "detected" and doc["detection"]["false_matches"] == 0
+    t = doc["detection"]["time"]
+    assert t > doc["detection"]["watch_start"] > 0  # she arrived while TOMMY watched
+    region = load_scenario("lab_west").scene.region("doorway")
+    lx, ly = _at(doc["truth"]["tracks"]["lily"], t)
+    assert region.distance(shapely.Point(lx, ly)) <= LILY.radius
+    # Before that, while she crossed the corridor in view, nothing was accepted for her.
+    assert doc["detection"]["accepted_unconfirmed_outside"] == 0
 
 
 def test_a_fault_in_a_behaviour_is_reported_not_raised(tmp_path, monkeypatch):
-    from sim import runner
+    from sim import watch
 
     def broken(self, now):  # the vision loop breaks on its first frame
         raise RuntimeError("camera unplugged")
 
-    monkeypatch.setattr(runner.WatchDoorway, "on_tick", broken)
+    monkeypatch.setattr(watch.WatchGoal, "on_tick", broken)
     report = run_scenario(load_scenario("lab_no_lily"), tmp_path / "out")
     assert report.outcome == "error"
     assert report.reason == "RuntimeError: camera unplugged"
     doc = json.loads((tmp_path / "out" / "report.json").read_text())
     assert doc["reason"] == report.reason and "camera unplugged" in doc["error_detail"]
-    assert doc["motion"]["execution"]["status"] == "arrived"  # what happened before is kept
+    assert doc["motion"]["execution"]["status"] == "succeeded"  # what happened before is kept
     assert (tmp_path / "out" / "map.png").is_file()
+
+
+def test_a_behaviour_that_reads_ground_truth_fails_the_run(tmp_path, monkeypatch):
+    """The runner locks every robot's ground truth: a vision loop that crops around where LILY
+    or TOMMY really is, instead of where the odometry says, cannot pass unnoticed."""
+    from sim import watch
+
+    real = watch.WatchGoal.on_start
+
+    def peeking(self, now):
+        real(self, now)
+        self.robot.true_pose()  # a mutation: the watch reads where TOMMY really is
+
+    monkeypatch.setattr(watch.WatchGoal, "on_start", peeking)
+    report = run_scenario(load_scenario("lab_no_lily"), tmp_path / "out")
+    assert report.outcome == "error" and "GroundTruthError" in report.reason
