@@ -59,7 +59,7 @@ def _project(pose, point):
 def _draw_target(edges: np.ndarray, pose, q) -> None:
     """The outline of an upright cylinder at floor point ``q`` as seen from ``pose``: its two
     sides and its bottom and top edges at its depth (the synthetic model's shape)."""
-    x, y, th = pose
+    _x, _y, th = pose
     right = (math.sin(th), -math.cos(th))
     pts = {}
     for side in (-1, 1):
@@ -72,8 +72,8 @@ def _draw_target(edges: np.ndarray, pose, q) -> None:
         ((-1, 0.0), (-1, HEIGHT)),
         ((1, 0.0), (1, HEIGHT)),
     ]:
-        pa = tuple(int(round(v - 0.5)) for v in pts[a])
-        pb = tuple(int(round(v - 0.5)) for v in pts[b])
+        pa = tuple(round(v - 0.5) for v in pts[a])
+        pb = tuple(round(v - 0.5) for v in pts[b])
         cv2.line(edges, pa, pb, 1, 1)
 
 
