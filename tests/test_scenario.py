@@ -49,9 +49,11 @@ def test_shipped_scenarios_are_listed_and_load():
 def test_by_name_from_any_directory(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     a = load_scenario("lab_west")
-    b = load_scenario("scenarios/lab_west.yaml")
     c = load_scenario("lab_west.yaml")
-    for s in (b, c):
+    # A path with a folder must exist: it is never replaced by the shipped file of that name.
+    with pytest.raises(SceneError, match="no such scenario file"):
+        load_scenario("scenarios/lab_west.yaml")
+    for s in (c,):
         assert (s.name, s.tommy_start, s.goal, s.lily, s.expect) == (
             a.name,
             a.tommy_start,

@@ -295,11 +295,35 @@ def test_unknown_region_and_pose_names() -> None:
         scene.pose("stat")
 
 
-def test_shipped_scene_found_from_any_directory(tmp_path: Path, monkeypatch: Any) -> None:
+def test_shipped_scene_found_by_bare_name_from_any_directory(
+    tmp_path: Path, monkeypatch: Any
+) -> None:
     monkeypatch.chdir(tmp_path)
-    for name in ("scenes/cornell_lab.yaml", "cornell_lab", "lab", "office", "warehouse.yaml"):
+    for name in ("cornell_lab", "lab", "office", "warehouse.yaml"):
         assert load_scene(name).environment.free_space.area > 0
     assert {"cornell_lab", "office", "warehouse"} <= set(visplan.available_scenes())
+
+
+@pytest.mark.parametrize(
+    "path", ["scenes/cornell_lab.yaml", "/nonexistent/office.yaml", "./office.yaml"]
+)
+def test_a_path_that_does_not_exist_is_an_error(
+    tmp_path: Path, monkeypatch: Any, path: str
+) -> None:
+    """A path with a folder never falls back to the shipped file of the same name."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SceneError, match="no such scene file") as info:
+        load_scene(path)
+    assert str(info.value).startswith(path)
+
+
+def test_a_local_file_wins_over_the_shipped_one(tmp_path: Path, monkeypatch: Any) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "office.yaml").write_text(
+        "name: my-office\nboundary: [[0, 0], [3, 0], [3, 2], [0, 2]]\n"
+    )
+    assert load_scene("office.yaml").name == "my-office"
+    assert load_scene("office").name == "open-plan-office"  # the bare name: the shipped one
 
 
 # -- the Environment constructor ------------------------------------------------------------

@@ -698,7 +698,7 @@ def load_scenario(path: str | Path) -> Scenario:
 
     Examples
     --------
-    >>> s = load_scenario("scenarios/lab_west.yaml")
+    >>> s = load_scenario("lab_west")
     >>> s.scene.name, s.goal, s.expect.outcome
     ('cornell-robotics-lab', 'doorway', 'detected')
     """

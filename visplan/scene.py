@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import contextlib
 import math
+import stat
 from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import MISSING, Field, dataclass, field, fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -35,19 +36,52 @@ from shapely.geometry import Polygon
 from visplan.environment import Environment
 from visplan.errors import SceneError
 from visplan.geometry import as_point, as_polygon, as_pose
+from visplan.text import brief, printable
 
 __all__ = [
+    "FORMAT_REFERENCE",
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_NAME_LENGTH",
+    "MAX_NODES",
+    "MAX_POLYGON_VERTICES",
+    "MAX_SCENE_VERTICES",
     "OBSTACLE_KINDS",
+    "SUFFIXES",
     "Door",
     "Obstacle",
+    "ReadOnlyMapping",
     "Scene",
     "available_data_files",
     "available_scenes",
+    "brief",
+    "check_size",
     "load_scene",
     "read_yaml",
     "resolve_data_file",
     "scene_from_dict",
 ]
+
+# -- limits (docs/scene-format.md; each is checked before the work it bounds) ---------------
+
+#: The largest scene or scenario file read [bytes]. A 50 MB file took minutes to parse.
+MAX_FILE_BYTES = 4 * 1024 * 1024
+#: The most YAML nodes a file may hold once its aliases are expanded. A few hundred bytes of
+#: nested aliases expand to billions of nodes; a 4 MiB file without aliases holds well under
+#: a million.
+MAX_NODES = 1_000_000
+#: The deepest nesting of lists and mappings (a scene needs 4).
+MAX_DEPTH = 32
+#: The most vertices of one polygon (boundary, obstacle or region).
+MAX_POLYGON_VERTICES = 10_000
+#: The most vertices of a whole scene: boundary, obstacles and regions together.
+MAX_SCENE_VERTICES = 100_000
+#: The longest name [characters] of a scene, obstacle, door, region or pose.
+MAX_NAME_LENGTH = 200
+#: The endings a scene or scenario file must have.
+SUFFIXES = (".yaml", ".yml")
+#: Where the scene file format is described; error messages point there.
+FORMAT_REFERENCE = "docs/scene-format.md"
 
 #: The kinds of furniture a scene may name; the simulator and the drawings colour by kind.
 OBSTACLE_KINDS = (
@@ -65,37 +99,110 @@ OBSTACLE_KINDS = (
     "other",
 )
 
-_TOP_KEYS = {
-    "name",
-    "description",
-    "boundary",
-    "wall_height",
-    "doors",
-    "obstacles",
-    "regions",
-    "poses",
-}
-_OBSTACLE_KEYS = {"name", "kind", "height", "polygon"}
-_DOOR_KEYS = {"name", "at"}
+
+def _key(
+    key: str | None = None,
+    *,
+    required: bool = False,
+    default: Any = MISSING,
+    factory: Any = MISSING,
+    shown: Any = None,
+    low: float | None = None,
+    high: float | None = None,
+    unit: str = "",
+) -> Any:
+    """A dataclass field with its place in the file: key, required, default, range and unit.
+
+    The loader's allowed keys, defaults and ranges are read from these (one home for each),
+    and so is the check that ``docs/scene-format.md`` lists every key. ``default`` is the
+    dataclass's default too; ``shown`` is the file's default where the field has none.
+    """
+    meta: dict[str, Any] = {
+        "key": key,
+        "required": required,
+        "default": default if default is not MISSING else shown,
+        "unit": unit,
+    }
+    if low is not None or high is not None:
+        meta["range"] = (low, high)
+    if default is not MISSING:
+        return field(default=default, metadata=meta)
+    if factory is not MISSING:
+        return field(default_factory=factory, metadata=meta)
+    return field(metadata=meta)
+
+
+def _file_keys(cls: type) -> dict[str, Field[Any]]:
+    """The file keys of a dataclass (fields without a key are not in the file)."""
+    out: dict[str, Field[Any]] = {}
+    for f in fields(cls):
+        key = f.metadata.get("key")
+        if key is not None and key not in out:
+            out[key] = f
+    return out
+
+
+def _required(cls: type) -> set[str]:
+    return {k for k, f in _file_keys(cls).items() if f.metadata["required"]}
+
+
+class ReadOnlyMapping(Mapping[str, Any]):
+    """A mapping that cannot be changed after it is made (a scene's regions and poses).
+
+    Unlike :class:`types.MappingProxyType` it pickles (scenes travel to worker processes).
+
+    Examples
+    --------
+    >>> m = ReadOnlyMapping({"a": 1})
+    >>> m["a"], len(m), dict(m)
+    (1, 1, {'a': 1})
+    >>> m["b"] = 2
+    Traceback (most recent call last):
+    ...
+    TypeError: 'ReadOnlyMapping' object does not support item assignment
+    """
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping[str, Any] | None = None) -> None:
+        self._data = dict(data or {})
+
+    def __getitem__(self, key: str) -> Any:
+        return self._data[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __repr__(self) -> str:
+        return f"ReadOnlyMapping({self._data!r})"
+
+    def __getstate__(self) -> dict[str, Any]:
+        return self._data
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._data = dict(state)
 
 
 @dataclass(frozen=True)
 class Obstacle:
     """One piece of furniture: a footprint polygon [m] extruded to ``height`` [m]."""
 
-    name: str
-    kind: str
-    height: float
-    polygon: Polygon
+    name: str = _key("name", required=True)
+    kind: str = _key("kind", shown="other")
+    height: float = _key("height", shown=0.75, low=0.0, high=1e4, unit="m")
+    polygon: Polygon = _key("polygon", required=True, unit="m")
 
 
 @dataclass(frozen=True)
 class Door:
     """A gap in the boundary wall between the points ``a`` and ``b`` [m] (for the simulator)."""
 
-    name: str
-    a: tuple[float, float]
-    b: tuple[float, float]
+    name: str = _key("name", required=True)
+    a: tuple[float, float] = _key("at", required=True, unit="m")
+    b: tuple[float, float] = _key("at", required=True, unit="m")
 
     @property
     def width(self) -> float:
@@ -119,28 +226,38 @@ class Scene:
     environment : Environment
         Boundary and merged obstacles.
     regions : Mapping[str, Polygon]
-        Named goal / failure regions [m], each in free space.
+        Named goal / failure regions [m], each in free space (read-only).
     poses : Mapping[str, tuple[float, float, float]]
-        Named poses ``(x [m], y [m], theta [rad])``, each in free space.
+        Named poses ``(x [m], y [m], theta [rad])``, each in free space (read-only).
     obstacles : tuple of Obstacle
         The furniture as written in the file (before merging), with kinds and heights.
     doors : tuple of Door
         Gaps in the boundary wall.
     wall_height : float
         Height of the walls [m].
+    description : str
+        Free text.
     source : str
         Where the scene came from (a path, or ``"<dict>"``).
     """
 
-    name: str
-    environment: Environment
-    regions: Mapping[str, Polygon] = field(default_factory=dict)
-    poses: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
-    obstacles: tuple[Obstacle, ...] = ()
-    doors: tuple[Door, ...] = ()
-    wall_height: float = 2.4
-    description: str = ""
+    name: str = _key("name", required=True)
+    environment: Environment = _key("boundary", required=True, unit="m")
+    regions: Mapping[str, Polygon] = _key("regions", factory=ReadOnlyMapping, shown={}, unit="m")
+    poses: Mapping[str, tuple[float, float, float]] = _key(
+        "poses", factory=ReadOnlyMapping, shown={}, unit="m, m, rad"
+    )
+    obstacles: tuple[Obstacle, ...] = _key("obstacles", default=())
+    doors: tuple[Door, ...] = _key("doors", default=())
+    wall_height: float = _key("wall_height", default=2.4, low=0.0, high=1e4, unit="m")
+    description: str = _key("description", default="")
     source: str = "<dict>"
+
+    def __post_init__(self) -> None:
+        # Read-only views: a scene is shared (by plans, the simulator, worker processes) and
+        # must not change under them.
+        object.__setattr__(self, "regions", ReadOnlyMapping(self.regions))
+        object.__setattr__(self, "poses", ReadOnlyMapping(self.poses))
 
     def region(self, name: str) -> Polygon:
         """The named region; an unknown name raises SceneError listing the known ones."""
@@ -149,7 +266,7 @@ class Scene:
         except (KeyError, TypeError):
             known = ", ".join(sorted(self.regions)) or "none"
             raise SceneError(
-                f"{self.source}: unknown region {name!r} (known regions: {known})"
+                f"{self.source}: unknown region {brief(name)} (known regions: {known})"
             ) from None
 
     def pose(self, name: str) -> tuple[float, float, float]:
@@ -159,26 +276,32 @@ class Scene:
         except (KeyError, TypeError):
             known = ", ".join(sorted(self.poses)) or "none"
             raise SceneError(
-                f"{self.source}: unknown pose {name!r} (known poses: {known})"
+                f"{self.source}: unknown pose {brief(name)} (known poses: {known})"
             ) from None
 
 
 # -- YAML ----------------------------------------------------------------------------------
 
+# libyaml's parser when pyyaml has it (it parses about ten times faster); the construction,
+# and with it the checks below, is the same Python code either way.
+_Base: Any = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
-class _StrictLoader(yaml.SafeLoader):
+
+class _StrictLoader(_Base):
     """A safe loader that rejects duplicate keys (PyYAML silently keeps the last one)."""
 
 
 def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
     loader.flatten_mapping(node)
-    seen: dict[Any, Any] = {}
+    seen: set[Any] = set()
     for key_node, _ in node.value:
         key = loader.construct_object(key_node, deep=deep)
         with contextlib.suppress(TypeError):
             if key in seen:
-                raise SceneError(f"line {key_node.start_mark.line + 1}: duplicate key {key!r}")
-            seen[key] = True
+                raise SceneError(
+                    f"line {key_node.start_mark.line + 1}: duplicate key {brief(key, 40)}"
+                )
+            seen.add(key)
     return loader.construct_mapping(node, deep=deep)
 
 
@@ -186,6 +309,137 @@ _StrictLoader.add_constructor(
     yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
     _construct_mapping,
 )
+
+
+def check_size(data: Any, source: str = "<dict>") -> Any:
+    """Refuse a parsed document too large or too deep once its shared parts are counted.
+
+    YAML aliases (``&a`` / ``*a``) make one list appear in many places: pyyaml shares the
+    object, so the document is small in memory but every walk over it (validation, ``repr``)
+    sees the expanded size, which a few hundred bytes can make astronomical. This walk counts
+    each appearance and stops at :data:`MAX_NODES`, so it costs at most that many steps;
+    a structure that contains itself is refused too.
+
+    Parameters
+    ----------
+    data
+        What a YAML file parsed to (or a dict handed to :func:`scene_from_dict`).
+    source
+        How the message names the origin.
+
+    Returns
+    -------
+    Any
+        ``data``, unchanged.
+
+    Raises
+    ------
+    SceneError
+        More than :data:`MAX_NODES` values, nesting deeper than :data:`MAX_DEPTH`, or a cycle.
+
+    Examples
+    --------
+    >>> row = [0.0] * 2000
+    >>> check_size([row] * 1000, "bomb.yaml")       # 2 million values, 2,001 objects
+    Traceback (most recent call last):
+    ...
+    visplan.errors.SceneError: bomb.yaml: more than 1000000 values once aliases are expanded \
+(the limit; see docs/scene-format.md)
+    """
+    count = 0
+    on_path: set[int] = set()
+    # An explicit stack (no recursion): (value, depth, leaving?)
+    stack: list[tuple[Any, int, bool]] = [(data, 0, False)]
+    while stack:
+        value, depth, leaving = stack.pop()
+        if leaving:
+            on_path.discard(id(value))
+            continue
+        count += 1
+        if count > MAX_NODES:
+            raise SceneError(
+                f"{source}: more than {MAX_NODES} values once aliases are expanded "
+                f"(the limit; see {FORMAT_REFERENCE})"
+            )
+        if isinstance(value, (list, tuple, dict)):
+            if depth >= MAX_DEPTH:
+                raise SceneError(
+                    f"{source}: lists and mappings nested more than {MAX_DEPTH} deep "
+                    f"(the limit; see {FORMAT_REFERENCE})"
+                )
+            if id(value) in on_path:
+                raise SceneError(f"{source}: a list or mapping contains itself (a recursive alias)")
+            on_path.add(id(value))
+            stack.append((value, depth, True))
+            items = [*value.keys(), *value.values()] if isinstance(value, dict) else value
+            stack.extend((item, depth + 1, False) for item in items)
+    return data
+
+
+def read_yaml(file: Path, source: str) -> Any:
+    """Parse a YAML data file strictly and within the limits.
+
+    The file must be a regular file of at most :data:`MAX_FILE_BYTES` (checked before it is
+    read), UTF-8, and hold at most :data:`MAX_NODES` values once its aliases are expanded
+    (:func:`check_size`). Duplicate keys are errors. Only plain YAML is built: the safe
+    loader makes no Python objects.
+
+    Parameters
+    ----------
+    file
+        The file to read.
+    source
+        How error messages name it (the path the user gave).
+
+    Raises
+    ------
+    SceneError
+        An unreadable, oversized or malformed file, with ``source`` and the line. The message
+        quotes no line of the file (a mistyped path must not print another file's contents).
+    """
+    try:
+        with open(file, "rb") as fh:
+            info = _os_fstat(fh.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise SceneError(f"{source}: not a regular file")
+            if info.st_size > MAX_FILE_BYTES:
+                raise SceneError(_too_big(source, info.st_size))
+            raw = fh.read(MAX_FILE_BYTES + 1)  # sizes of special files can lie
+    except OSError as exc:
+        raise SceneError(f"{source}: cannot read the file ({exc.strerror or exc})") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise SceneError(_too_big(source, len(raw)))
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{source}: not UTF-8 text (byte {exc.start})") from None
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)
+    except SceneError as exc:
+        raise SceneError(f"{source}: {exc}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        raise SceneError(f"{source}: {where}malformed YAML ({printable(problem)[:120]})") from None
+    except RecursionError:
+        raise SceneError(f"{source}: the YAML nests too deeply") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise SceneError(f"{source}: a value cannot be read ({str(exc)[:120]})") from None
+    return check_size(data, source)
+
+
+def _too_big(source: str, size: int) -> str:
+    return (
+        f"{source}: {size} bytes, more than the limit of {MAX_FILE_BYTES} bytes "
+        f"(see {FORMAT_REFERENCE})"
+    )
+
+
+def _os_fstat(fd: int) -> Any:
+    import os
+
+    return os.fstat(fd)
 
 
 # -- validation ----------------------------------------------------------------------------
@@ -206,7 +460,9 @@ def _entry(source: str, what: str) -> Iterator[None]:
         ArithmeticError,
         RecursionError,
     ) as exc:
-        raise SceneError(f"{source}: {what}: invalid ({type(exc).__name__}: {exc})") from None
+        raise SceneError(
+            f"{source}: {what}: invalid ({type(exc).__name__}: {str(exc)[:200]})"
+        ) from None
 
 
 def _mapping(value: Any, what: str, allowed: set[str], required: set[str]) -> Mapping[str, Any]:
@@ -214,11 +470,11 @@ def _mapping(value: Any, what: str, allowed: set[str], required: set[str]) -> Ma
         raise SceneError(f"{what}: expected a mapping, got {type(value).__name__}")
     for k in value:
         if not isinstance(k, str):
-            raise SceneError(f"{what}: keys must be strings, got {k!r:.40}")
+            raise SceneError(f"{what}: keys must be strings, got {brief(k, 40)}")
     unknown = sorted(set(value) - allowed)
     if unknown:
         raise SceneError(
-            f"{what}: unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})"
+            f"{what}: unknown key {brief(unknown[0], 40)} (allowed: {', '.join(sorted(allowed))})"
         )
     missing = sorted(required - set(value))
     if missing:
@@ -226,18 +482,38 @@ def _mapping(value: Any, what: str, allowed: set[str], required: set[str]) -> Ma
     return value
 
 
-def _name(value: Any, what: str) -> str:
-    if not isinstance(value, str) or not value.strip():
-        raise SceneError(f"{what}: a name must be a non-empty string, got {value!r:.40}")
+def _name(value: Any, what: str, limit: int = MAX_NAME_LENGTH) -> str:
+    """A name: a non-empty string of at most ``limit`` printable characters.
+
+    Control characters (terminal escape sequences among them) are refused: names are printed
+    and drawn.
+    """
+    if not isinstance(value, str):
+        raise SceneError(f"{what}: a name must be a string, got {type(value).__name__}")
+    if len(value) > limit:
+        raise SceneError(
+            f"{what}: a name of {len(value)} characters, more than the limit of {limit}"
+        )
+    if not value.strip():
+        raise SceneError(f"{what}: a name must be a non-empty string, got {brief(value, 40)}")
+    if not value.isprintable():
+        bad = next(ch for ch in value if not ch.isprintable())
+        raise SceneError(f"{what}: the name {brief(value, 40)} holds the control character {bad!r}")
     return value
 
 
-def _positive(value: Any, what: str) -> float:
+def _ranged(value: Any, f: Field[Any], what: str) -> float:
+    """A number within the range a dataclass field declares (see :func:`_key`)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise SceneError(f"{what}: expected a number, got {type(value).__name__}")
+    low, high = f.metadata["range"]
     x = float(value)
-    if not math.isfinite(x) or x <= 0.0 or x > 1e4:
-        raise SceneError(f"{what}: expected a positive number of metres, got {value!r}")
+    if not math.isfinite(x) or x <= low or x > high:
+        sign = "a positive number" if low == 0 else "a number"
+        raise SceneError(
+            f"{what}: expected {sign} in ({low:g}, {high:g}] {f.metadata['unit']}, "
+            f"got {brief(value, 40)}"
+        )
     return x
 
 
@@ -249,8 +525,173 @@ def _list(value: Any, what: str) -> list[Any]:
     return value
 
 
+def _polygon(value: Any, what: str) -> Polygon:
+    """A polygon from a file, its vertex count checked before any work on it."""
+    if isinstance(value, list) and len(value) > MAX_POLYGON_VERTICES:
+        raise SceneError(
+            f"{what}: {len(value)} vertices, more than the limit of {MAX_POLYGON_VERTICES} "
+            f"(see {FORMAT_REFERENCE})"
+        )
+    return as_polygon(value, what)
+
+
+def _label(kind: str, i: int, entry: Any) -> str:
+    label = f"{kind}[{i}]"
+    if isinstance(entry, Mapping) and isinstance(entry.get("name"), str):
+        label += f" {brief(entry['name'], 40)}"
+    return label
+
+
+class _Budget:
+    """The vertices a scene has used so far, against :data:`MAX_SCENE_VERTICES`."""
+
+    def __init__(self) -> None:
+        self.used = 0
+
+    def take(self, poly: Polygon) -> Polygon:
+        self.used += len(poly.exterior.coords) - 1
+        if self.used > MAX_SCENE_VERTICES:
+            raise SceneError(
+                f"the scene has more than {MAX_SCENE_VERTICES} vertices (the limit; see "
+                f"{FORMAT_REFERENCE})"
+            )
+        return poly
+
+
+def _top(data: Any, source: str) -> tuple[Mapping[str, Any], str, str, float]:
+    """Phase 1: the top-level mapping, the name, the description and the wall height."""
+    keys = _file_keys(Scene)
+    with _entry(source, "scene"):
+        top = _mapping(data, "top level", set(keys), _required(Scene))
+    with _entry(source, "name"):
+        name = _name(top["name"], "name")
+    description = top.get("description", keys["description"].metadata["default"])
+    if description is None:
+        description = ""
+    if not isinstance(description, str):
+        raise SceneError(f"{source}: description: expected a string")
+    wall_height = keys["wall_height"].metadata["default"]
+    if "wall_height" in top:
+        with _entry(source, "wall_height"):
+            wall_height = _ranged(top["wall_height"], keys["wall_height"], "value")
+    return top, name, description, wall_height
+
+
+def _obstacles(
+    top: Mapping[str, Any], boundary: Polygon, source: str, budget: _Budget
+) -> list[Obstacle]:
+    """Phase 2: the furniture, each a named polygon inside the boundary."""
+    keys = _file_keys(Obstacle)
+    obstacles: list[Obstacle] = []
+    seen: set[str] = set()
+    with _entry(source, "obstacles"):
+        entries = _list(top.get("obstacles"), "value")
+    for i, entry in enumerate(entries):
+        with _entry(source, _label("obstacles", i, entry)):
+            m = _mapping(entry, "entry", set(keys), _required(Obstacle))
+            oname = _name(m["name"], "name")
+            if oname in seen:
+                raise SceneError(f"duplicate obstacle name {oname!r}")
+            seen.add(oname)
+            kind = m.get("kind", keys["kind"].metadata["default"])
+            if kind not in OBSTACLE_KINDS:
+                raise SceneError(
+                    f"kind {brief(kind, 40)} is not recognized "
+                    f"(valid kinds: {', '.join(OBSTACLE_KINDS)})"
+                )
+            height = _ranged(
+                m.get("height", keys["height"].metadata["default"]), keys["height"], "height"
+            )
+            poly = budget.take(_polygon(m["polygon"], "polygon"))
+            outside = poly.difference(boundary).area
+            if outside > 1e-9 * max(poly.length, 1.0):
+                raise SceneError(f"lies outside the boundary ({outside:.3g} m^2 outside)")
+            obstacles.append(Obstacle(oname, kind, height, poly))
+    return obstacles
+
+
+def _doors(top: Mapping[str, Any], boundary: Polygon, env: Environment, source: str) -> list[Door]:
+    """Phase 4: the doors, gaps whose ends and middle lie on the boundary wall."""
+    keys = _file_keys(Door)
+    doors: list[Door] = []
+    names: set[str] = set()
+    with _entry(source, "doors"):
+        entries = _list(top.get("doors"), "value")
+    for i, entry in enumerate(entries):
+        with _entry(source, _label("doors", i, entry)):
+            m = _mapping(entry, "entry", set(keys), _required(Door))
+            dname = _name(m["name"], "name")
+            if dname in names:
+                raise SceneError(f"duplicate door name {dname!r}")
+            names.add(dname)
+            at = m["at"]
+            if not isinstance(at, list) or len(at) != 2:
+                raise SceneError("at: expected two points [[x, y], [x, y]]")
+            a = as_point(at[0], "at[0]")
+            b = as_point(at[1], "at[1]")
+            if math.dist(a, b) <= env.tolerance:
+                raise SceneError("at: the two ends of the door coincide")
+            ring = boundary.exterior
+            mid = ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
+            for p, what in ((a, "at[0]"), (b, "at[1]"), (mid, "the door's middle")):
+                d = ring.distance(shapely.Point(p))
+                if d > 1e-6 * env.scale:
+                    raise SceneError(f"{what} is {d:.3g} m from the boundary wall")
+            doors.append(Door(dname, a, b))
+    return doors
+
+
+def _named_map(top: Mapping[str, Any], key: str, source: str, shape: str) -> Mapping[Any, Any]:
+    with _entry(source, key):
+        value = top.get(key) or {}
+        if not isinstance(value, Mapping):
+            raise SceneError(f"expected a mapping of name: {shape}, got {type(value).__name__}")
+    return value
+
+
+def _regions(
+    top: Mapping[str, Any], env: Environment, source: str, budget: _Budget
+) -> dict[str, Polygon]:
+    """Phase 5: the named regions, each a polygon in free space."""
+    regions: dict[str, Polygon] = {}
+    for rname, value in _named_map(top, "regions", source, "polygon").items():
+        with _entry(source, f"regions {brief(rname, 40)}"):
+            _name(rname, "name")
+            poly = budget.take(_polygon(value, "polygon"))
+            outside = poly.difference(env.free_space).area
+            if outside > 1e-9 * max(poly.length, 1.0):
+                raise SceneError(
+                    f"lies outside free space ({outside:.3g} m^2 in obstacles or beyond the walls)"
+                )
+            regions[rname] = poly
+    return regions
+
+
+def _poses(
+    top: Mapping[str, Any], env: Environment, regions: Mapping[str, Polygon], source: str
+) -> dict[str, tuple[float, float, float]]:
+    """Phase 6: the named poses, each in free space, none named like a region."""
+    poses: dict[str, tuple[float, float, float]] = {}
+    for pname, value in _named_map(top, "poses", source, "[x, y, theta]").items():
+        with _entry(source, f"poses {brief(pname, 40)}"):
+            _name(pname, "name")
+            if pname in regions:
+                raise SceneError(f"the name {pname!r} is used by a region too")
+            pose = as_pose(value, "value")
+            if not env.is_free(pose[0], pose[1]):
+                raise SceneError(f"({pose[0]:g}, {pose[1]:g}) is not in free space")
+            poses[pname] = pose
+    return poses
+
+
 def scene_from_dict(data: Any, source: str = "<dict>") -> Scene:
     """Build and validate a :class:`Scene` from the parsed contents of a scene file.
+
+    The phases, in order: the size of the whole document (:func:`check_size`), the top level
+    (name, description, wall height), the boundary, the obstacles, the environment (obstacles
+    merged), the doors, the regions, the poses. Allowed keys, defaults and ranges come from the
+    fields of :class:`Scene`, :class:`Obstacle` and :class:`Door`; the format is described in
+    ``docs/scene-format.md``.
 
     Parameters
     ----------
@@ -263,115 +704,33 @@ def scene_from_dict(data: Any, source: str = "<dict>") -> Scene:
     ------
     SceneError
         With ``source``, the entry and the reason.
+
+    Examples
+    --------
+    >>> scene = scene_from_dict({"name": "box", "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
+    ...                          "regions": {"goal": [[1, 1], [2, 1], [2, 2], [1, 2]]}})
+    >>> scene.wall_height, scene.region("goal").area
+    (2.4, 1.0)
+    >>> scene_from_dict({"name": "box", "boundary": [[0, 0], [4, 0], [4, 3], [0, 3]],
+    ...                  "wall_hieght": 3})
+    Traceback (most recent call last):
+    ...
+    visplan.errors.SceneError: <dict>: scene: top level: unknown key 'wall_hieght' (allowed: ...)
     """
-    with _entry(source, "scene"):
-        top = _mapping(data, "top level", _TOP_KEYS, {"name", "boundary"})
-    with _entry(source, "name"):
-        name = _name(top["name"], "name")
-    description = top.get("description") or ""
-    if not isinstance(description, str):
-        raise SceneError(f"{source}: description: expected a string")
-    wall_height = 2.4
-    if "wall_height" in top:
-        with _entry(source, "wall_height"):
-            wall_height = _positive(top["wall_height"], "value")
+    source = printable(source)
+    check_size(data, source)
+    top, name, description, wall_height = _top(data, source)
+    budget = _Budget()
     with _entry(source, "boundary"):
-        boundary = as_polygon(top["boundary"], "polygon")
-
-    obstacles: list[Obstacle] = []
-    seen: set[str] = set()
-    with _entry(source, "obstacles"):
-        entries = _list(top.get("obstacles"), "value")
-    for i, entry in enumerate(entries):
-        label = f"obstacles[{i}]"
-        if isinstance(entry, Mapping) and isinstance(entry.get("name"), str):
-            label += f" {entry['name']!r}"
-        with _entry(source, label):
-            m = _mapping(entry, "entry", _OBSTACLE_KEYS, {"name", "polygon"})
-            oname = _name(m["name"], "name")
-            if oname in seen:
-                raise SceneError(f"duplicate obstacle name {oname!r}")
-            seen.add(oname)
-            kind = m.get("kind", "other")
-            if kind not in OBSTACLE_KINDS:
-                raise SceneError(
-                    f"kind {kind!r} is not recognized (valid kinds: {', '.join(OBSTACLE_KINDS)})"
-                )
-            height = _positive(m.get("height", 0.75), "height")
-            poly = as_polygon(m["polygon"], "polygon")
-            outside = poly.difference(boundary).area
-            if outside > 1e-9 * max(poly.length, 1.0):
-                raise SceneError(f"lies outside the boundary ({outside:.3g} m^2 outside)")
-            obstacles.append(Obstacle(oname, kind, height, poly))
-
+        boundary = budget.take(_polygon(top["boundary"], "polygon"))
+    obstacles = _obstacles(top, boundary, source, budget)
     with _entry(source, "environment"):
         env = Environment(
             boundary, [o.polygon for o in obstacles], names=[o.name for o in obstacles]
         )
-    tol = env.tolerance
-
-    doors: list[Door] = []
-    door_names: set[str] = set()
-    with _entry(source, "doors"):
-        door_entries = _list(top.get("doors"), "value")
-    for i, entry in enumerate(door_entries):
-        label = f"doors[{i}]"
-        if isinstance(entry, Mapping) and isinstance(entry.get("name"), str):
-            label += f" {entry['name']!r}"
-        with _entry(source, label):
-            m = _mapping(entry, "entry", _DOOR_KEYS, {"name", "at"})
-            dname = _name(m["name"], "name")
-            if dname in door_names:
-                raise SceneError(f"duplicate door name {dname!r}")
-            door_names.add(dname)
-            at = m["at"]
-            if not isinstance(at, list) or len(at) != 2:
-                raise SceneError("at: expected two points [[x, y], [x, y]]")
-            a = as_point(at[0], "at[0]")
-            b = as_point(at[1], "at[1]")
-            if math.dist(a, b) <= tol:
-                raise SceneError("at: the two ends of the door coincide")
-            ring = boundary.exterior
-            mid = ((a[0] + b[0]) / 2, (a[1] + b[1]) / 2)
-            for p, what in ((a, "at[0]"), (b, "at[1]"), (mid, "the door's middle")):
-                d = ring.distance(shapely.Point(p))
-                if d > 1e-6 * env.scale:
-                    raise SceneError(f"{what} is {d:.3g} m from the boundary wall")
-            doors.append(Door(dname, a, b))
-
-    regions: dict[str, Polygon] = {}
-    with _entry(source, "regions"):
-        reg_map = top.get("regions") or {}
-        if not isinstance(reg_map, Mapping):
-            raise SceneError(f"expected a mapping of name: polygon, got {type(reg_map).__name__}")
-    for rname, value in reg_map.items():
-        with _entry(source, f"regions {rname!r}"):
-            _name(rname, "name")
-            poly = as_polygon(value, "polygon")
-            outside = poly.difference(env.free_space).area
-            if outside > 1e-9 * max(poly.length, 1.0):
-                raise SceneError(
-                    f"lies outside free space ({outside:.3g} m^2 in obstacles or beyond the walls)"
-                )
-            regions[rname] = poly
-
-    poses: dict[str, tuple[float, float, float]] = {}
-    with _entry(source, "poses"):
-        pose_map = top.get("poses") or {}
-        if not isinstance(pose_map, Mapping):
-            raise SceneError(
-                f"expected a mapping of name: [x, y, theta], got {type(pose_map).__name__}"
-            )
-    for pname, value in pose_map.items():
-        with _entry(source, f"poses {pname!r}"):
-            _name(pname, "name")
-            if pname in regions:
-                raise SceneError(f"the name {pname!r} is used by a region too")
-            pose = as_pose(value, "value")
-            if not env.is_free(pose[0], pose[1]):
-                raise SceneError(f"({pose[0]:g}, {pose[1]:g}) is not in free space")
-            poses[pname] = pose
-
+    doors = _doors(top, boundary, env, source)
+    regions = _regions(top, env, source, budget)
+    poses = _poses(top, env, regions, source)
     return Scene(
         name=name,
         environment=env,
@@ -411,24 +770,64 @@ def available_scenes() -> list[str]:
     return available_data_files("scenes")
 
 
-def resolve_data_file(path: str | Path, kind: str = "scenes") -> Path:
-    """Find a scene (or scenario) file by path, or by name among the shipped ones.
+def _is_bare_name(text: str) -> bool:
+    """A file's name alone, without a folder (``cornell_lab``, ``lab``, ``office.yaml``)."""
+    return bool(text) and "/" not in text and "\\" not in text and text not in (".", "..")
 
-    ``"scenes/cornell_lab.yaml"`` resolves from any working directory: if no such file exists
-    relative to the current directory, the file of that name shipped with visplan is used.
-    ``"cornell_lab"`` and ``"lab"`` work too.
+
+def resolve_data_file(path: str | Path, kind: str = "scenes") -> Path:
+    """Find a scene (or scenario) file: an existing path, or a bare name of a shipped one.
+
+    A path with a folder (``scenes/cornell_lab.yaml``, ``/home/me/office.yaml``) must exist:
+    it is never replaced by a shipped file of the same name. A bare name, without a folder,
+    is a file in the current folder if there is one, else a shipped file (``cornell_lab``,
+    ``cornell_lab.yaml``, or ``lab`` for ``cornell_lab``). A file must end in ``.yaml`` or
+    ``.yml``.
+
+    Raises
+    ------
+    SceneError
+        No such file, a folder, another ending, or an unknown shipped name; the message lists
+        the shipped names.
+
+    Examples
+    --------
+    >>> resolve_data_file("cornell_lab").name
+    'cornell_lab.yaml'
+    >>> resolve_data_file("/nonexistent/office.yaml")
+    Traceback (most recent call last):
+    ...
+    visplan.errors.SceneError: /nonexistent/office.yaml: no such scene file \
+(shipped scenes, by bare name: cornell_lab, office, warehouse)
     """
+    text = str(path)
+    shown = printable(text[:300])
     p = Path(path)
-    if p.is_file():
+    known = ", ".join(available_data_files(kind)) or "none"
+    what = kind[:-1]
+    if p.exists() or not _is_bare_name(text):
+        if p.is_dir():
+            raise SceneError(f"{shown}: is a folder, not a {what} file")
+        if not p.exists():
+            raise SceneError(
+                f"{shown}: no such {what} file (shipped {kind}, by bare name: {known})"
+            )
+        if p.suffix.lower() not in SUFFIXES:
+            raise SceneError(
+                f"{shown}: a {what} file must end in {' or '.join(SUFFIXES)} "
+                f"(see {FORMAT_REFERENCE})"
+            )
         return p
     folder = _packaged(kind)
-    if folder is not None:
-        stem = p.name[:-5] if p.name.endswith(".yaml") else p.name
+    stem = text[: -len(p.suffix)] if p.suffix.lower() in SUFFIXES else text
+    if folder is not None and stem == p.stem:
         for candidate in (folder / f"{stem}.yaml", folder / f"cornell_{stem}.yaml"):
             if candidate.is_file():
                 return candidate
-    known = ", ".join(available_data_files(kind)) or "none"
-    raise SceneError(f"{path}: no such {kind[:-1]} file (shipped {kind}: {known})")
+    raise SceneError(
+        f"{shown}: no such {what} file here, nor a shipped {what} of that name "
+        f"(shipped {kind}: {known})"
+    )
 
 
 def load_scene(path: str | Path) -> Scene:
@@ -437,7 +836,8 @@ def load_scene(path: str | Path) -> Scene:
     Parameters
     ----------
     path
-        A path to a YAML scene file, or the name of a shipped scene (``"cornell_lab"``).
+        A path to a YAML scene file (it must exist), or the bare name of a shipped scene
+        (``"cornell_lab"``).
 
     Returns
     -------
@@ -446,49 +846,17 @@ def load_scene(path: str | Path) -> Scene:
     Raises
     ------
     SceneError
-        A missing or unreadable file, malformed YAML, or an invalid entry; the message names the
-        file, the entry and the reason.
+        A missing, unreadable or oversized file, malformed YAML, or an invalid entry; the
+        message names the file, the entry and the reason.
 
     Examples
     --------
-    >>> scene = load_scene("scenes/cornell_lab.yaml")
+    >>> scene = load_scene("cornell_lab")
     >>> scene.name, "doorway" in scene.regions
     ('cornell-robotics-lab', True)
     """
     if not isinstance(path, (str, Path)):
         raise SceneError(f"load_scene: expected a path, got {type(path).__name__}")
     file = resolve_data_file(path, "scenes")
-    return scene_from_dict(read_yaml(file, str(path)), str(path))
-
-
-def read_yaml(file: Path, source: str) -> Any:
-    """Parse a YAML data file strictly (duplicate keys are errors).
-
-    Parameters
-    ----------
-    file
-        The file to read.
-    source
-        How error messages name it (the path the user gave).
-
-    Raises
-    ------
-    SceneError
-        An unreadable file or malformed YAML, with ``source`` and the line.
-    """
-    try:
-        text = file.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"{source}: cannot read the file ({exc})") from None
-    try:
-        data = yaml.load(text, Loader=_StrictLoader)
-    except SceneError as exc:
-        raise SceneError(f"{source}: {exc}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise SceneError(f"{source}: {where}malformed YAML ({problem})") from None
-    except RecursionError:
-        raise SceneError(f"{source}: the YAML nests too deeply") from None
-    return data
+    source = printable(str(path)[:300])
+    return scene_from_dict(read_yaml(file, source), source)
