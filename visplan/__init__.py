@@ -5,57 +5,79 @@ An implementation of Briggs & Donald, "Visibility-Based Planning of Sensor Contr
 partially visible, with sensor position and aim uncertainty, and the EDR placements from which
 goal and failure are recognizable and never confused.
 
-Units are metres and radians in a world frame with x right, y up (see DESIGN.md).
+Units are metres and radians in a world frame with x right, y up (see DESIGN.md). People see
+degrees only on the command line and in its printed output.
+
+The names below load their submodule on first use (a module ``__getattr__``, PEP 562), so that
+``import visplan`` and ``visplan --help`` do not pay for numpy, shapely and OpenCV until a
+function needs them.
+
+Examples
+--------
+>>> import visplan
+>>> visplan.load_scene("cornell_lab").name
+'cornell-robotics-lab'
 """
 
-from visplan.complete_visibility import (
-    CompleteVisibility,
-    complete_visibility,
-    complete_visibility_details,
-)
-from visplan.edr import (
-    EDRPlacements,
-    confusable_placements,
-    edr_placements,
-    non_overlap_target,
-    overlap_region,
-    overlap_regions,
-    recognizable_placements,
-)
-from visplan.environment import Environment
-from visplan.errors import PlanningError, SceneError, VisionError, VisplanError
-from visplan.partial_visibility import (
-    PartialVisibility,
-    partial_visibility,
-    partial_visibility_details,
-    visibility_triangles,
-)
-from visplan.placement import ViewingPlan, plan_viewpoint
-from visplan.scenario import Scenario, available_scenarios, load_scenario
-from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
-from visplan.swept_partial import (
-    PartialBounds,
-    partial_visibility_bounds,
-    partial_visibility_bounds_details,
-)
-from visplan.uncertainty import shrink
-from visplan.vision import (
-    Detection,
-    EdgeModel,
-    Match,
-    bearing_of,
-    build_model,
-    crop_to_expected,
-    expected_box,
-    find_matches,
-    foreground_mask,
-    group_matches,
-    intensity_edges,
-    locate,
-    scale_model,
-)
+from __future__ import annotations
+
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
+
+#: Where each public name lives: the submodule is imported when the name is first asked for.
+_HOMES: dict[str, str] = {
+    "CompleteVisibility": "complete_visibility",
+    "complete_visibility": "complete_visibility",
+    "complete_visibility_details": "complete_visibility",
+    "EDRPlacements": "edr",
+    "confusable_placements": "edr",
+    "edr_placements": "edr",
+    "non_overlap_target": "edr",
+    "overlap_region": "edr",
+    "overlap_regions": "edr",
+    "recognizable_placements": "edr",
+    "Environment": "environment",
+    "PlanningError": "errors",
+    "SceneError": "errors",
+    "VisionError": "errors",
+    "VisplanError": "errors",
+    "PartialVisibility": "partial_visibility",
+    "partial_visibility": "partial_visibility",
+    "partial_visibility_details": "partial_visibility",
+    "visibility_triangles": "partial_visibility",
+    "ViewingPlan": "placement",
+    "plan_viewpoint": "placement",
+    "Scenario": "scenario",
+    "available_scenarios": "scenario",
+    "load_scenario": "scenario",
+    "Door": "scene",
+    "Obstacle": "scene",
+    "Scene": "scene",
+    "available_scenes": "scene",
+    "load_scene": "scene",
+    "scene_from_dict": "scene",
+    "PartialBounds": "swept_partial",
+    "partial_visibility_bounds": "swept_partial",
+    "partial_visibility_bounds_details": "swept_partial",
+    "shrink": "uncertainty",
+    "Detection": "vision",
+    "EdgeModel": "vision",
+    "Match": "vision",
+    "bearing_of": "vision",
+    "build_model": "vision",
+    "crop_to_expected": "vision",
+    "expected_box": "vision",
+    "find_matches": "vision",
+    "foreground_mask": "vision",
+    "group_matches": "vision",
+    "intensity_edges": "vision",
+    "locate": "vision",
+    "scale_model": "vision",
+}
 
 __all__ = [
     "CompleteVisibility",
@@ -107,3 +129,87 @@ __all__ = [
     "shrink",
     "visibility_triangles",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import the submodule that defines ``name`` on first use and cache the name here."""
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'visplan' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"visplan.{home}"), name)
+    globals()[name] = value  # later look-ups skip __getattr__
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_HOMES})
+
+
+#: Public functions named like the submodule that defines them.
+_SHADOWED = frozenset(name for name, home in _HOMES.items() if name == home)
+
+
+class _Package(types.ModuleType):
+    """The package's module type: a function keeps its name when its namesake module loads.
+
+    Importing ``visplan.complete_visibility`` (from anywhere) makes the import system bind the
+    submodule as the package attribute ``complete_visibility``, which would hide the function
+    of the same name; as with the eager imports this package once made, the function wins.
+    """
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in _SHADOWED and isinstance(value, types.ModuleType):
+            value = getattr(value, name)
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
+
+
+if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
+    from visplan.complete_visibility import (
+        CompleteVisibility,
+        complete_visibility,
+        complete_visibility_details,
+    )
+    from visplan.edr import (
+        EDRPlacements,
+        confusable_placements,
+        edr_placements,
+        non_overlap_target,
+        overlap_region,
+        overlap_regions,
+        recognizable_placements,
+    )
+    from visplan.environment import Environment
+    from visplan.errors import PlanningError, SceneError, VisionError, VisplanError
+    from visplan.partial_visibility import (
+        PartialVisibility,
+        partial_visibility,
+        partial_visibility_details,
+        visibility_triangles,
+    )
+    from visplan.placement import ViewingPlan, plan_viewpoint
+    from visplan.scenario import Scenario, available_scenarios, load_scenario
+    from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
+    from visplan.swept_partial import (
+        PartialBounds,
+        partial_visibility_bounds,
+        partial_visibility_bounds_details,
+    )
+    from visplan.uncertainty import shrink
+    from visplan.vision import (
+        Detection,
+        EdgeModel,
+        Match,
+        bearing_of,
+        build_model,
+        crop_to_expected,
+        expected_box,
+        find_matches,
+        foreground_mask,
+        group_matches,
+        intensity_edges,
+        locate,
+        scale_model,
+    )
