@@ -62,7 +62,9 @@ def test_start_as_numbers_equals_named_pose(
         == 0
     )
     named = _printed_viewpoint(capsys.readouterr().out)
-    assert main(["plan", "cornell_lab", "--start", "10.2,2.6,1.5707963267948966", "--goal",
+    # tommy-east faces +y: 90 degrees on the command line (the scene file says pi/2 rad).
+    assert load_scene("cornell_lab").pose("tommy-east")[2] == pytest.approx(math.pi / 2)
+    assert main(["plan", "cornell_lab", "--start", "10.2,2.6,90", "--goal",
                  "doorway", "-o", out]) == 0  # fmt: skip
     assert _printed_viewpoint(capsys.readouterr().out) == named
 
@@ -100,7 +102,6 @@ def test_unreachable_exit_code_and_reason(
         (["--start-pose", "nowhere"], "unknown pose"),
         (["--start-pose", "tommy-west", "--robot-radius", "-0.2"], "robot_radius"),
         (["--start-pose", "tommy-west", "--shrink", "-1"], "position_uncertainty"),
-        (["--start-pose", "tommy-west", "--spacing", "0"], "spacing"),
     ],
 )
 def test_bad_input_is_a_clean_error(
@@ -110,6 +111,29 @@ def test_bad_input_is_a_clean_error(
     assert rc == 2
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "range_text"),
+    [
+        ("--spacing", "0", "[0.01, 10] m"),
+        ("--spacing", "1e-7", "[0.01, 10] m"),
+        ("--time-limit", "1e9", "(0, 600] s"),
+        ("--time-limit", "0", "(0, 600] s"),
+        ("--time-limit", "nan", "(0, 600] s"),
+        ("--seed", "-1", "an integer"),
+        ("--seed", "\u0663", "an integer"),  # ARABIC-INDIC DIGIT THREE: int() would take it
+    ],
+)
+def test_ranges_are_refused_with_the_subcommand_usage(
+    capsys: pytest.CaptureFixture[str], option: str, value: str, range_text: str
+) -> None:
+    argv = ["plan", "cornell_lab", "--start-pose", "tommy-west", "--goal", "doorway"]
+    with pytest.raises(SystemExit) as info:
+        main([*argv, option, value])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("usage: visplan plan ") and option in err and range_text in err
 
 
 def test_unknown_goal_and_exclusive_starts(

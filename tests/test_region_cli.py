@@ -69,7 +69,7 @@ def test_json_summary(tmp_path):
         (["--target", "doorway", "--goal", "doorway"], "body-frame polygon"),
         (["--target", "doorway", "--rotating"], "rotating"),
         (["--target", "doorway", "--aim-uncertainty", "5"], "--model partial only"),
-        (["--target", "doorway", "-o", "out.txt"], "valid endings"),
+        (["--target", "doorway", "-o", "out.txt"], "allowed endings: .png, .svg, .pdf"),
         (["--target", "doorway", "--shrink", "-1"], "position_uncertainty"),
         (["--target-polygon", "4.6,3.2 5.2,3.2 5.2,3.6 4.6,3.6"], "overlaps an obstacle"),
         (["--target", "doorway", "-o", "/nonexistent-dir/x.png"], "cannot write"),
@@ -85,12 +85,6 @@ def test_errors_exit_2_with_a_message(argv, message, capsys):
 def test_unknown_scene_is_an_error(capsys):
     assert main(["region", "no-such-scene", "--target", "doorway"]) == 2
     assert "no-such-scene" in capsys.readouterr().err
-
-
-def test_partial_model_not_installed_says_so(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "visplan.commands.region_partial", None)
-    assert main(["region", "cornell_lab", "--target", "doorway", "--model", "partial"]) == 2
-    assert "partial visibility is not available yet" in capsys.readouterr().err
 
 
 def test_partial_model_is_handed_over(monkeypatch):

@@ -11,19 +11,21 @@ by the output's suffix.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
 from typing import Any
 
-from shapely.geometry import mapping
-from shapely.geometry.base import BaseGeometry
+from visplan.commands.arguments import number
+from visplan.commands.outputs import OUTPUTS, PICTURES
+from visplan.commands.region import MAX_RESOLUTION, MIN_RESOLUTION
 
-from visplan.commands.region import OUTPUTS, PICTURES, n_vertices, parse_polygon
-from visplan.errors import SceneError
+__all__ = ["ANGLE_TOLERANCE_DEG", "register", "run"]
 
-__all__ = ["register", "run"]
+#: :data:`visplan.edr.ANGLE_TOLERANCE` (1e-9 rad) in degrees, the default of
+#: ``--angle-tolerance`` as ``--help`` shows it (a test holds the two equal; importing
+#: visplan.edr here would load numpy and shapely for ``--help``).
+ANGLE_TOLERANCE_DEG = 5.7295779513082324e-08
 
 
 def register(sub: Any) -> None:
@@ -54,49 +56,48 @@ def register(sub: Any) -> None:
         "--failure", required=True, metavar="NAME", help="named region: the failure region H"
     )
     p.add_argument(
-        "--resolution", type=float, metavar="R", help="largest cell side of the regions [m]"
+        "--resolution",
+        type=number(MIN_RESOLUTION, MAX_RESOLUTION, "m"),
+        metavar="R",
+        help=f"largest cell side of the regions [m], in [{MIN_RESOLUTION:g}, "
+        f"{MAX_RESOLUTION:g}]; the result depends on it (default: a third of the target's median "
+        "edge, capped so that a region has at most a few hundred cells)",
     )
     p.add_argument(
         "--angle-tolerance",
-        type=float,
+        type=number(0.0, 90.0, "deg"),
+        default=ANGLE_TOLERANCE_DEG,
         metavar="DEG",
-        help="edges within this angle have the same orientation [deg] (default 1e-9 rad)",
+        help="edges whose normals differ by at most this angle have the same orientation "
+        "[deg], in [0, 90] (default: %(default).3g deg = 1e-9 rad)",
     )
     p.add_argument(
         "-o",
         "--output",
         metavar="FILE",
-        help="write a picture (.png, .svg, .pdf), GeoJSON (.geojson) or a JSON summary (.json)",
+        help=f"write a picture ({', '.join(PICTURES)}), GeoJSON (.geojson) or a JSON summary "
+        "(.json) (default: print only)",
     )
     p.set_defaults(func=run)
 
 
-def _feature(name: str, geom: BaseGeometry, **props: Any) -> dict[str, Any]:
-    return {
-        "type": "Feature",
-        "properties": {"name": name, "area_m2": float(geom.area), **props},
-        "geometry": mapping(geom) if not geom.is_empty else None,
-    }
-
-
 def run(args: argparse.Namespace) -> int:
     """Load the scene, compute the EDR placements, report them and write the output."""
+    from visplan.commands.arguments import parse_polygon
+    from visplan.commands.outputs import attempt, check_output, finish
     from visplan.edr import ANGLE_TOLERANCE, edr_placements
     from visplan.scene import load_scene
+    from visplan.text import printable
 
-    if args.output is not None and Path(args.output).suffix.lower() not in OUTPUTS:
-        raise SceneError(
-            f"--output: cannot write {args.output!r} (valid endings: {', '.join(OUTPUTS)})"
-        )
+    if args.output is not None:
+        check_output(args.output, OUTPUTS)
     scene = load_scene(args.scene)
     target = parse_polygon(args.target_polygon)
     goal = scene.region(args.goal)
     failure = scene.region(args.failure)
-    angle = ANGLE_TOLERANCE
-    if args.angle_tolerance is not None:
-        if not math.isfinite(args.angle_tolerance):
-            raise SceneError(f"--angle-tolerance: must be finite, got {args.angle_tolerance}")
-        angle = math.radians(args.angle_tolerance)
+    angle = math.radians(args.angle_tolerance)
+    if args.angle_tolerance == ANGLE_TOLERANCE_DEG:
+        angle = ANGLE_TOLERANCE  # the default exactly, not through a round trip in degrees
     start = time.perf_counter()
     result = edr_placements(
         scene.environment,
@@ -109,22 +110,25 @@ def run(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - start
     rec, conf = result.recognizable, result.confusable
     how = "exact" if result.exact else "certified inner bound"
-    print(
-        f"{scene.name}: EDR placements for goal {args.goal!r} and failure {args.failure!r}: "
-        f"recognizable {rec.area:.3f} m^2 ({how}; outer bound "
-        f"{result.recognizable_outer.area:.3f} m^2), confusable {conf.area:.3f} m^2, "
-        f"overlap {sum(o.area for _, o in result.overlap):.4f} m^2, {elapsed:.2f} s"
-    )
+    wrote = None
     if args.output is not None:
-        try:
-            _write(args, scene, result, target)
-        except OSError as exc:
-            raise SceneError(f"--output: cannot write {args.output!r} ({exc})") from exc
-        print(f"  -> {args.output}")
+        wrote = attempt(args.output, lambda: _write(args, scene, result, target))
+    print(
+        printable(
+            f"{scene.name}: EDR placements for goal {args.goal!r} and failure "
+            f"{args.failure!r}: recognizable {rec.area:.3f} m^2 ({how}; outer bound "
+            f"{result.recognizable_outer.area:.3f} m^2), confusable {conf.area:.3f} m^2, "
+            f"overlap {sum(o.area for _, o in result.overlap):.4f} m^2, {elapsed:.2f} s"
+        )
+    )
+    finish(args.output, wrote)
     return 0
 
 
 def _write(args: argparse.Namespace, scene: Any, result: Any, target: Any) -> None:
+    from visplan.commands.outputs import feature as _feature
+    from visplan.commands.outputs import n_vertices, write_json
+
     suffix = Path(args.output).suffix.lower()
     what = f"goal {args.goal!r}, failure {args.failure!r}"
     if suffix in PICTURES:
@@ -161,4 +165,4 @@ def _write(args: argparse.Namespace, scene: Any, result: Any, target: Any) -> No
             "confusable_area_m2": float(result.confusable.area),
             "features": features,
         }
-    Path(args.output).write_text(json.dumps(doc, indent=1))
+    write_json(args.output, doc)

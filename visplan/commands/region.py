@@ -5,30 +5,28 @@ command line: stationary, or translating (``--goal``) and optionally rotating (`
 through a goal region; optionally shrunk for positional uncertainty (``--shrink``). Prints the
 area [m^2], the number of vertices and the time; writes a picture like the paper's Figures 4
 to 7, GeoJSON of the region, or a JSON summary, chosen by the output's suffix. The partial
-visibility model (``--model partial``) is handed to :mod:`visplan.commands.region_partial`.
+visibility model (``--model partial``) is :mod:`visplan.commands.region_partial`.
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import json
-import sys
 import time
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from shapely.geometry import Polygon, mapping
-from shapely.geometry.base import BaseGeometry
-
+from visplan.commands.arguments import number
+from visplan.commands.outputs import DATA, OUTPUTS, PICTURES
 from visplan.errors import SceneError
-from visplan.geometry import as_polygon, polygons_of
 
-__all__ = ["OUTPUTS", "PICTURES", "parse_polygon", "register", "run"]
+if TYPE_CHECKING:
+    from shapely.geometry import Polygon
 
-#: The output endings the region-like commands write: pictures, then data.
-PICTURES = (".png", ".svg", ".pdf")
-OUTPUTS = (*PICTURES, ".geojson", ".json")
+__all__ = ["MAX_RESOLUTION", "MIN_RESOLUTION", "register", "run"]
+
+#: The range of ``--resolution`` [m]: the work grows as the inverse square of the cell side
+#: (0.05 m over the lab's doorway took 15 s); finer cells are for the Python API.
+MIN_RESOLUTION = 0.02
+MAX_RESOLUTION = 10.0
 
 
 def register(sub: Any) -> None:
@@ -42,7 +40,8 @@ def register(sub: Any) -> None:
             "translating (--goal) and rotating (--rotating) through a goal region, optionally "
             "shrunk by the sensor's position uncertainty (section 4). --model partial computes "
             "partial visibility instead (section 3.2). Prints area, vertices and time; -o "
-            "writes a picture (.png/.svg/.pdf), GeoJSON (.geojson) or a JSON summary (.json)."
+            "writes a picture (.png/.svg/.pdf), GeoJSON (.geojson) or a JSON summary (.json). "
+            "Angles on the command line are in degrees."
         ),
     )
     p.add_argument("scene", help="scene file (scenes/cornell_lab.yaml) or shipped scene name")
@@ -63,81 +62,49 @@ def register(sub: Any) -> None:
         "--rotating", action="store_true", help="with --goal: the target may take any orientation"
     )
     p.add_argument(
-        "--shrink", type=float, metavar="EPS", help="also shrink by a position uncertainty [m]"
+        "--shrink",
+        type=float,
+        metavar="EPS",
+        help="also shrink by a position uncertainty [m] (default: not shrunk)",
     )
     p.add_argument(
         "--model",
         choices=("complete", "partial"),
         default="complete",
-        help="visibility model (default: complete)",
+        help="visibility model",
     )
     p.add_argument(
         "--aim-uncertainty",
-        type=float,
+        type=number(0.0, 180.0, "deg"),
         metavar="DEG",
-        help="partial model: sensor aim uncertainty [deg]",
+        help="partial model: sensor aim uncertainty [deg], in [0, 180] (default: 0)",
     )
     p.add_argument(
         "--resolution",
-        type=float,
+        type=number(MIN_RESOLUTION, MAX_RESOLUTION, "m"),
         metavar="R",
-        help="partial model with --goal: resolution of the inner/outer bounds [m]",
+        help=f"partial model with --goal: largest cell side of the inner/outer bounds [m], in "
+        f"[{MIN_RESOLUTION:g}, {MAX_RESOLUTION:g}] (default: chosen from the target, cells "
+        "that fit in its inscribed disc, at most a few hundred)",
     )
     p.add_argument(
         "-o",
         "--output",
         metavar="FILE",
-        help="write a picture (.png, .svg, .pdf), GeoJSON (.geojson) or a JSON summary (.json)",
+        help=f"write a picture ({', '.join(PICTURES)}), GeoJSON (.geojson) or a JSON summary "
+        "(.json) (default: print only)",
     )
     p.set_defaults(func=run)
 
 
-def parse_polygon(text: str, what: str = "--target-polygon") -> Polygon:
-    """A polygon from ``"x,y x,y ..."`` [m]; malformed text raises SceneError naming ``what``.
-
-    Examples
-    --------
-    >>> parse_polygon("0,0 1,0 1,1").area
-    0.5
-    """
-    vertices = []
-    for i, token in enumerate(text.replace(";", " ").split()):
-        parts = token.split(",")
-        if len(parts) != 2:
-            raise SceneError(f"{what}: vertex {i} {token!r} is not of the form x,y")
-        try:
-            x, y = float(parts[0]), float(parts[1])
-        except ValueError:
-            raise SceneError(f"{what}: vertex {i} {token!r} is not a pair of numbers") from None
-        vertices.append((x, y))
-    return as_polygon(vertices, what)
-
-
-def n_vertices(geom: BaseGeometry) -> int:
-    """Distinct vertices of a polygonal region (closing points not counted)."""
-    return sum(
-        len(ring.coords) - 1 for p in polygons_of(geom) for ring in (p.exterior, *p.interiors)
-    )
-
-
-def _feature(name: str, geom: BaseGeometry, **props: Any) -> dict[str, Any]:
-    return {
-        "type": "Feature",
-        "properties": {"name": name, "area_m2": float(geom.area), **props},
-        "geometry": mapping(geom) if not geom.is_empty else None,
-    }
-
-
-def _check_output(output: str | None) -> None:
-    if output is not None and Path(output).suffix.lower() not in OUTPUTS:
-        raise SceneError(f"--output: cannot write {output!r} (valid endings: {', '.join(OUTPUTS)})")
-
-
 def run(args: argparse.Namespace) -> int:
     """Load the scene and the target, compute the region, report it and write the output."""
+    from visplan.commands.arguments import parse_polygon
+    from visplan.commands.outputs import check_output
     from visplan.scene import load_scene
 
-    _check_output(args.output)
+    if args.output is not None:
+        check_output(args.output, OUTPUTS)
     scene = load_scene(args.scene)
     if args.target is not None:
         if args.goal is not None:
@@ -152,7 +119,9 @@ def run(args: argparse.Namespace) -> int:
         label = "the given polygon"
     goal = scene.region(args.goal) if args.goal is not None else None
     if args.model == "partial":
-        return _run_partial(args, scene, target, goal)
+        from visplan.commands.region_partial import run_partial
+
+        return run_partial(args, scene, target, goal)
     for option, value in (
         ("--aim-uncertainty", args.aim_uncertainty),
         ("--resolution", args.resolution),
@@ -162,23 +131,13 @@ def run(args: argparse.Namespace) -> int:
     return _run_complete(args, scene, target, goal, label)
 
 
-def _run_partial(
-    args: argparse.Namespace, scene: Any, target: Polygon, goal: Polygon | None
-) -> int:
-    try:
-        module = importlib.import_module("visplan.commands.region_partial")
-    except ModuleNotFoundError as exc:
-        if exc.name != "visplan.commands.region_partial":
-            raise
-        print("visplan region: error: partial visibility is not available yet", file=sys.stderr)
-        return 2
-    return int(module.run_partial(args, scene, target, goal))
-
-
 def _run_complete(
     args: argparse.Namespace, scene: Any, target: Polygon, goal: Polygon | None, label: str
 ) -> int:
+    from visplan.commands.outputs import attempt, finish, n_vertices
     from visplan.complete_visibility import complete_visibility_details
+    from visplan.geometry import polygons_of
+    from visplan.text import printable
     from visplan.uncertainty import shrink
 
     env = scene.environment
@@ -190,30 +149,38 @@ def _run_complete(
     if goal is not None:
         how = "rotating and translating" if args.rotating else "translating"
         motion = f" {how} through {args.goal!r}"
-    print(
-        f"{scene.name}: complete visibility of {label}{motion}: {region.area:.3f} m^2, "
-        f"{n_vertices(region)} vertices, {len(polygons_of(region))} piece(s), "
-        f"{elapsed * 1000:.1f} ms"
-    )
     shrunk = None
+    elapsed_s = 0.0
     if args.shrink is not None:
         start = time.perf_counter()
         shrunk = shrink(region, args.shrink)
         elapsed_s = time.perf_counter() - start
+    # Write before printing: a reader that goes away (| head) must not lose the file, and a
+    # failed write is reported after the result, which is printed all the same.
+    failure = None
+    if args.output is not None:
+        failure = attempt(args.output, lambda: _write(args, scene, details, shrunk, label + motion))
+    print(
+        printable(
+            f"{scene.name}: complete visibility of {label}{motion}: {region.area:.3f} m^2, "
+            f"{n_vertices(region)} vertices, {len(polygons_of(region))} piece(s), "
+            f"{elapsed * 1000:.1f} ms"
+        )
+    )
+    if shrunk is not None:
         print(
             f"  shrunk by {args.shrink:g} m: {shrunk.area:.3f} m^2, {n_vertices(shrunk)} vertices, "
             f"{elapsed_s * 1000:.1f} ms"
         )
-    if args.output is not None:
-        try:
-            _write(args, scene, details, shrunk, label + motion)
-        except OSError as exc:
-            raise SceneError(f"--output: cannot write {args.output!r} ({exc})") from exc
-        print(f"  -> {args.output}")
+    finish(args.output, failure)
     return 0
 
 
 def _write(args: argparse.Namespace, scene: Any, details: Any, shrunk: Any, what: str) -> None:
+    from pathlib import Path
+
+    from visplan.commands.outputs import feature, n_vertices, write_json
+
     suffix = Path(args.output).suffix.lower()
     if suffix in PICTURES:
         from visplan.drawing.complete import region_figure
@@ -224,13 +191,14 @@ def _write(args: argparse.Namespace, scene: Any, details: Any, shrunk: Any, what
             title += f", shrunk by {args.shrink:g} m"
         save_figure(region_figure(scene, details, shrunk=shrunk, title=title), args.output)
         return
+    assert suffix in DATA
     features = [
-        _feature("region", details.region, model="complete", n_vertices=n_vertices(details.region)),
-        _feature("target_hull", details.hull),
+        feature("region", details.region, model="complete", n_vertices=n_vertices(details.region)),
+        feature("target_hull", details.hull),
     ]
     if shrunk is not None:
         features.append(
-            _feature(
+            feature(
                 "shrunk", shrunk, position_uncertainty_m=args.shrink, n_vertices=n_vertices(shrunk)
             )
         )
@@ -246,4 +214,4 @@ def _write(args: argparse.Namespace, scene: Any, details: Any, shrunk: Any, what
             "shrunk_area_m2": None if shrunk is None else float(shrunk.area),
             "features": features,
         }
-    Path(args.output).write_text(json.dumps(doc, indent=1))
+    write_json(args.output, doc)

@@ -10,28 +10,29 @@ triangles, shadows, the region), GeoJSON or a JSON summary, chosen by the output
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
 from typing import Any
 
-from shapely.geometry import Polygon, mapping
-from shapely.geometry.base import BaseGeometry
+from shapely.geometry import Polygon
 
-from visplan.commands.region import OUTPUTS, PICTURES
+from visplan.commands.outputs import (
+    OUTPUTS,
+    PICTURES,
+    attempt,
+    check_output,
+    finish,
+    n_vertices,
+    write_json,
+)
+from visplan.commands.outputs import feature as _feature
 from visplan.errors import SceneError
 from visplan.geometry import Region, polygons_of
 from visplan.scene import Scene
+from visplan.text import printable
 
 __all__ = ["n_vertices", "run_partial"]
-
-
-def n_vertices(geom: BaseGeometry) -> int:
-    """Distinct vertices of a polygonal region (closing points not counted)."""
-    return sum(
-        len(ring.coords) - 1 for p in polygons_of(geom) for ring in (p.exterior, *p.interiors)
-    )
 
 
 def _aim_radians(args: argparse.Namespace) -> float:
@@ -53,21 +54,13 @@ def _shrink(region: Region, args: argparse.Namespace) -> Region | None:
     return shrink(region, float(eps))
 
 
-def _feature(name: str, geom: BaseGeometry, **props: Any) -> dict[str, Any]:
-    return {
-        "type": "Feature",
-        "properties": {"name": name, "area_m2": float(geom.area), **props},
-        "geometry": mapping(geom) if not geom.is_empty else None,
-    }
-
-
 def _write(path: str, features: list[dict[str, Any]], summary: dict[str, Any]) -> None:
     suffix = Path(path).suffix.lower()
     if suffix == ".geojson":
         doc: dict[str, Any] = {"type": "FeatureCollection", "features": features}
     else:
         doc = {**summary, "features": features}
-    Path(path).write_text(json.dumps(doc, indent=1))
+    write_json(path, doc)
 
 
 def run_partial(
@@ -100,12 +93,7 @@ def run_partial(
         )
     output = getattr(args, "output", None)
     if output is not None:
-        suffix = Path(output).suffix.lower()
-        if suffix not in OUTPUTS:
-            raise SceneError(
-                f"-o {output}: unknown output type {suffix!r} "
-                "(valid: .png, .svg, .pdf, .geojson, .json)"
-            )
+        check_output(output, OUTPUTS)
     eps = _aim_radians(args)
     env = scene.environment
     t0 = time.perf_counter()
@@ -128,7 +116,8 @@ def run_partial(
     shrunk = _shrink(region, args)
 
     aim_txt = f", aim uncertainty {math.degrees(eps):g} deg" if eps > 0 else ""
-    print(
+    lines: list[str] = []
+    lines.append(
         f"{scene.name}: partial visibility region {region.area:.3f} m^2, "
         f"{n_vertices(region)} vertices, {len(polygons_of(region))} parts{aim_txt}, "
         f"{elapsed * 1000:.1f} ms"
@@ -139,24 +128,24 @@ def run_partial(
         "area_m2": float(region.area),
         "vertices": n_vertices(region),
         "time_s": elapsed,
-        "aim_uncertainty_deg": math.degrees(eps),
+        "aim_uncertainty_rad": eps,
     }
     features = [_feature("region", region)]
     if result is not None:
-        print(
+        lines.append(
             f"  {len(result.triangles)} visibility triangles, {len(result.triangles.rays)} rays, "
             f"shadows {result.shadows.area:.3f} m^2"
         )
         summary["triangles"] = len(result.triangles)
         summary["shadows_area_m2"] = float(result.shadows.area)
         if eps > 0:
-            print(f"  unfiltered region {result.unfiltered.area:.3f} m^2")
+            lines.append(f"  unfiltered region {result.unfiltered.area:.3f} m^2")
             summary["unfiltered_area_m2"] = float(result.unfiltered.area)
             features.append(_feature("unfiltered", result.unfiltered))
         features.append(_feature("shadows", result.shadows))
         features.append(_feature("target", result.target))
     if bounds is not None:
-        print(
+        lines.append(
             f"  inner bound {bounds.inner.area:.3f} m^2 (certified), outer bound "
             f"{bounds.outer.area:.3f} m^2, gap {bounds.gap_area:.4f} m^2 at resolution "
             f"{bounds.resolution:g} m ({len(bounds.cells)} cells, {len(bounds.samples)} samples)"
@@ -170,26 +159,46 @@ def run_partial(
         features.append(_feature("outer", bounds.outer))
         features.append(_feature("swept", bounds.swept))
     if shrunk is not None:
-        print(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
+        lines.append(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
         summary["shrunk_area_m2"] = float(shrunk.area)
         features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
 
+    failure = None
     if output is not None:
-        if Path(output).suffix.lower() in PICTURES:
-            from visplan.drawing.partial import partial_figure
-
-            what = "stationary"
-            if goal is not None:
-                what = "rotating and translating" if rotating else "translating through the goal"
-            title = (
-                f"{scene.name}: partial visibility, target {what}{aim_txt}: {region.area:.2f} m^2"
-            )
-            if bounds is not None and goal is not None:
-                title += f", gap {bounds.gap_area:.3f} m^2"
-            partial_figure(
-                scene, output, title, result=result, bounds=bounds, goal=goal, shrunk=shrunk
-            )
-        else:
-            _write(output, features, summary)
-        print(f"  -> {output}")
+        failure = attempt(
+            output,
+            lambda: _write_output(
+                output, scene, features, summary, result, bounds, goal, shrunk, rotating, aim_txt
+            ),
+        )
+    for line in lines:
+        print(printable(line))
+    finish(output, failure)
     return 0
+
+
+def _write_output(
+    output: str,
+    scene: Scene,
+    features: list[dict[str, Any]],
+    summary: dict[str, Any],
+    result: Any,
+    bounds: Any,
+    goal: Polygon | None,
+    shrunk: Region | None,
+    rotating: bool,
+    aim_txt: str,
+) -> None:
+    if Path(output).suffix.lower() not in PICTURES:
+        _write(output, features, summary)
+        return
+    from visplan.drawing.partial import partial_figure
+
+    region = bounds.inner if bounds is not None else result.region
+    what = "stationary"
+    if goal is not None:
+        what = "rotating and translating" if rotating else "translating through the goal"
+    title = f"{scene.name}: partial visibility, target {what}{aim_txt}: {region.area:.2f} m^2"
+    if bounds is not None and goal is not None:
+        title += f", gap {bounds.gap_area:.3f} m^2"
+    partial_figure(scene, output, title, result=result, bounds=bounds, goal=goal, shrunk=shrunk)

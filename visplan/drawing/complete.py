@@ -20,6 +20,7 @@ from visplan.drawing.scene import (
     outline,
     side_legend,
 )
+from visplan.drawing.scene import title as fit_title
 from visplan.geometry import polygons_of
 
 if TYPE_CHECKING:
@@ -146,6 +147,6 @@ def region_figure(
             draw_pose(ax, pose, colour="#1f77b4", label=name)
     draw_complete_visibility(ax, details, shrunk=shrunk)
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(fit_title(title), fontsize=9)
     side_legend(ax)
     return fig

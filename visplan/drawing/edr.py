@@ -19,6 +19,7 @@ from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, save_figure, side_legend
+from visplan.drawing.scene import title as fit_title
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
@@ -179,6 +180,6 @@ def edr_figure(scene: Scene, path: str, title: str, result: EDRPlacements, targe
     """Draw an EDR result on its scene and save it to ``path`` (.png/.svg/.pdf)."""
     fig, ax = new_figure(scene.environment.bounds)
     handles = draw_edr(ax, scene, result, target)
-    ax.set_title(title, fontsize=9)
+    ax.set_title(fit_title(title), fontsize=9)
     side_legend(ax, handles)
     save_figure(fig, path)

@@ -16,6 +16,7 @@ import numpy as np
 from shapely.geometry.base import BaseGeometry
 
 from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, save_figure, side_legend
+from visplan.drawing.scene import title as fit_title
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
@@ -209,6 +210,6 @@ def partial_figure(
         handles = draw_partial(ax, scene, result, shrunk=shrunk)
     else:
         raise ValueError("partial_figure needs a result, or bounds and their goal")
-    ax.set_title(title, fontsize=9)
+    ax.set_title(fit_title(title), fontsize=9)
     side_legend(ax, handles)
     save_figure(fig, path)

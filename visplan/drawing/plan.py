@@ -23,6 +23,7 @@ from visplan.drawing.scene import (
     save_figure,
     side_legend,
 )
+from visplan.drawing.scene import title as fit_title
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -122,7 +123,7 @@ def draw_plan(ax: Axes, scene: Scene, plan: ViewingPlan, *, labels: bool = True)
         )
     else:
         title = f"unreachable ({plan.failure}): {plan.reason}"
-    ax.set_title(f"{scene.name}\n{title}", fontsize=9)
+    ax.set_title(f"{fit_title(scene.name)}\n{fit_title(title)}", fontsize=9)
 
 
 def _disc(ax: Axes, x: float, y: float, r: float) -> Circle:

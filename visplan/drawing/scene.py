@@ -7,6 +7,7 @@ and the geometry modules never import plotting.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from shapely.geometry import Polygon
@@ -22,6 +23,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "KIND_COLOURS",
+    "MAX_LABEL",
+    "MAX_TITLE",
     "draw_polygon",
     "draw_pose",
     "draw_scene",
@@ -30,6 +33,8 @@ __all__ = [
     "outline",
     "save_figure",
     "side_legend",
+    "text_label",
+    "title",
 ]
 
 #: Fill colours of furniture by kind (also used by the simulator, as RGB in [0, 1]).
@@ -50,6 +55,48 @@ KIND_COLOURS: dict[str, tuple[float, float, float]] = {
 
 _REGION_COLOURS = ("#d62728", "#9467bd", "#ff7f0e", "#17becf", "#bcbd22")
 
+#: Longest name drawn on a map and longest title [characters]; longer ones are cut with an
+#: ellipsis (matplotlib lays text out glyph by glyph: a 100k-character name took 40 s).
+MAX_LABEL = 40
+MAX_TITLE = 160
+
+
+def _cut(text: str, limit: int) -> str:
+    from visplan.text import printable
+
+    text = printable(text if len(text) <= 4 * limit else text[: 4 * limit])
+    return text if len(text) <= limit else text[: limit - 1] + "\u2026"
+
+
+def text_label(name: str) -> str:
+    """A name as drawn on a map: control characters escaped, at most :data:`MAX_LABEL` long."""
+    return _cut(name, MAX_LABEL)
+
+
+def title(text: str) -> str:
+    """A title as drawn: control characters escaped, at most :data:`MAX_TITLE` characters.
+
+    Examples
+    --------
+    >>> len(title("x" * 10_000)) == MAX_TITLE
+    True
+    """
+    return _cut(text, MAX_TITLE)
+
+
+def _halo() -> list[Any]:
+    """A thin white outline around dark text: legible on furniture and on the floor alike."""
+    from matplotlib import patheffects
+
+    return [patheffects.withStroke(linewidth=2.2, foreground="white")]
+
+
+def _span(ax: Axes) -> float:
+    """The size of what is drawn so far [m] (the boundary is drawn first)."""
+    lim = ax.dataLim
+    span = max(lim.width, lim.height)
+    return float(span) if math.isfinite(span) and span > 0 else 1.0
+
 
 def new_figure(
     scene_bounds: tuple[float, float, float, float], width_in: float = 9.0
@@ -61,17 +108,31 @@ def new_figure(
     import matplotlib.pyplot as plt
 
     x0, y0, x1, y1 = scene_bounds
-    aspect = (y1 - y0) / max(x1 - x0, 1e-9)
-    fig, ax = plt.subplots(figsize=(width_in, max(3.0, width_in * aspect * 0.95 + 0.8)))
+    # Sizes relative to the scene, so a room of 1e-6 m or of 100 km draws like one of 10 m;
+    # the height is capped for rooms much taller than wide.
+    aspect = (y1 - y0) / (x1 - x0) if x1 > x0 else 1.0
+    height = min(max(3.0, width_in * aspect * 0.95 + 0.8), 4.0 * width_in)
+    fig, ax = plt.subplots(figsize=(width_in, height))
     return fig, ax
 
 
-def save_figure(fig: Figure, path: str) -> None:
-    """Save and close a figure (PNG, SVG or PDF by the file's ending)."""
+def save_figure(fig: Figure, path: str | Path) -> None:
+    """Save and close a figure (PNG, SVG or PDF by the file's ending), atomically.
+
+    Raises
+    ------
+    visplan.atomic.OutputError
+        An unknown ending (the message lists the allowed ones) or a file that cannot be
+        written; what was at ``path`` is left as it was.
+    """
     import matplotlib.pyplot as plt
 
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    from visplan import atomic
+
+    try:
+        atomic.save_figure(fig, path, dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
 
 
 def side_legend(ax: Axes, handles: list[Any] | None = None) -> None:
@@ -104,7 +165,9 @@ def draw_polygon(ax: Axes, geom: BaseGeometry, **style: Any) -> None:
 def _scale_bar(ax: Axes, bounds: tuple[float, float, float, float]) -> None:
     x0, y0, x1, y1 = bounds
     span = x1 - x0
-    length = 10 ** math.floor(math.log10(max(span / 4.0, 1e-9)))
+    if not span > 0:
+        return
+    length = 10 ** math.floor(math.log10(span / 4.0))
     for m in (5, 2):
         if length * m <= span / 4.0:
             length *= m
@@ -153,9 +216,20 @@ def draw_scene(
         )
         seen_kinds.add(ob.kind)
         if labels and ob.polygon.area > 0.02 * env.boundary.area / max(len(scene.obstacles), 1):
+            # Dark text with a white halo: a name wider than its piece of furniture stays
+            # legible where it runs onto the floor (white text there was lost: "abinet-north").
             c = ob.polygon.representative_point()
             ax.text(
-                c.x, c.y, ob.name, fontsize=5.5, ha="center", va="center", color="white", zorder=4
+                c.x,
+                c.y,
+                text_label(ob.name),
+                fontsize=5.5,
+                ha="center",
+                va="center",
+                color="black",
+                zorder=4,
+                path_effects=_halo(),
+                clip_on=True,
             )
     if regions:
         for i, (name, region) in enumerate(scene.regions.items()):
@@ -174,13 +248,14 @@ def draw_scene(
                 ax.text(
                     c.x,
                     c.y,
-                    name,
+                    text_label(name),
                     fontsize=7,
                     ha="center",
                     va="center",
                     color=rcolour,
                     zorder=6,
                     fontweight="bold",
+                    clip_on=True,
                 )
     if poses:
         for pose_name, pose in scene.poses.items():
@@ -197,8 +272,9 @@ def draw_pose(
     size: float = 0.35,
     zorder: int = 8,
 ) -> None:
-    """A pose as a dot with a heading arrow of ``size`` [m]."""
+    """A pose as a dot with a heading arrow of ``size`` [m] (at most 8 % of the map's size)."""
     x, y, t = pose
+    size = min(size, 0.08 * _span(ax))
     ax.plot([x], [y], "o", color=colour, markersize=5, zorder=zorder)
     ax.annotate(
         "",
@@ -206,15 +282,26 @@ def draw_pose(
         xytext=(x, y),
         arrowprops={"arrowstyle": "->", "color": colour, "lw": 1.5},
         zorder=zorder,
+        annotation_clip=True,
     )
     if label:
-        ax.text(x + 0.12, y - 0.25, label, fontsize=7, color=colour, zorder=zorder)
+        ax.text(
+            x + 0.35 * size,
+            y - 0.7 * size,
+            text_label(label),
+            fontsize=7,
+            color=colour,
+            zorder=zorder,
+            clip_on=True,
+        )
 
 
 def frame(ax: Axes, bounds: tuple[float, float, float, float]) -> None:
     """Equal axes in metres around ``bounds`` with a scale bar."""
     x0, y0, x1, y1 = bounds
     pad = 0.04 * max(x1 - x0, y1 - y0)
+    if not pad > 0:  # pragma: no cover - an Environment has positive area
+        pad = 1.0
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y0 - 2.2 * pad, y1 + pad)
     ax.set_aspect("equal")
