@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import re
 import stat
 from collections.abc import Iterator, Mapping
 from dataclasses import MISSING, Field, dataclass, field, fields
@@ -421,6 +422,9 @@ def read_yaml(file: Path, source: str) -> Any:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}: " if mark is not None else ""
         problem = getattr(exc, "problem", None) or type(exc).__name__
+        # pyyaml quotes the offending token ('found undefined alias 'x''): left out, so that a
+        # mistyped path never prints a piece of another file; the line number remains.
+        problem = re.sub(r"'[^']*'|\"[^\"]*\"", "'...'", str(problem))
         raise SceneError(f"{source}: {where}malformed YAML ({printable(problem)[:120]})") from None
     except RecursionError:
         raise SceneError(f"{source}: the YAML nests too deeply") from None
@@ -561,8 +565,18 @@ class _Budget:
 def _top(data: Any, source: str) -> tuple[Mapping[str, Any], str, str, float]:
     """Phase 1: the top-level mapping, the name, the description and the wall height."""
     keys = _file_keys(Scene)
+    if isinstance(data, Mapping) and "boundary" not in data and set(data) - set(keys):
+        # Not a scene with a typo but some other file (a path mistyped in a scenario's
+        # ``scene:``): its keys are its contents, and are not quoted.
+        raise SceneError(
+            f"{source}: does not look like a scene file (no 'boundary' key; the format: "
+            f"{FORMAT_REFERENCE})"
+        )
     with _entry(source, "scene"):
-        top = _mapping(data, "top level", set(keys), _required(Scene))
+        try:
+            top = _mapping(data, "top level", set(keys), _required(Scene))
+        except SceneError as exc:
+            raise SceneError(f"{exc}; the format: {FORMAT_REFERENCE}") from None
     with _entry(source, "name"):
         name = _name(top["name"], "name")
     description = top.get("description", keys["description"].metadata["default"])

@@ -117,7 +117,11 @@ def format_report(doc: dict[str, Any], *, all_events: bool = False) -> list[str]
     d = _dict(doc, "detection")
     if isinstance(d.get("time"), (int, float)):
         rec = d.get("recognition_s")
-        rec_text = "" if rec is None else f", {_num(rec, '.2f')} s after LILY was in the doorway"
+        rec_text = (
+            ""
+            if rec is None
+            else f", {_num(rec, '.2f')} s after LILY was in the doorway and watched"
+        )
         lines.append(
             f"detection  at {_num(d.get('time'), '.2f')} s{rec_text}, false matches "
             f"{_num(d.get('false_matches'), 'd')}"
