@@ -293,9 +293,10 @@ class _StrictLoader(_Base):
 
 
 def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool = False) -> Any:
-    loader.flatten_mapping(node)
     seen: set[Any] = set()
     for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue  # keys merged in with `<<:` may be overridden: only written keys count
         key = loader.construct_object(key_node, deep=deep)
         with contextlib.suppress(TypeError):
             if key in seen:
@@ -303,6 +304,7 @@ def _construct_mapping(loader: _StrictLoader, node: yaml.MappingNode, deep: bool
                     f"line {key_node.start_mark.line + 1}: duplicate key {brief(key, 40)}"
                 )
             seen.add(key)
+    loader.flatten_mapping(node)
     return loader.construct_mapping(node, deep=deep)
 
 
