@@ -1,7 +1,10 @@
 """Random garbage into the scene loader and the Environment constructor: only SceneError comes out.
 
 The property: for any input, ``scene_from_dict``, ``load_scene`` and ``Environment`` either
-return normally or raise SceneError; never another exception, never a hang.
+return normally or raise SceneError; never another exception, never a hang. Garbage includes
+values shared many times over (what YAML aliases build: small in memory, huge when walked),
+hostile names (control characters, escape sequences, long strings) and YAML text with
+anchors and aliases.
 """
 
 from __future__ import annotations
@@ -33,6 +36,18 @@ garbage = st.recursive(
     max_leaves=30,
 )
 points = st.lists(st.tuples(numbers, numbers).map(list), max_size=7)
+
+# Values shared many times over: `[child] * n` nested, as YAML aliases build them. Expanded,
+# these reach far past visplan.scene.MAX_NODES.
+shared = st.recursive(
+    leaves,
+    lambda children: st.builds(lambda c, n: [c] * n, children, st.integers(1, 40)),
+    max_leaves=8,
+)
+hostile_names = st.one_of(
+    st.text(alphabet=st.characters(codec="utf-8"), max_size=20),
+    st.sampled_from(["\x1b[31m", "a\nb", "\x9b2J", "\x00", " ", "", "x" * 100_000]),
+)
 
 KEYS = [
     "name",
@@ -135,6 +150,63 @@ def test_garbage_files(tmp_path: Path, content: Any) -> None:
             path.write_text(yaml.safe_dump(content))
         except (yaml.YAMLError, ValueError, OverflowError):
             return
+    _only_scene_error(load_scene, path)
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.sampled_from(VALID_PATHS), shared)
+def test_shared_values_anywhere(path: tuple[Any, ...], value: Any) -> None:
+    data = copy.deepcopy(VALID)
+    target: Any = data
+    for k in path[:-1]:
+        target = target[k]
+    target[path[-1]] = value
+    _only_scene_error(scene_from_dict, data, "fuzz.yaml")
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.sampled_from(["scene", "obstacle", "door", "region", "pose"]),
+    hostile_names,
+)
+def test_hostile_names(where: str, name: str) -> None:
+    data = copy.deepcopy(VALID)
+    if where == "scene":
+        data["name"] = name
+    elif where == "obstacle":
+        data["obstacles"][0]["name"] = name
+    elif where == "door":
+        data["doors"][0]["name"] = name
+    elif where == "region":
+        data["regions"] = {name: data["regions"]["goal"]}
+    else:
+        data["poses"] = {name: data["poses"]["start"]}
+    try:
+        scene = scene_from_dict(data, "fuzz.yaml")
+    except SceneError as exc:
+        assert all(ch.isprintable() for ch in str(exc)) and len(str(exc)) < 1000
+    else:  # an accepted name is printable and within the limit
+        names = [scene.name, *(o.name for o in scene.obstacles), *(d.name for d in scene.doors),
+                 *scene.regions, *scene.poses]  # fmt: skip
+        assert all(n.isprintable() and 0 < len(n) <= 200 for n in names)
+
+
+_ANCHORED = st.lists(
+    st.sampled_from(["&a", "*a", "&b [*a, *a]", "*b", "[*b, *b, *b]", "<<: *a", "{", "}", "[",
+                     "]", ",", ":", "- ", "\n", "  ", "name", "boundary", "0", "1.5"]),
+    max_size=40,
+).map(" ".join)  # fmt: skip
+
+
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
+@given(_ANCHORED)
+def test_yaml_with_anchors_and_aliases(tmp_path: Path, text: str) -> None:
+    path = tmp_path / "anchors.yaml"
+    path.write_text(text)
     _only_scene_error(load_scene, path)
 
 

@@ -8,6 +8,7 @@ limit: a bounded check finishes in well under a second, the old code never did).
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -105,7 +106,7 @@ def test_check_size_counts_shared_values_each_time() -> None:
 def test_recursive_alias_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "loop.yaml"
     path.write_text("name: &n [*n]\n" + ROOM)
-    with pytest.raises(SceneError, match="loop.yaml: a list or mapping contains itself"):
+    with pytest.raises(SceneError, match=re.escape("loop.yaml: a list or mapping contains itself")):
         load_scene(path)
     loop: list[Any] = []
     loop.append(loop)
@@ -116,7 +117,9 @@ def test_recursive_alias_is_refused(tmp_path: Path) -> None:
 def test_deep_nesting_is_refused_by_depth(tmp_path: Path) -> None:
     path = tmp_path / "deep.yaml"
     path.write_text("name: a\nboundary: " + "[" * 40 + "]" * 40 + "\n")
-    with pytest.raises(SceneError, match="deep.yaml: lists and mappings nested more than 32"):
+    with pytest.raises(
+        SceneError, match=re.escape("deep.yaml: lists and mappings nested more than 32")
+    ):
         load_scene(path)
 
 
@@ -133,11 +136,11 @@ def test_an_oversized_file_is_refused_before_parsing(tmp_path: Path) -> None:
 def test_special_files_are_refused(tmp_path: Path) -> None:
     link = tmp_path / "zero.yaml"
     link.symlink_to("/dev/zero")
-    with pytest.raises(SceneError, match="zero.yaml: not a regular file"):
+    with pytest.raises(SceneError, match=re.escape("zero.yaml: not a regular file")):
         load_scene(link)
     with pytest.raises(SceneError, match="is a folder"):
         load_scene(tmp_path)
-    with pytest.raises(SceneError, match="must end in .yaml or .yml"):
+    with pytest.raises(SceneError, match=re.escape("must end in .yaml or .yml")):
         load_scene("/etc/hostname")
 
 
@@ -236,7 +239,7 @@ def test_a_scenario_scene_pointing_elsewhere_echoes_nothing(tmp_path: Path) -> N
 def test_huge_integers_are_a_scene_error(tmp_path: Path) -> None:
     path = tmp_path / "int.yaml"
     path.write_text("name: a\nwall_height: " + "9" * 5000 + "\n" + ROOM)
-    with pytest.raises(SceneError, match="int.yaml"):
+    with pytest.raises(SceneError, match=re.escape("int.yaml")):
         load_scene(path)
 
 
