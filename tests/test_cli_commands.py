@@ -30,9 +30,7 @@ def test_version_is_the_packages(capsys: pytest.CaptureFixture[str]) -> None:
     import tomllib
 
     version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
-    with pytest.raises(SystemExit) as info:
-        main(["--version"])
-    assert info.value.code == 0
+    assert main(["--version"]) == 0
     assert (
         capsys.readouterr().out.strip() == f"visplan {version}" == f"visplan {visplan.__version__}"
     )
@@ -45,10 +43,8 @@ def test_no_parser_takes_abbreviations() -> None:
 
 def test_a_prefix_of_an_option_is_not_taken_for_it(capsys: pytest.CaptureFixture[str]) -> None:
     # --see once ran as --seed 3; now it is unknown, with the usage of `plan`, not the top's.
-    with pytest.raises(SystemExit) as info:
-        main(["plan", "cornell_lab", "--start-pose", "tommy-west", "--goal", "doorway",
-              "--see", "3"])  # fmt: skip
-    assert info.value.code == 2
+    assert main(["plan", "cornell_lab", "--start-pose", "tommy-west", "--goal", "doorway",
+              "--see", "3"]) == 2  # fmt: skip
     err = capsys.readouterr().err
     assert err.startswith("usage: visplan plan ")
     assert "unrecognized arguments: --see 3" in err
@@ -58,9 +54,7 @@ def test_a_prefix_of_an_option_is_not_taken_for_it(capsys: pytest.CaptureFixture
 def test_misspelled_option_prints_the_subcommands_usage(
     capsys: pytest.CaptureFixture[str], command: str
 ) -> None:
-    with pytest.raises(SystemExit) as info:
-        main([command, "--no-such-option"])
-    assert info.value.code == 2
+    assert main([command, "--no-such-option"]) == 2
     assert capsys.readouterr().err.startswith(f"usage: visplan {command} ")
 
 
@@ -145,8 +139,7 @@ def test_list_one_kind(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["list", "scenarios"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("scenarios:") and "scenes:" not in out and "gymnasium" not in out
-    with pytest.raises(SystemExit):
-        main(["list", "planets"])
+    assert main(["list", "planets"]) == 2
     assert "expected one of scenes, scenarios, gym" in capsys.readouterr().err
 
 

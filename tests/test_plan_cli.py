@@ -129,9 +129,7 @@ def test_ranges_are_refused_with_the_subcommand_usage(
     capsys: pytest.CaptureFixture[str], option: str, value: str, range_text: str
 ) -> None:
     argv = ["plan", "cornell_lab", "--start-pose", "tommy-west", "--goal", "doorway"]
-    with pytest.raises(SystemExit) as info:
-        main([*argv, option, value])
-    assert info.value.code == 2
+    assert main([*argv, option, value]) == 2
     err = capsys.readouterr().err
     assert err.startswith("usage: visplan plan ") and option in err and range_text in err
 
@@ -145,12 +143,9 @@ def test_unknown_goal_and_exclusive_starts(
         == 2
     )
     assert "unknown region" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as info:
-        main(["plan", "cornell_lab", "--start", "1,1,0", "--start-pose", "tommy-west",
-              "--goal", "doorway"])  # fmt: skip
-    assert info.value.code == 2
-    with pytest.raises(SystemExit):
-        main(["plan", "--help"])
+    assert main(["plan", "cornell_lab", "--start", "1,1,0", "--start-pose", "tommy-west",
+              "--goal", "doorway"]) == 2  # fmt: skip
+    assert main(["plan", "--help"]) == 0
     text = capsys.readouterr().out
     assert "--robot-radius" in text and "--shrink" in text and "OMPL" in text
 

@@ -25,13 +25,10 @@ def test_show_renders(tmp_path: Path, scene: str, capsys: pytest.CaptureFixture[
 
 
 def test_help_texts(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as info:
-        main(["--help"])
-    assert info.value.code == 0
+    assert main(["--help"]) == 0
     text = capsys.readouterr().out
     assert "show" in text and "visibility" in text
-    with pytest.raises(SystemExit):
-        main(["show", "--help"])
+    assert main(["show", "--help"]) == 0
     text = capsys.readouterr().out
     assert "scale" in text and "bar" in text and "--output" in text
 

@@ -119,14 +119,21 @@ def _quiet_broken_pipe() -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code (see the module's docstring)."""
+    """Run the command line; returns the exit code (see the module's docstring).
+
+    argparse's own exits (``--help``, ``--version``: 0; a usage error: 2) are returned as
+    codes too, so that a caller (a test, a script) never has to catch ``SystemExit``.
+    """
     parser = build_parser()
-    args, extra = parser.parse_known_args(argv)
-    if extra:
-        # A misspelled option: the subcommand's usage, not the top level's.
-        _subparser(parser, getattr(args, "command", None)).error(
-            f"unrecognized arguments: {printable(' '.join(extra))}"
-        )
+    try:
+        args, extra = parser.parse_known_args(argv)
+        if extra:
+            # A misspelled option: the subcommand's usage, not the top level's.
+            _subparser(parser, getattr(args, "command", None)).error(
+                f"unrecognized arguments: {printable(' '.join(extra))}"
+            )
+    except SystemExit as exc:  # argparse's --help, --version and usage errors
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     if getattr(args, "func", None) is None:
         parser.print_help()
         return 2

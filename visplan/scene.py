@@ -731,7 +731,8 @@ def scene_from_dict(data: Any, source: str = "<dict>") -> Scene:
     ...                  "wall_hieght": 3})
     Traceback (most recent call last):
     ...
-    visplan.errors.SceneError: <dict>: scene: top level: unknown key 'wall_hieght' (allowed: ...)
+    visplan.errors.SceneError: <dict>: scene: top level: unknown key 'wall_hieght' (allowed: ...); \
+the format: docs/scene-format.md
     """
     source = printable(source)
     check_size(data, source)
