@@ -118,3 +118,16 @@ def test_polygon_starting_with_a_negative_coordinate(capsys):
     square = "-0.2,-0.2 0.2,-0.2 0.2,0.2 -0.2,0.2"
     assert main(["region", "cornell_lab", "--target-polygon", square, "--goal", "doorway"]) == 0
     assert "translating through 'doorway'" in capsys.readouterr().out
+
+
+def test_partial_model_does_not_import_the_region_command() -> None:
+    """No import cycle: the partial model's module stands on the shared helpers only."""
+    code = (
+        "import sys, visplan.commands.region_partial\n"
+        "print('visplan.commands.region' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=False
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "False"

@@ -7,6 +7,7 @@ name in the message and for the reason; from a file, the message also starts wit
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -402,3 +403,25 @@ def test_environment_rejects(boundary: Any, obstacles: Any, words: list[str]) ->
         Environment(boundary, obstacles)
     for w in words:
         assert w in str(info.value)
+
+
+def test_regions_and_poses_are_read_only_and_pickle() -> None:
+    import pickle
+
+    scene = load_scene("cornell_lab")
+    with pytest.raises(TypeError):
+        scene.regions["doorway"] = scene.region("beside-door")  # type: ignore[index]
+    with pytest.raises(TypeError):
+        scene.poses["tommy-west"] = (0.0, 0.0, 0.0)  # type: ignore[index]
+    with pytest.raises(AttributeError):
+        scene.regions.pop("doorway")  # type: ignore[attr-defined]
+    # A dict handed to the constructor is copied: changing it later changes nothing.
+    source = {"goal": scene.region("doorway")}
+    made = dataclasses.replace(scene, regions=source)
+    source["other"] = scene.region("beside-door")
+    assert set(made.regions) == {"goal"}
+    # The read-only mapping itself pickles (a MappingProxyType would not).
+    from visplan.scene import ReadOnlyMapping
+
+    restored = pickle.loads(pickle.dumps(ReadOnlyMapping(dict(scene.poses))))
+    assert isinstance(restored, ReadOnlyMapping) and restored == scene.poses
