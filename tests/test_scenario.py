@@ -21,7 +21,7 @@ from visplan.scenario import (
     scenario_from_dict,
 )
 
-SHIPPED = ["lab_east", "lab_no_lily", "lab_people", "lab_west", "office_side_room"]
+SHIPPED = ["lab_decoys", "lab_east", "lab_no_lily", "lab_people", "lab_west", "office_side_room"]
 
 MINIMAL = """\
 name: tiny

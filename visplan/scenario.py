@@ -58,7 +58,8 @@ from visplan.scene import (
     read_yaml,
     resolve_data_file,
 )
-from visplan.schema import Span, brief, key, load_section, number
+from visplan.schema import Span, key, load_section, number
+from visplan.text import brief
 
 __all__ = [
     "COLOURS",

@@ -23,20 +23,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from visplan.errors import SceneError
+from visplan.text import brief
 
 __all__ = ["Span", "brief", "describe", "key", "load_section", "number"]
-
-
-def brief(value: Any, limit: int = 40) -> str:
-    """A short ``repr`` of a value from a file that is safe to put in a message: containers
-    are never expanded (a YAML alias bomb is a few hundred bytes that expand to gigabytes)."""
-    if isinstance(value, (Mapping, list, tuple, set)):
-        return f"a {type(value).__name__} of {len(value)} item(s)"
-    if isinstance(value, str):
-        text = value if len(value) <= limit else value[:limit] + "..."
-        return repr(text.encode("unicode_escape").decode("ascii"))
-    text = repr(value)
-    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def number(

@@ -15,7 +15,7 @@ from visplan.cli import main
 
 GUARD_S = 300  # seconds: a hang guard only
 
-PLAN = ["plan", "cornell_lab", "--start-pose", "tommy-west", "--goal", "doorway", "--no-ompl"]
+PLAN = ["plan", "cornell_lab", "--start-pose", "tommy-east", "--goal", "doorway", "--no-ompl"]
 ROBOT = "0.2,0 0,0.2 -0.2,0 0,-0.2"
 COMMANDS = {
     "show": ["show", "cornell_lab"],
