@@ -169,7 +169,7 @@ def _report(**changes: Any) -> dict[str, Any]:
         "expectation": {"met": True, "failures": []},
         "placement": {"x": 9.25, "y": 2.5, "theta": math.pi / 2, "distance_to_goal": 3.1},
         "motion": {"planner": "one-step", "path": [], "length": 7.5},
-        "detection": {"time": 12.5, "latency": 0.4, "recognition_s": 0.4, "false_matches": 0},
+        "detection": {"time": 12.5, "latency": 0.4, "false_matches": 0},
         "events": [
             {"t": 0.0, "robot": "tommy", "kind": "planned"},
             {"t": 1.0, "robot": "tommy", "kind": "odometry", "x": 1},
@@ -189,7 +189,7 @@ def test_report_prints_a_runs_summary_in_degrees(
     out = capsys.readouterr().out
     assert out.splitlines()[0] == f"lab-west (seed 3) <- {tmp_path}"
     assert "placement  (9.25, 2.50, 90.0 deg), 3.10 m from the goal; motion one-step" in out
-    assert "detection  at 12.50 s, 0.40 s after LILY was in the doorway and watched" in out
+    assert "detection  at 12.50 s, 0.40 s after LILY was in position and watched" in out
     assert "match" in out and "odometry" not in out  # the run's own selection of events
     assert out.rstrip().endswith("outcome    detected: as expected")
     assert main(["report", str(tmp_path / "report.json"), "--all-events"]) == 0

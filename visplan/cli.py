@@ -19,7 +19,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
+import threading
 from collections.abc import Sequence
 from typing import Any
 
@@ -124,6 +126,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     argparse's own exits (``--help``, ``--version``: 0; a usage error: 2) are returned as
     codes too, so that a caller (a test, a script) never has to catch ``SystemExit``.
     """
+    if threading.current_thread() is threading.main_thread() and argv is None:
+        # Ctrl-C while starting up (importing, loading files) just ends the process, without a
+        # traceback; commands that must finish their files on a signal (run, sweep) install
+        # their own handling once their work begins.
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
     parser = build_parser()
     try:
         args, extra = parser.parse_known_args(argv)
@@ -152,6 +159,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _quiet_broken_pipe()
     except KeyboardInterrupt:
         return 130
+    except ImportError as exc:
+        # Ctrl-C while a compiled library is being imported surfaces as its ImportError.
+        if _interrupted(exc):
+            return 130
+        raise
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` was caused by a KeyboardInterrupt somewhere down its chain."""
+    seen = 0
+    cur: BaseException | None = exc
+    while cur is not None and seen < 50:
+        if isinstance(cur, KeyboardInterrupt):
+            return True
+        cur = cur.__cause__ or cur.__context__
+        seen += 1
+    return False
 
 
 if __name__ == "__main__":  # pragma: no cover

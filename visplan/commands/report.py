@@ -15,7 +15,33 @@ import math
 from pathlib import Path
 from typing import Any
 
-__all__ = ["MAX_REPORT_BYTES", "format_report", "register", "run"]
+__all__ = ["MAX_REPORT_BYTES", "SHOWN_EVENTS", "format_report", "register", "run"]
+
+#: Timeline entries worth a line on the terminal (the report has them all).
+SHOWN_EVENTS = frozenset(
+    {
+        "planned",
+        "arrived",
+        "drive-bumped",
+        "drive-replanned",
+        "watching",
+        "match",
+        "not-detected",
+        "centring",
+        "approach-straight",
+        "approach-path",
+        "approach-bumped",
+        "unexpected-bump",
+        "approach-failed",
+        "guarded-move",
+        "guarded-move-ended",
+        "entering",
+        "in-doorway",
+        "bumped",
+        "left",
+        "failed",
+    }
+)
 
 #: The largest ``report.json`` or ``summary.json`` read [bytes] (a long run's tracks are a few MB).
 MAX_REPORT_BYTES = 64 * 1024 * 1024
@@ -99,11 +125,9 @@ def format_report(doc: dict[str, Any], *, all_events: bool = False) -> list[str]
     >>> format_report(doc)[-1]
     'outcome    unreachable (start-enclosed): NOT as expected: outcome'
     """
-    from visplan.commands.run import _SHOWN
-
     lines = [f"{str(doc.get('scenario', '?'))[:80]} (seed {_num(doc.get('seed'), 'd')})"]
     for e in _items(doc, "events"):
-        if all_events or (isinstance(e, dict) and e.get("kind") in _SHOWN):
+        if all_events or (isinstance(e, dict) and e.get("kind") in SHOWN_EVENTS):
             lines.append(_event_line(e))
     p = doc.get("placement")
     motion = _dict(doc, "motion")
@@ -114,18 +138,36 @@ def format_report(doc: dict[str, Any], *, all_events: bool = False) -> list[str]
             f"{_num(p.get('distance_to_goal'), '.2f')} m from the goal; motion "
             f"{str(motion.get('planner', '-'))[:20]}, {_num(motion.get('length'), '.2f')} m"
         )
+        for c in _items(p, "constraints"):
+            if not isinstance(c, dict) or c.get("removed_m2") is None:
+                continue
+            lines.append(
+                f"  {str(c.get('name', '?'))[:40]}: removed {_num(c.get('removed_m2'), '.2f')} "
+                f"m^2, {_num(c.get('area_m2'), '.2f')} m^2 left"
+            )
     d = _dict(doc, "detection")
     if isinstance(d.get("time"), (int, float)):
-        rec = d.get("recognition_s")
-        rec_text = (
+        lat = d.get("latency")
+        lat_text = (
             ""
-            if rec is None
-            else f", {_num(rec, '.2f')} s after LILY was in the doorway and watched"
+            if not isinstance(lat, (int, float))
+            else f", {_num(lat, '.2f')} s after LILY was in position and watched"
         )
         lines.append(
-            f"detection  at {_num(d.get('time'), '.2f')} s{rec_text}, false matches "
+            f"detection  at {_num(d.get('time'), '.2f')} s{lat_text}, false matches "
             f"{_num(d.get('false_matches'), 'd')}"
         )
+        acc = _dict(d, "accepted")
+        pos = acc.get("position")
+        if isinstance(pos, list) and len(pos) == 2:
+            lines.append(
+                f"  LILY at ({_num(pos[0], '.2f')}, {_num(pos[1], '.2f')}) on the floor, "
+                f"{_num(acc.get('depth_m'), '.2f')} m ahead; every fitting floor point within "
+                f"{_num(acc.get('extent_m'), '.2f')} m of it lies in the goal; "
+                f"confirmed over {len(_items(acc, 'confirmed_by'))} frames"
+            )
+    for w in _items(doc, "warnings"):
+        lines.append(f"warning    {str(w)[:200]}")
     t = _dict(doc, "timing")
     if t:
         rtf = t.get("real_time_factor")
