@@ -83,6 +83,7 @@ def run_scenario(
     *,
     seed: int | None = None,
     progress: Progress | None = None,
+    until: str = "end",
 ) -> RunReport:
     """Run a scenario in the simulator and write its report (paper section 6).
 
@@ -96,6 +97,9 @@ def run_scenario(
         Overrides the scenario's seed (the drawn conditions, odometry noise, OMPL).
     progress : callable, optional
         Called with each stage's name as it starts.
+    until : str
+        ``"end"``: the whole experiment; ``"detection"``: stop once the watch ends (for
+        recognition trials: the approach and LILY's exit are not run).
 
     Returns
     -------
@@ -110,12 +114,15 @@ def run_scenario(
         raise SceneError(f"run_scenario: expected a Scenario, got {type(scenario).__name__}")
     if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int) or seed < 0):
         raise SceneError(f"run_scenario: seed must be an integer >= 0, got {seed!r}")
+    if until not in ("end", "detection"):
+        raise SceneError(f"run_scenario: until must be 'end' or 'detection', got {until!r}")
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise SceneError(f"run_scenario: cannot create {out}: {exc}") from None
     run = _Run(scenario, out, scenario.seed if seed is None else int(seed), progress)
+    run.until = until
     interrupted: BaseException | None = None
     try:
         run.execute()
@@ -142,6 +149,7 @@ class _Run:
         self.out = out
         self.seed = seed
         self.progress = progress
+        self.until = "end"
         self.wall0 = time.perf_counter()
         self.guard = WallGuard(scenario.limits.wall_s)
         self.outcome = "error"
@@ -215,6 +223,8 @@ class _Run:
         if sighted is None:
             return
         self.outcome = "detected"
+        if self.until == "detection":
+            return
         self.stage_started("approaching")
         self._approach(world, tommy, plan, sighted)
         director = self.director

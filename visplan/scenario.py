@@ -1013,3 +1013,87 @@ def load_scenario(path: str | Path) -> Scenario:
     source = str(path)
     data = read_yaml(file, source)
     return scenario_from_dict(data, source, base=file.parent)
+
+
+# -- the format's reference ----------------------------------------------------------------
+
+#: The sections of a scenario file, in the order the reference lists them.
+_SECTIONS: tuple[tuple[str, Any, str], ...] = (
+    (
+        "tommy",
+        TommySettings,
+        "TOMMY's start (besides `start`: a pose named in the scene, or `[x, y, theta]`).",
+    ),
+    ("lily", LilySettings, "LILY's script; `lily: null` means she never comes."),
+    (
+        "people[]",
+        _PersonKeys,
+        "Each person: also `name` (default `person-<i>`) and `kind` "
+        "(`through-door`, `stop-in-door` or `walk`).",
+    ),
+    ("decoys[]", _DecoyKeys, "Each decoy: also `name` (default `decoy-<i>`)."),
+    ("noise", Noise, "The run's errors."),
+    ("planner", PlannerSettings, "The viewpoint planner."),
+    ("vision", VisionSettings, "The vision loop."),
+    ("limits", Limits, "How long a run may take."),
+    ("expect", Expectation, "What the run must show (`visplan run` exits 0 when it does)."),
+)
+
+
+def format_reference() -> str:
+    """The scenario file format's reference (``docs/scenario-format.md``) in Markdown, made
+    from the keys' declarations (:func:`visplan.schema.describe`)."""
+    from visplan.schema import describe
+
+    out = [
+        "# The scenario file format",
+        "",
+        "Generated from the declarations in `visplan/scenario.py` "
+        "(`python -m visplan.scenario > docs/scenario-format.md`); a test keeps it current.",
+        "A scenario file is YAML. Units: metres, radians, simulated seconds. A key whose type "
+        "is *number or [low, high]* takes a range, drawn uniformly by each run's seed "
+        "(`visplan.conditions`). Every key not listed is an error; every key left out takes "
+        "its default.",
+        "",
+        "## Top level",
+        "",
+        "| key | type | default | meaning |",
+        "| --- | --- | --- | --- |",
+        "| `name` | string, at most 100 characters, no `/` | required | the scenario's name "
+        "(also its folder under a sweep's output) |",
+        '| `description` | string | `""` | one line about it |',
+        "| `scene` | string | required | a shipped scene's name, or a path (relative to the "
+        "scenario file first) |",
+        "| `seed` | integer >= 0 | 0 | the run's seed (`--seed` overrides it) |",
+        "| `tommy.start` | pose name or [x, y, theta] | required | TOMMY's start [m, m, rad] |",
+        "| `goal` | string | required | the region LILY stops in |",
+        "",
+    ]
+    for name, cls, doc in _SECTIONS:
+        out += [
+            f"## `{name}`",
+            "",
+            doc,
+            "",
+            "| key | type | unit | default | range | meaning |",
+            "| --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in describe(cls):
+            out.append(
+                f"| `{r['key']}` | {r['type']} | {r['unit']} | `{r['default']}` | "
+                f"{r['range']} | {r['doc']} |"
+            )
+        out.append("")
+    out += [
+        "## Example",
+        "",
+        "```yaml",
+        resolve_data_file("lab_west", "scenarios").read_text(encoding="utf-8").rstrip(),
+        "```",
+        "",
+    ]
+    return "\n".join(out)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(format_reference())

@@ -63,4 +63,3 @@ def test_a_signal_during_start_up_is_not_a_traceback(tmp_path):
     _stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode in (130, -signal.SIGINT), stderr.decode()
     assert b"Traceback" not in stderr
-

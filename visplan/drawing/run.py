@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from visplan.atomic import save_figure as save_atomic
 from visplan.drawing.plan import draw_plan
-from visplan.drawing.scene import draw_pose, draw_scene, new_figure, side_legend
+from visplan.drawing.scene import draw_pose, draw_scene, new_figure, outline, side_legend
 
 if TYPE_CHECKING:
     from visplan.placement import ViewingPlan
@@ -91,9 +91,8 @@ def run_figure(
         near, far = plan.recognition_range
         region = plan.sensing_region
         if region is not None and not region.is_empty:
-            for poly in getattr(region, "geoms", [region]):
-                xs, ys = poly.exterior.xy
-                ax.plot(xs, ys, ":", color="#6a3d9a", linewidth=1.0, zorder=9)
+            region = region.intersection(scene.environment.boundary)  # where TOMMY can be
+            outline(ax, region, color="#6a3d9a", linewidth=1.0, linestyle=":", zorder=9)
             ax.plot(
                 [],
                 [],

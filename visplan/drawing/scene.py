@@ -152,14 +152,15 @@ def draw_polygon(ax: Axes, geom: BaseGeometry, **style: Any) -> None:
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path
 
-    for poly in polygons_of(geom):
+    for i, poly in enumerate(polygons_of(geom)):
         verts: list[tuple[float, float]] = []
         codes: list[Any] = []
         for ring in (poly.exterior, *poly.interiors):
             coords = list(ring.coords)
             verts.extend(coords)
             codes.extend([Path.MOVETO] + [Path.LINETO] * (len(coords) - 2) + [Path.CLOSEPOLY])
-        ax.add_patch(PathPatch(Path(verts, codes), **style))
+        part = style if i == 0 else {k: v for k, v in style.items() if k != "label"}
+        ax.add_patch(PathPatch(Path(verts, codes), **part))  # one legend entry for all parts
 
 
 def _scale_bar(ax: Axes, bounds: tuple[float, float, float, float]) -> None:
