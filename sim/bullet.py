@@ -12,7 +12,8 @@ quaternions ``(x, y, z, w)``, as pybullet returns them.
 
 Measured pitfalls handled here (NOTES.md):
 
-- ``connect`` prints a line to C-level stdout: it is silenced by redirecting file descriptor 1.
+- ``connect`` prints a line to C-level stdout: it is silenced by redirecting file descriptor 1;
+  ``import pybullet`` prints its build time to stderr: silenced the same way.
 - Deterministic overlapping pairs are switched on, so that a rebuilt world steps bit for bit
   like the first one.
 - Every render argument is passed explicitly (the tiny renderer's ``shadow`` flag is sticky).
@@ -33,7 +34,29 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pybullet as p
+
+
+def _import_pybullet() -> Any:
+    """``import pybullet`` without its "pybullet build time" banner (written by its C code to
+    the process's stderr, on every first import), which would end up in every log."""
+    with contextlib.suppress(Exception):
+        sys.stderr.flush()
+    saved = os.dup(2)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 2)
+        import pybullet
+
+        return pybullet
+    finally:
+        with contextlib.suppress(Exception):
+            ctypes.CDLL(None).fflush(None)
+        os.dup2(saved, 2)
+        os.close(saved)
+        os.close(devnull)
+
+
+p = _import_pybullet()
 
 __all__ = ["BulletClient", "BulletError", "Contact", "Shape"]
 

@@ -77,7 +77,7 @@ class BumpMap:
     room, and replans keep clear of it.
     """
 
-    def __init__(self, env: Environment, size: float = 0.15) -> None:
+    def __init__(self, env: Environment, size: float = 0.25) -> None:
         self.base = env
         self.size = float(size)
         self.learned: list[Polygon] = []

@@ -44,6 +44,7 @@ from shapely.geometry import Point
 from sim.approach import ApproachLily, ApproachSettings
 from sim.calibration import calibrate_model, camera_spec, lily_reference_height, target_model
 from sim.drive import DriveSettings, DriveTo, drive_timeout
+from sim.film import FilmRecorder
 from sim.guards import SimTimeError, StopOnBump, WallGuard, WallTimeError
 from sim.motion import Behaviour, Rotate, Status
 from sim.report import FrameKeeper, RunReport, check_expectation, plain, rounded
@@ -84,6 +85,7 @@ def run_scenario(
     seed: int | None = None,
     progress: Progress | None = None,
     until: str = "end",
+    video: bool = False,
 ) -> RunReport:
     """Run a scenario in the simulator and write its report (paper section 6).
 
@@ -100,6 +102,9 @@ def run_scenario(
     until : str
         ``"end"``: the whole experiment; ``"detection"``: stop once the watch ends (for
         recognition trials: the approach and LILY's exit are not run).
+    video : bool
+        Also film the run (TOMMY's camera beside the map, every 0.5 s of simulated time) into
+        ``run.gif`` (:mod:`sim.film`).
 
     Returns
     -------
@@ -123,6 +128,7 @@ def run_scenario(
         raise SceneError(f"run_scenario: cannot create {out}: {exc}") from None
     run = _Run(scenario, out, scenario.seed if seed is None else int(seed), progress)
     run.until = until
+    run.video = bool(video)
     interrupted: BaseException | None = None
     try:
         run.execute()
@@ -150,6 +156,12 @@ class _Run:
         self.seed = seed
         self.progress = progress
         self.until = "end"
+        self.video = False
+        self.film: FilmRecorder | None = None
+        self.stage_name = "starting"
+        self.last_crop: tuple[float, ...] | None = None
+        self.last_box: tuple[int, int, int, int] | None = None
+        self.estimate: tuple[float, float] | None = None
         self.wall0 = time.perf_counter()
         self.guard = WallGuard(scenario.limits.wall_s)
         self.outcome = "error"
@@ -185,6 +197,7 @@ class _Run:
         self.radius = max(scenario.planner.robot_radius, collision_radius(self.spec))
 
     def stage_started(self, name: str) -> None:
+        self.stage_name = name
         if self.progress is not None:
             self.progress(name)
 
@@ -279,6 +292,17 @@ class _Run:
         tommy.lock_ground_truth()
         self.tracks["tommy"] = world.spawn(TrackRecorder(tommy, 0.1))  # type: ignore[assignment]
         self.director, self.people_tracks = stage(world, sc, c)
+        if self.video:
+            self.film = FilmRecorder(
+                world,
+                tommy,
+                sc.scene,
+                self.plan,
+                lily=lambda: self.lily,
+                stage=lambda: self.stage_name,
+                overlay=lambda: (self.last_crop, self.last_box, self.estimate),
+            )
+            world.spawn(self.film)
         return world
 
     def _drive_settings(self) -> DriveSettings:
@@ -384,6 +408,7 @@ class _Run:
             }
         )
         self.frames.save_detection(sighted.box, sighted.pixel)
+        self.estimate = sighted.position
         return sighted
 
     def _approach(self, world: World, tommy: Robot, plan: ViewingPlan, s: Sighted) -> None:
@@ -470,6 +495,8 @@ class _Run:
     ) -> None:
         self.frames_seen += 1
         self.frames.add(now, frame, crop)
+        self.last_crop = crop
+        self.last_box = getattr(verdict, "box", None) if verdict is not None else None
         accepted = [s for s in found if getattr(s, "accepted", True)]
         if accepted and verdict is None and not self.lily_in_goal():
             self.unconfirmed_outside += 1  # accepted once, not confirmed: no match reported
@@ -658,6 +685,12 @@ class _Run:
         )
         failures = check_expectation(sc, partial)
         files: dict[str, Any] = {"report": "report.json", "map": None, "frames": self.frames.saved}
+        if self.film is not None:
+            try:
+                files["video_frames"] = self.film.write(self.out / "run.gif")
+                files["video"] = "run.gif"
+            except Exception as exc:  # a film that cannot be written must not lose the report
+                files["video_error"] = f"{type(exc).__name__}: {exc}"
         try:
             self._draw_map(truth)
             files["map"] = "map.png"

@@ -116,3 +116,12 @@ def test_inside_refuses_a_link_out(tmp_path) -> None:
     with pytest.raises(OutputError, match="leads outside"):
         inside(tmp_path / "out", "link")
     assert inside(tmp_path / "out", "lab-west") == tmp_path / "out" / "lab-west"
+
+
+def test_written_files_get_the_usual_mode(tmp_path) -> None:
+    old = os.umask(0o022)
+    try:
+        f = write_text(tmp_path / "r.json", "x")
+        assert f.stat().st_mode & 0o777 == 0o644
+    finally:
+        os.umask(old)

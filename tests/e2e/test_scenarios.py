@@ -303,6 +303,13 @@ def test_cli_exit_codes(tmp_path, capsys):
     assert main(["run", "lab_no_lily", "-o", str(tmp_path / "a"), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("outcome    not_detected") and "as expected" in out
+    # The same folder again: refused (two runs' frames would mix), unless --overwrite.
+    (tmp_path / "a" / "frame-before-9.png").write_bytes(b"stale")
+    assert main(["run", "lab_no_lily", "-o", str(tmp_path / "a"), "--quiet"]) == 2
+    assert "earlier run" in capsys.readouterr().err
+    assert main(["run", "lab_no_lily", "-o", str(tmp_path / "a"), "--quiet", "--overwrite"]) == 0
+    capsys.readouterr()
+    assert not (tmp_path / "a" / "frame-before-9.png").exists()
     wrong = _variant(tmp_path, "lab_no_lily", "outcome: not_detected", "outcome: detected")
     wrong.write_text(wrong.read_text().replace("lily: null\n", "lily: {start_time: 500}\n"))
     assert main(["run", str(wrong), "-o", str(tmp_path / "b")]) == 1
@@ -387,3 +394,20 @@ def test_a_behaviour_that_reads_ground_truth_fails_the_run(tmp_path, monkeypatch
     monkeypatch.setattr(watch.WatchGoal, "on_start", peeking)
     report = run_scenario(load_scenario("lab_no_lily"), tmp_path / "out")
     assert report.outcome == "error" and "GroundTruthError" in report.reason
+
+
+def test_the_film_has_a_frame_every_half_second_with_its_caption(tmp_path):
+    path = _variant(tmp_path, "lab_no_lily", "watch_s: 30.0", "watch_s: 4.0")
+    report = run_scenario(load_scenario(path), tmp_path / "out", video=True)
+    from PIL import Image
+
+    gif = tmp_path / "out" / "run.gif"
+    assert report.files["video"] == "run.gif"
+    with Image.open(gif) as im:
+        n = im.n_frames
+        width, height = im.size
+    sim_s = report.timing["sim_s"]
+    assert abs(n - (math.floor(sim_s / 0.5) + 1)) <= 1
+    assert report.files["video_frames"] == n
+    cam = load_scenario("lab_no_lily").vision.camera
+    assert height == cam.height + 22 and width > cam.width  # caption bar, camera and map

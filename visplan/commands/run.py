@@ -48,7 +48,40 @@ def register(sub: Any) -> None:
         "--seed", type=int, default=None, help="override the scenario's seed (default: its own)"
     )
     p.add_argument("--quiet", action="store_true", help="print only the outcome line")
+    p.add_argument(
+        "--video",
+        action="store_true",
+        help="also film the run: OUTDIR/run.gif, TOMMY's camera beside the map every 0.5 s "
+        "of simulated time, captioned with the time and the stage",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace an earlier run's files in OUTDIR (without it, a folder that holds a "
+        "report.json is refused: two runs' frames would mix)",
+    )
     p.set_defaults(func=run)
+
+
+#: Files a run writes (and ``--overwrite`` removes before a new run).
+RUN_FILES = ("report.json", "map.png", "frame-*.png", "run.gif")
+
+
+def _clear_earlier_run(out: Any, overwrite: bool) -> None:
+    from visplan.errors import VisplanError
+    from visplan.text import printable
+
+    if not (out / "report.json").exists():
+        return
+    if not overwrite:
+        raise VisplanError(
+            f"{printable(str(out))} holds an earlier run (report.json): give another -o, or "
+            "--overwrite to replace it"
+        )
+    for pattern in RUN_FILES:
+        for f in out.glob(pattern):
+            if f.is_file():
+                f.unlink()
 
 
 def default_folder(scenario_name: str, seed: int) -> str:
@@ -83,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
         out = Path(args.output)
     else:
         out = inside(inside("runs", scenario.name), f"seed-{seed}")
+    _clear_earlier_run(out, args.overwrite)
     try:
         from sim.runner import run_scenario  # the simulator only now (visplan stays pure)
     except ImportError as exc:
@@ -100,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
     previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     code = 0
     try:
-        report = run_scenario(scenario, out, seed=seed, progress=progress)
+        report = run_scenario(scenario, out, seed=seed, progress=progress, video=args.video)
     except KeyboardInterrupt as exc:
         code = 143 if isinstance(exc, _Terminated) else 130
         print(
