@@ -215,10 +215,11 @@ def accept_zone(goal: Region, footprint_radius: float, pose_error: float) -> Reg
 class _Level:
     depth: float
     model: EdgeModel
-    template: np.ndarray  # (h, w) float32 0/1: the model's points
-    contact: np.ndarray  # (h, w) float32 0/1: its ground-contact points
-    n_contact: int
-    reach: np.ndarray  # (h, w) float32 0/1: pixels within threshold of a model point
+    py: np.ndarray  # (n,) rows of the model's points in its box
+    px: np.ndarray  # (n,) columns
+    contact: np.ndarray  # (n,) bool: the ground-contact points
+    ry: np.ndarray  # rows of the pixels within threshold of a model point (its box only)
+    rx: np.ndarray  # their columns
     top: int  # frame row of the model box's top
     tu0: int  # first frame column of the model box searched
     tu1: int  # one past the last
@@ -284,7 +285,9 @@ class Scores:
     ----------
     fraction, contact, reverse : ndarray, shape (levels, width)
         Forward fraction (all model points, ground-contact points) and reverse fraction; NaN
-        where the cell was not evaluated (outside the zone, or its box leaves the frame).
+        where the cell was not evaluated (outside the zone, or its box leaves the frame). The
+        whole outline is looked up only where the contact points fit: elsewhere ``fraction``
+        is 0 (the cell does not match), and ``reverse`` is NaN where the fraction failed.
     distance : ndarray, shape (levels, width)
         Mean distance [px] from the model's points to the nearest edge, each clipped at the
         threshold (where the cell passed the forward tests; NaN elsewhere): among cells that
@@ -408,6 +411,8 @@ class FootprintSearch:
             # test counts the image edges there.
             reach = cv2.dilate(tmpl, disc, borderType=cv2.BORDER_CONSTANT, borderValue=0)
             contact = _scaled_subset(target.edges, contact_mask, m)
+            ry, rx = np.nonzero(reach)
+            py, px = m.points[:, 1].astype(np.intp), m.points[:, 0].astype(np.intp)
             if span is None:
                 tu0 = tu1 = 0
             else:
@@ -419,10 +424,11 @@ class FootprintSearch:
                 _Level(
                     depth=d,
                     model=m,
-                    template=tmpl.astype(np.float32),
-                    contact=contact.astype(np.float32),
-                    n_contact=int(contact.sum()),
-                    reach=reach.astype(np.float32),
+                    py=py,
+                    px=px,
+                    contact=contact[py, px],
+                    ry=ry.astype(np.intp),
+                    rx=rx.astype(np.intp),
                     top=top,
                     tu0=tu0,
                     tu1=tu1,
@@ -538,10 +544,11 @@ class FootprintSearch:
         )
         limit = math.floor(self.threshold * self.threshold + 1e-9)
         d64 = np.minimum(dist.astype(np.float64), 1e6)
-        near = (np.rint(d64 * d64) <= limit).astype(np.float32)
+        near = np.rint(d64 * d64) <= limit
         clipped = np.minimum(dist, np.float32(self.threshold)).astype(np.float32)
         mean_d = np.full((k, self.width), np.nan)
-        e32 = edges.astype(np.float32)
+        e8 = edges.astype(np.uint8)
+        integral = cv2.integral(e8)  # (rows + 1, cols + 1) counts of edge pixels
         done = np.zeros(k, dtype=bool)
         todo = list(range(0, k, max(1, int(stride))))
         while todo:
@@ -549,7 +556,7 @@ class FootprintSearch:
             if done[i]:
                 continue
             done[i] = True
-            if self._score_level(i, near, e32, (fh, fw), frac, cont, rev, mean_d, clipped):
+            if self._score_level(i, near, e8, integral, (fh, fw), frac, cont, rev, mean_d, clipped):
                 todo += [j for j in (i - 1, i + 1) if 0 <= j < k and not done[j]]
         return Scores(frac, cont, rev, mean_d)
 
@@ -557,7 +564,8 @@ class FootprintSearch:
         self,
         i: int,
         near: np.ndarray,
-        e32: np.ndarray,
+        e8: np.ndarray,
+        integral: np.ndarray,
         frame_shape: tuple[int, int],
         frac: np.ndarray,
         cont: np.ndarray,
@@ -565,11 +573,15 @@ class FootprintSearch:
         dist: np.ndarray,
         clipped: np.ndarray,
     ) -> bool:
-        """Test level ``i``'s cells; True if some cell fits the whole model."""
+        """Test level ``i``'s cells; True if some cell fits the whole model.
+
+        The model's points are looked up in the near-edge map at every translation of the row
+        at once (a gather of ``points x translations``): exact counts, and far cheaper than a
+        dense correlation for a sparse outline."""
         lv = self.levels[i]
         fh, fw = frame_shape
         x0, y0, _, _ = self.crop
-        h, w = lv.template.shape
+        w, h = lv.model.size
         if lv.tu1 <= lv.tu0 or lv.top < 0 or lv.top + h > fh:
             return False
         # Translations whose box stays inside the frame.
@@ -577,28 +589,42 @@ class FootprintSearch:
         if tu1 <= tu0:
             return False
         r = lv.top - y0
-        a, b = tu0 - x0, tu1 - x0 + w - 1
-        strip = near[r : r + h, a:b]
-        f_row = np.rint(cv2.matchTemplate(strip, lv.template, cv2.TM_CCORR)[0]) / lv.model.n_points
+        c0 = tu0 - x0
+        shifts = np.arange(tu1 - tu0)
         cols = np.floor(np.arange(tu0, tu1) + lv.model.anchor[0]).astype(int) - self.c0
         ok = (cols >= 0) & (cols < self.width)
-        frac[i, cols[ok]] = f_row[ok]
-        cont[i, cols[ok]] = 0.0
-        fits = f_row >= self.fraction - 1e-12
+        # The ground-contact points first (a sixth of the outline): where they do not fit,
+        # the cell cannot match, and the whole outline is looked up only where they do.
+        cpy, cpx = lv.py[lv.contact], lv.px[lv.contact]
+        c_hits = near[(r + cpy)[:, None], (c0 + cpx)[:, None] + shifts[None, :]]
+        c_row = c_hits.sum(axis=0) / max(len(cpy), 1)
+        cont[i, cols[ok]] = c_row[ok]
+        frac[i, cols[ok]] = 0.0  # not a match where the contact does not fit
+        live = np.flatnonzero(c_row >= self.fraction - 1e-12)
+        if len(live) == 0:
+            return False
+        sub = shifts[live]
+        rows = (r + lv.py)[:, None]
+        cols_at = (c0 + lv.px)[:, None] + sub[None, :]
+        n = lv.model.n_points
+        f_sub = near[rows, cols_at].sum(axis=0) / n
+        frac[i, cols[live][ok[live]]] = f_sub[ok[live]]
+        fits = f_sub >= self.fraction - 1e-12
         if not fits.any():
             return False
-        c_row = np.rint(cv2.matchTemplate(strip, lv.contact, cv2.TM_CCORR)[0]) / max(
-            lv.n_contact, 1
-        )
-        cont[i, cols[ok]] = c_row[ok]
-        if (fits & (c_row >= self.fraction - 1e-12)).any():
-            es = e32[r : r + h, a:b]
-            inside = np.rint(cv2.matchTemplate(es, np.ones_like(lv.template), cv2.TM_CCORR)[0])
-            close = np.rint(cv2.matchTemplate(es, lv.reach, cv2.TM_CCORR)[0])
-            rv = np.where(inside > 0, close / np.maximum(inside, 1.0), 1.0)
-            rev[i, cols[ok]] = rv[ok]
-            spread = cv2.matchTemplate(clipped[r : r + h, a:b], lv.template, cv2.TM_CCORR)[0]
-            dist[i, cols[ok]] = (spread / lv.model.n_points)[ok]
+        good = live[fits]
+        cc = c0 + shifts[good]
+        # Reverse: the box's edge pixels (from the integral image) against those within the
+        # threshold of a model point (a gather over the dilated outline).
+        inside = (
+            integral[r + h, cc + w] - integral[r, cc + w] - integral[r + h, cc] + integral[r, cc]
+        ).astype(np.float64)
+        close = e8[(r + lv.ry)[:, None], (c0 + lv.rx)[:, None] + shifts[good][None, :]].sum(axis=0)
+        rv = np.where(inside > 0, close / np.maximum(inside, 1.0), 1.0)
+        keep = ok[good]
+        rev[i, cols[good][keep]] = rv[keep]
+        spread = clipped[rows, (c0 + lv.px)[:, None] + shifts[good][None, :]].sum(axis=0) / n
+        dist[i, cols[good][keep]] = spread[keep]
         return True
 
     def matching(self, scores: Scores) -> np.ndarray:
