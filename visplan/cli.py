@@ -2,16 +2,18 @@
 
 Each subcommand lives in its own module of :mod:`visplan.commands` and exposes
 ``register(subparsers)``, which adds its parser and sets ``func`` to a function taking the parsed
-arguments and returning an exit code. This is the only module of visplan that may reach the
-simulator (``sim``), and only lazily, inside the commands that run it.
+arguments and returning an exit code. The command line is the only part of visplan that reaches
+the simulator (``sim``): the commands that run it (``run``, ``sweep``, ``list``) import it inside
+their functions, and only this module imports the commands (``docs/architecture.md``).
 
 The command modules import nothing heavy at module level (numpy, shapely, matplotlib, OpenCV
 load inside the functions that need them), so ``visplan --help`` costs little more than the
 interpreter's own start (``benchmarks/bench_import.py``).
 
 Exit codes: 0 success, 1 a failure the command reports (unreachable, an expectation not met),
-2 bad input or an output that cannot be written, 130 interrupted, 141 the reader of the output
-went away (``visplan plan ... | head``).
+2 bad input or an output that cannot be written, 130 interrupted (SIGINT), 143 terminated
+(SIGTERM, ``run`` and ``sweep`` write what they did first), 141 the reader of the output went
+away (``visplan plan ... | head``).
 """
 
 from __future__ import annotations
