@@ -411,3 +411,24 @@ def test_the_film_has_a_frame_every_half_second_with_its_caption(tmp_path):
     assert report.files["video_frames"] == n
     cam = load_scenario("lab_no_lily").vision.camera
     assert height == cam.height + 22 and width > cam.width  # caption bar, camera and map
+
+
+def test_a_drive_that_ends_far_from_its_odometry_is_reported(tmp_path):
+    """A left wheel believed 6 % larger than it is: the odometry says TOMMY arrived, the ground
+    truth says it is elsewhere; the report says so (TOMMY itself never learns it)."""
+    path = _variant(
+        tmp_path,
+        "lab_no_lily",
+        "odometry_slip: 0.002",
+        "odometry_slip: 0.002\n  wheel_radius_error: [0.06, 0.0]",
+    )
+    text = path.read_text().replace("watch_s: 30.0", "watch_s: 2.0")
+    path.write_text(text)
+    report = run_scenario(load_scenario(path), tmp_path / "out")
+    doc = json.loads((tmp_path / "out" / "report.json").read_text())
+    drive = doc["truth"]["drives"][0]
+    true, odo = drive["final_pose"], drive["odometry_pose"]
+    assert math.dist(true[:2], odo[:2]) == pytest.approx(drive["odometry_drift_m"], abs=1e-3)
+    assert drive["diverged"] and drive["odometry_drift_m"] > 0.1
+    assert any("odometry says" in w for w in doc["warnings"])
+    assert report.outcome == "not_detected"
