@@ -432,3 +432,40 @@ def test_a_drive_that_ends_far_from_its_odometry_is_reported(tmp_path):
     assert drive["diverged"] and drive["odometry_drift_m"] > 0.1
     assert any("odometry says" in w for w in doc["warnings"])
     assert report.outcome == "not_detected"
+
+
+def _on_a_terminal(cmd: list[str]) -> bytes:
+    """What a command writes to its standard error when that is a terminal (a pty)."""
+    import os
+    import pty
+    import subprocess
+
+    leader, follower = pty.openpty()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=follower)
+    os.close(follower)
+    seen = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the pty closes when the process ends
+            break
+        if not chunk:
+            break
+        seen += chunk
+    proc.wait(timeout=600)
+    os.close(leader)
+    return seen
+
+
+def test_progress_shows_on_a_terminal_and_not_in_a_pipe(tmp_path):
+    import subprocess
+    import sys
+
+    path = _variant(tmp_path, "lab_no_lily", "watch_s: 30.0", "watch_s: 1.0")
+    cmd = [sys.executable, "-m", "visplan.cli", "run", str(path)]
+    piped = subprocess.run([*cmd, "-o", str(tmp_path / "a")], capture_output=True, timeout=600)
+    assert piped.returncode == 0 and b"..." not in piped.stderr
+    seen = _on_a_terminal([*cmd, "-o", str(tmp_path / "b")])
+    for stage in (b"planning", b"driving", b"watching"):
+        assert b"... " + stage in seen, seen
+    assert b"..." not in _on_a_terminal([*cmd, "-o", str(tmp_path / "c"), "--quiet"])
