@@ -63,6 +63,10 @@ class RunReport:
         Names of the files written beside the report.
     conditions : dict
         What the seed drew (:class:`visplan.conditions.RunConditions`).
+    warnings : list of str
+        What went wrong without ending the run (a drive whose odometry diverged from the
+        truth, a viewpoint chosen by the paper's rule because none satisfied the sensing
+        constraints).
     """
 
     scenario: str
@@ -78,6 +82,7 @@ class RunReport:
     truth: dict[str, Any] = field(default_factory=dict)
     files: dict[str, Any] = field(default_factory=dict)
     conditions: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready values."""

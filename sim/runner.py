@@ -592,78 +592,14 @@ class _Run:
         return reach, inside, rest
 
     def finish(self) -> RunReport:
+        """Gather the truth, build the report, write its files (atomically) and return it."""
         sc = self.scenario
         world = self.world
         sim_s = world.time if world is not None else 0.0
-        events: list[dict[str, Any]] = []
-        truth = self.truth
-        if world is not None:
-            for e in world.events:
-                if e.kind == "bumper":
-                    continue  # raw sensor edges; the behaviours' own events say what they meant
-                events.append(
-                    {"t": rounded(e.t, 3), "robot": e.robot, "kind": e.kind, **plain(e.data)}
-                )
-            bumps = [
-                {"t": rounded(e.t, 3), "robot": e.robot, "by": e.data.get("by")}
-                for e in world.events
-                if e.kind == "bumper"
-            ]
-            truth["bumps"] = bumps
-            if self.tommy is not None:
-                with self.tommy.ground_truth():
-                    truth["tommy_final"] = [rounded(v) for v in self.tommy.true_pose()]
-            lily = self.lily
-            if lily is not None:
-                with lily.ground_truth():
-                    lp = lily.true_pose()
-                truth["lily_final"] = [rounded(v) for v in lp]
-                truth["lily_left_room"] = not sc.scene.environment.boundary.covers(
-                    Point(lp[0], lp[1])
-                )
-                script = self.director.script if self.director is not None else None
-                truth["lily_script"] = script.status.value if script is not None else None
-            reach, inside, rest = self.lily_times()
-            truth["lily_reached_goal"] = reach
-            truth["lily_arrival"] = inside
-            truth["lily_in_position"] = rest
-            t_det = self.detection.get("time")
-            self.detection["lily_in_position"] = rest
-            if t_det is not None and rest is not None and self.watch_start is not None:
-                self.detection["latency"] = rounded(t_det - max(rest, self.watch_start))
-            truth["people"] = (
-                [
-                    _person_visits(self, p, drawn.start_time, sim_s)
-                    for p, drawn in zip(sc.people, self.conditions.people, strict=True)
-                ]
-                if self.conditions is not None
-                else []
-            )
-            truth["drives"] = self.drives
-            tracks = {name: rec.poses for name, rec in self.tracks.items()}
-            if self.director is not None and self.director.track is not None:
-                tracks["lily"] = self.director.track.poses
-            if self.people_tracks is not None:
-                for name, poses in self.people_tracks.poses.items():
-                    tracks[f"person:{name}"] = poses
-            truth["tracks"] = {
-                name: [[rounded(v, 3) for v in p] for p in poses] for name, poses in tracks.items()
-            }
-            world.close()
+        events = self._close_world(world, sim_s) if world is not None else []
         self.detection["rejected"] = self.rejected
         self.detection["accepted_unconfirmed_outside"] = self.unconfirmed_outside
-        plan = self.plan
-        placement = None
-        motion: dict[str, Any] = {"planner": None, "path": [], "length": 0.0}
-        if plan is not None:
-            d = plan.to_dict()
-            placement = d["placement"]
-            if placement is not None:
-                placement["constraints"] = d["constraints"]
-                placement["sensing_satisfied"] = d["sensing_satisfied"]
-                placement["recognition_range"] = d["recognition_range"]
-            motion = {**d["motion"], "failure": plan.failure}
-        motion["execution"] = self.execution
+        placement, motion = self._plan_sections()
         wall = time.perf_counter() - self.wall0
         self.timing.update(
             {
@@ -680,22 +616,10 @@ class _Run:
                 "reason": self.reason,
                 "motion": motion,
                 "detection": self.detection,
-                "truth": truth,
+                "truth": self.truth,
             }
         )
         failures = check_expectation(sc, partial)
-        files: dict[str, Any] = {"report": "report.json", "map": None, "frames": self.frames.saved}
-        if self.film is not None:
-            try:
-                files["video_frames"] = self.film.write(self.out / "run.gif")
-                files["video"] = "run.gif"
-            except Exception as exc:  # a film that cannot be written must not lose the report
-                files["video_error"] = f"{type(exc).__name__}: {exc}"
-        try:
-            self._draw_map(truth)
-            files["map"] = "map.png"
-        except Exception as exc:  # a drawing failure must not lose the report
-            files["map_error"] = f"{type(exc).__name__}: {exc}"
         report = RunReport(
             scenario=sc.name,
             seed=self.seed,
@@ -707,16 +631,102 @@ class _Run:
             detection=self.detection,
             events=events,
             timing=self.timing,
-            truth=truth,
-            files=files,
+            truth=self.truth,
+            files=self._write_pictures(),
             conditions=self.conditions.to_dict() if self.conditions is not None else {},
+            warnings=list(self.warnings),
         )
         doc = report.to_dict()
-        doc["warnings"] = self.warnings
         if self.detail:
             doc["error_detail"] = self.detail
         write_text(self.out / "report.json", json.dumps(doc, indent=1))
         return report
+
+    def _close_world(self, world: World, sim_s: float) -> list[dict[str, Any]]:
+        """The timeline, and the ground truth of the run (recorders only), then close it."""
+        sc = self.scenario
+        truth = self.truth
+        events = [
+            {"t": rounded(e.t, 3), "robot": e.robot, "kind": e.kind, **plain(e.data)}
+            for e in world.events
+            if e.kind != "bumper"  # raw sensor edges; the behaviours' events say what they meant
+        ]
+        truth["bumps"] = [
+            {"t": rounded(e.t, 3), "robot": e.robot, "by": e.data.get("by")}
+            for e in world.events
+            if e.kind == "bumper"
+        ]
+        if self.tommy is not None:
+            with self.tommy.ground_truth():
+                truth["tommy_final"] = [rounded(v) for v in self.tommy.true_pose()]
+        lily = self.lily
+        if lily is not None:
+            with lily.ground_truth():
+                lp = lily.true_pose()
+            truth["lily_final"] = [rounded(v) for v in lp]
+            truth["lily_left_room"] = not sc.scene.environment.boundary.covers(Point(lp[0], lp[1]))
+            script = self.director.script if self.director is not None else None
+            truth["lily_script"] = script.status.value if script is not None else None
+        reach, inside, rest = self.lily_times()
+        truth["lily_reached_goal"] = reach
+        truth["lily_arrival"] = inside
+        truth["lily_in_position"] = rest
+        t_det = self.detection.get("time")
+        self.detection["lily_in_position"] = rest
+        if t_det is not None and rest is not None and self.watch_start is not None:
+            self.detection["latency"] = rounded(t_det - max(rest, self.watch_start))
+        truth["people"] = (
+            [
+                _person_visits(self, p, drawn.start_time, sim_s)
+                for p, drawn in zip(sc.people, self.conditions.people, strict=True)
+            ]
+            if self.conditions is not None
+            else []
+        )
+        truth["drives"] = self.drives
+        tracks = {name: rec.poses for name, rec in self.tracks.items()}
+        if self.director is not None and self.director.track is not None:
+            tracks["lily"] = self.director.track.poses
+        if self.people_tracks is not None:
+            for name, poses in self.people_tracks.poses.items():
+                tracks[f"person:{name}"] = poses
+        truth["tracks"] = {
+            name: [[rounded(v, 3) for v in p] for p in poses] for name, poses in tracks.items()
+        }
+        world.close()
+        return events
+
+    def _plan_sections(self) -> tuple[dict[str, Any] | None, dict[str, Any]]:
+        """The report's ``placement`` and ``motion`` from the plan."""
+        plan = self.plan
+        placement = None
+        motion: dict[str, Any] = {"planner": None, "path": [], "length": 0.0}
+        if plan is not None:
+            d = plan.to_dict()
+            placement = d["placement"]
+            if placement is not None:
+                placement["constraints"] = d["constraints"]
+                placement["sensing_satisfied"] = d["sensing_satisfied"]
+                placement["recognition_range"] = d["recognition_range"]
+            motion = {**d["motion"], "failure": plan.failure}
+        motion["execution"] = self.execution
+        return placement, motion
+
+    def _write_pictures(self) -> dict[str, Any]:
+        """The film and the map (a picture that cannot be drawn must not lose the report)."""
+        files: dict[str, Any] = {"report": "report.json", "map": None, "frames": self.frames.saved}
+        if self.film is not None:
+            try:
+                files["video_frames"] = self.film.write(self.out / "run.gif")
+                files["video"] = "run.gif"
+            except Exception as exc:
+                files["video_error"] = f"{type(exc).__name__}: {exc}"
+        try:
+            self._draw_map(self.truth)
+            files["map"] = "map.png"
+        except Exception as exc:
+            files["map_error"] = f"{type(exc).__name__}: {exc}"
+        return files
 
     def _draw_map(self, truth: dict[str, Any]) -> None:
         from visplan.drawing.run import run_figure

@@ -240,9 +240,7 @@ def test_report_has_every_field(run):
     assert "frame-detection.png" in doc["files"]["frames"]
     for f in doc["files"]["frames"]:
         assert (out / f).read_bytes()[:4] == b"\x89PNG"
-    assert report.to_dict() == {
-        k: v for k, v in doc.items() if k not in ("error_detail", "warnings")
-    }
+    assert report.to_dict() == {k: v for k, v in doc.items() if k != "error_detail"}
 
 
 def test_same_seed_same_report_and_seeds_change_the_conditions(tmp_path):
