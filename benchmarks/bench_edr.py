@@ -30,13 +30,11 @@ from shapely.geometry.base import BaseGeometry
 import visplan
 from visplan.environment import Environment
 from visplan.geometry import ring_edges
-from visplan.visibility_graph import _CACHE
 
 SQUARE = Polygon([[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]])
 
 
 def timed(fn):  # type: ignore[no-untyped-def]
-    _CACHE.clear()
     t0 = time.perf_counter()
     out = fn()
     return time.perf_counter() - t0, out

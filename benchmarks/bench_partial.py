@@ -29,14 +29,12 @@ from visplan.environment import Environment
 from visplan.errors import SceneError
 from visplan.geometry import ring_edges
 from visplan.testing import random_environment, random_target
-from visplan.visibility_graph import _CACHE
 
 
 def timed(fn, repeat: int) -> tuple[float, object]:  # type: ignore[no-untyped-def]
     times = []
     out = None
     for _ in range(repeat):
-        _CACHE.clear()
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
@@ -143,7 +141,6 @@ def main() -> None:
     print("bounds for a 0.2 m robot translating through the doorway (paper 3.2.2)")
     robot = Point(0, 0).buffer(0.2, quad_segs=4)
     for r in (0.2, 0.1, 0.05):
-        _CACHE.clear()
         t0 = time.perf_counter()
         b = visplan.partial_visibility_bounds_details(env, robot, door, resolution=r)
         dt = time.perf_counter() - t0

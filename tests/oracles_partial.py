@@ -15,12 +15,22 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from visplan.environment import Environment
-from visplan.geometry import ring_edges
+
+
+def wall_segments(env: Environment) -> np.ndarray:
+    """Every edge of the room and of the obstacles (holes too), ``(N, 2, 2)``, read from the
+    shapely rings here rather than with visplan's own edge helpers."""
+    segs = []
+    for poly in (env.boundary, *env.obstacles):
+        for ring in (poly.exterior, *poly.interiors):
+            xy = list(ring.coords)
+            segs.extend((xy[k], xy[k + 1]) for k in range(len(xy) - 1))
+    return np.asarray(segs, dtype=float).reshape(-1, 2, 2)
 
 
 def shadows_from(env: Environment, p: tuple[float, float]) -> BaseGeometry:
     """The union of the shadows that every edge of ``env`` casts from the point light ``p``."""
-    e = ring_edges([env.boundary, *env.obstacles])
+    e = wall_segments(env)
     pv = np.asarray(p, dtype=float)
     a, b = e[:, 0], e[:, 1]
     da, db = a - pv, b - pv

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 from oracles_partial import sees_partially
+from random_scenes import random_scene
 from shapely.geometry import Point, Polygon, box
-from test_partial_visibility import random_scene
 
 import visplan
 from visplan.aim_uncertainty import (

@@ -271,10 +271,11 @@ def test_swept_area_of_non_convex_target_and_goal(seed):
     # Reference: the body placed at closely spaced points of the goal's boundary, plus the goal
     # shifted by one body vertex (fills the inside); equal up to the spacing.
     rng = np.random.default_rng(seed)
-    body = random_polygon(rng, (0.0, 0.0), 0.6, int(rng.integers(3, 9)), convex=False)
-    goal = random_polygon(rng, (3.0, 1.0), 2.0, int(rng.integers(3, 9)), convex=False)
-    if not (body.is_valid and goal.is_valid):
-        pytest.skip("random star polygon is not simple")
+    body = goal = Polygon()
+    while not (body.is_valid and goal.is_valid and body.area > 0 and goal.area > 0):
+        # Star polygons whose angles fall in a half circle are not simple: draw again.
+        body = random_polygon(rng, (0.0, 0.0), 0.6, int(rng.integers(3, 9)), convex=False)
+        goal = random_polygon(rng, (3.0, 1.0), 2.0, int(rng.integers(3, 9)), convex=False)
     swept = swept_target(body, goal)
     pts = shapely.get_coordinates(shapely.segmentize(goal.exterior, 0.005))
     pieces = [shapely.affinity.translate(body, *p) for p in pts]
@@ -512,7 +513,13 @@ def test_lab_doorway_region_excludes_both_start_poses(moving):
         assert not region.contains(Point(x, y)), name
         assert region.distance(Point(x, y)) > 0.05, name
     rng = np.random.default_rng(11)
-    hull = swept_hull(_robot(), doorway) if moving else doorway
+    # The oracle's hull, built here: the robot placed at every doorway corner, then the hull.
+    corners = [
+        (gx + bx, gy + by)
+        for gx, gy in list(doorway.exterior.coords)[:-1]
+        for bx, by in list(_robot().exterior.coords)[:-1]
+    ]
+    hull = MultiPoint(corners).convex_hull if moving else doorway
     _assert_agrees(
         scene.environment, region, hull, _samples(rng, scene.environment, region, (10.5, 6))
     )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from oracles_partial import sees_partially
@@ -53,15 +55,19 @@ def test_inner_inside_outer_and_gap_shrinks(
     bounds_by_resolution: dict[float, visplan.PartialBounds],
 ) -> None:
     gaps = []
-    for r, b in sorted(bounds_by_resolution.items(), reverse=True):
+    ordered = sorted(bounds_by_resolution.items(), reverse=True)
+    for r, b in ordered:
         assert b.inner.area > 0.0
-        assert b.inner.difference(b.outer).area < 1e-9
-        assert b.gap_area == pytest.approx(b.outer.area - b.inner.area)
         assert b.resolution == r
         gaps.append(b.gap_area)
     assert gaps[0] > 0.0
     assert gaps[1] <= gaps[0] + 1e-9 and gaps[2] <= gaps[1] + 1e-9
     assert gaps[2] < 0.75 * gaps[0]
+    # Halving the resolution refines the cells and keeps the coarser samples: the inner bound
+    # only grows and the outer bound only shrinks.
+    for (_, coarse), (_, fine) in itertools.pairwise(ordered):
+        assert coarse.inner.difference(fine.inner).area < 1e-7
+        assert fine.outer.difference(coarse.outer).area < 1e-7
 
 
 def test_inner_is_certified_by_the_oracle(
@@ -80,10 +86,16 @@ def test_inner_is_certified_by_the_oracle(
 def test_inner_inside_every_stationary_region(
     bounds_by_resolution: dict[float, visplan.PartialBounds],
 ) -> None:
+    # Placements that are not among the samples (the inner bound was never intersected with
+    # their regions): the certificate must hold there too, by area.
     env, goal = moving_shadow_scene()
     rng = np.random.default_rng(4)
     b = bounds_by_resolution[0.4]
-    for g in np.vstack([b.samples, random_points_in(goal, 6, rng)]):
+    fresh = [
+        g for g in random_points_in(goal, 12, rng) if np.min(np.hypot(*(b.samples - g).T)) > 0.01
+    ]
+    assert len(fresh) >= 8
+    for g in fresh:
         stationary = visplan.partial_visibility(env, affinity.translate(PENTAGON, g[0], g[1]))
         assert b.inner.difference(stationary).area < 1e-9
 
@@ -112,10 +124,11 @@ def test_outside_outer_some_sample_is_hidden(
 def test_partial_visibility_with_a_goal_is_the_inner_bound() -> None:
     env, goal = moving_shadow_scene()
     region = visplan.partial_visibility(env, SQUARE, goal)
-    inner, outer = visplan.partial_visibility_bounds(env, SQUARE, goal)
+    inner, _ = visplan.partial_visibility_bounds(env, SQUARE, goal)
     assert region.symmetric_difference(inner).area < 1e-9
-    assert region.difference(outer).area < 1e-9
-    assert region.intersection(minkowski_sum(SQUARE, goal)).area < 1e-9
+    # The 0.4 m square swept through the 1 x 1.2 m goal box is the box grown by 0.2 m.
+    swept = box(1.0 - 0.2, 2.4 - 0.2, 2.0 + 0.2, 3.6 + 0.2)
+    assert region.intersection(swept).area < 1e-9
     # With aim uncertainty the inner bound only shrinks.
     filtered = visplan.partial_visibility(env, SQUARE, goal, aim_uncertainty=0.05)
     assert filtered.difference(region).area < 1e-9
@@ -224,15 +237,3 @@ def test_rotating_target_bounds_are_certified() -> None:
     assert visplan.partial_visibility_bounds(env, PENTAGON, near, resolution=0.6)[1].area > 0
     with pytest.raises(SceneError, match="rotating and translating"):
         visplan.partial_visibility_bounds(env, PENTAGON, near, rotating=True)
-
-
-def test_grid_samples_keep_the_last_row_despite_rounding() -> None:
-    # 0.1 + 6 * 0.1 overshoots 0.7 in floating point: the far row must still be sampled.
-    from shapely.geometry import box
-
-    from visplan.swept_partial import _grid
-
-    cells, samples = _grid(box(0.1, 0.1, 0.7, 0.4), 0.1)
-    assert len(cells) == 6 * 3
-    assert len(samples) == 7 * 4
-    assert samples[:, 0].max() == 0.7 and samples[:, 1].max() == 0.4

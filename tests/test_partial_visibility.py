@@ -13,40 +13,12 @@ import shapely.geometry
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from oracles_partial import sees_partially
+from random_scenes import random_scene
 from shapely.geometry import Point, Polygon, box
 
 import visplan
 from visplan.errors import SceneError
-from visplan.testing import random_environment, random_polygon
-
-
-def random_scene(seed: int) -> tuple[visplan.Environment, Polygon]:
-    """A seeded random room (rect or L) with convex and non-convex obstacles, and a target."""
-    rng = np.random.default_rng(seed)
-    room = "L" if seed % 2 else "rect"
-    for _ in range(50):
-        w, h = rng.uniform(8.0, 20.0), rng.uniform(6.0, 15.0)
-        centre = (rng.uniform(1.0, w - 1.0), rng.uniform(1.0, h - 1.0))
-        target = random_polygon(
-            rng, centre, rng.uniform(0.2, 0.8), int(rng.integers(3, 7)), convex=rng.random() < 0.6
-        )
-        if not target.is_valid:
-            continue
-        try:
-            env = random_environment(
-                rng,
-                n_obstacles=int(rng.integers(3, 25)),
-                vertices_per_obstacle=int(rng.integers(3, 8)),
-                room=room,
-                size=(w, h),
-                nonconvex_fraction=0.4,
-                keep_clear=target,
-            )
-        except SceneError:
-            continue  # random_polygon can make a self-intersecting non-convex obstacle
-        if env.free_space.buffer(-1e-6).contains(target):
-            return env, target
-    raise AssertionError(f"no random scene for seed {seed}")
+from visplan.testing import random_polygon
 
 
 def check_against_oracle(seed: int, n_points: int = 25) -> int:
@@ -102,18 +74,15 @@ def test_adding_an_obstacle_never_enlarges(seed: int) -> None:
         if ob.is_valid and env.free_space.contains(ob) and ob.distance(target) > 0.05:
             break
     else:
-        pytest.skip("no room for another obstacle")
+        raise AssertionError(f"seed {seed}: no room for another obstacle")
     after = visplan.partial_visibility(env.with_obstacles([ob]), target)
     assert after.difference(before).area < 1e-7
 
 
 def test_complete_visibility_inside_partial() -> None:
-    complete = getattr(visplan, "complete_visibility", None)
-    if complete is None:  # pragma: no cover - issue 3 not merged yet
-        pytest.skip("visplan.complete_visibility is not available")
     for seed in range(6):
         env, target = random_scene(seed)
-        full = complete(env, target)
+        full = visplan.complete_visibility(env, target)
         part = visplan.partial_visibility(env, target)
         assert full.difference(part).area < 1e-7 * max(full.area, 1.0)
         # Partial visibility is the weaker requirement: usually strictly larger.
@@ -259,13 +228,38 @@ def test_bad_environment() -> None:
         visplan.partial_visibility("lab", box(1, 1, 2, 2))  # type: ignore[arg-type]
 
 
-def test_triangles_cover_exactly_the_region() -> None:
-    env, target = random_scene(3)
+@pytest.mark.parametrize("seed", range(6))
+def test_every_triangle_is_seen_and_the_region_is_their_union(seed: int) -> None:
+    """Areas and containments, not only sampled points (a lost 1 mm sliver showed only so).
+
+    Each visibility triangle, clipped to free space minus the target, must lie inside the region
+    (checked by area, with no GEOS union involved: the difference of one triangle and the
+    region), and the region must lie inside the union of the triangles (checked by area against
+    a pairwise union built here). Points sampled inside each triangle must see the target by
+    the point-light oracle, so no triangle claims what cannot be seen.
+    """
+    env, target = random_scene(seed)
     tri = visplan.visibility_triangles(env, target)
-    union = shapely.union_all(tri.polygons())
     region = visplan.partial_visibility(env, target)
-    clipped = union.intersection(env.free_space).difference(target)
-    assert clipped.symmetric_difference(region).area < 1e-7
+    polys = [p for p in tri.polygons() if p.is_valid and p.area > 0.0]
+    keep = env.free_space.difference(target)
+    missing = [p.intersection(keep).difference(region).area for p in polys]
+    assert max(missing) < 1e-9, f"a triangle loses {max(missing):.3g} m^2 in the region"
+    pairwise = Polygon()
+    for p in polys:
+        pairwise = pairwise.union(p)
+    assert region.difference(pairwise).area < 1e-9
+    assert abs(region.area - pairwise.intersection(keep).area) < 1e-7
+    rng = np.random.default_rng(seed)
+    checked = 0
+    for p in rng.choice(np.asarray(polys, dtype=object), size=min(40, len(polys)), replace=False):
+        inside = p.intersection(keep.buffer(-1e-6))
+        if inside.area < 1e-8:
+            continue
+        q = inside.representative_point()
+        assert sees_partially(env, target, (q.x, q.y)), (seed, q.x, q.y)
+        checked += 1
+    assert checked > 5
     assert set(np.unique(tri.kind)) <= {0, 1, 2}
     assert np.all(tri.angle1 > tri.angle0)
     assert math.isfinite(float(tri.rays.sum()))
@@ -340,8 +334,6 @@ def test_run_partial_rejects_bad_options(kw: dict[str, object], message: str) ->
 def test_region_command_partial_model(tmp_path) -> None:  # type: ignore[no-untyped-def]
     from visplan import cli
 
-    if "region" not in cli.COMMANDS:  # pragma: no cover - issue 3's command not merged yet
-        pytest.skip("the region command is not available yet")
     out = tmp_path / "partial.geojson"
     code = cli.main(
         ["region", "cornell_lab", "--target", "doorway", "--model", "partial", "-o", str(out)]

@@ -27,15 +27,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import shapely
-import shapely.affinity
-from shapely.geometry import MultiPoint, MultiPolygon, Polygon
+from shapely.geometry import MultiPoint, Polygon
 from shapely.geometry.polygon import orient
-from shapely.ops import unary_union
 
-from visplan.environment import Environment
+from visplan.environment import Environment, as_environment
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_region, polygons_of, ring_edges
+from visplan.geometry import Region, as_polygon, as_region, polygons_of, regular_polygon
+from visplan.minkowski import minkowski_sum, without_slivers
 from visplan.shadows import inner_tangents, shadow_union, visibility_rays
 
 __all__ = [
@@ -82,32 +80,10 @@ class CompleteVisibility:
 
 
 def _disc_polygon(radius: float) -> np.ndarray:
-    """Vertices of a regular polygon circumscribing the disc of ``radius`` [m] at the origin."""
+    """Vertices of a regular polygon circumscribing the disc of ``radius`` [m] at the origin,
+    with enough sides that its vertices are at most ``ARC_TOLERANCE * radius`` outside it."""
     n = max(8, math.ceil(math.pi / math.acos(1.0 / (1.0 + ARC_TOLERANCE))))
-    ang = (np.arange(n) + 0.5) * (2.0 * math.pi / n)
-    rc = radius / math.cos(math.pi / n)
-    return rc * np.column_stack([np.cos(ang), np.sin(ang)])
-
-
-def _minkowski(a: Polygon, b: Polygon) -> Region:
-    """The Minkowski sum of two simple polygons [m].
-
-    The sums of every edge of ``a`` with every edge of ``b`` (parallelograms), plus one
-    translate of each polygon: a point ``p`` of ``a (+) b`` whose ``p - b`` meets ``a`` without
-    their boundaries meeting has one of the two inside the other, and lies in a translate.
-    """
-    ea = ring_edges([a])  # (m, 2, 2)
-    eb = ring_edges([b])  # (k, 2, 2)
-    quads = (ea[:, None, :, None, :] + eb[None, :, None, :, :]).reshape(-1, 4, 2)
-    pieces = list(shapely.convex_hull(shapely.multipoints(quads)))
-    pieces = [g for g in pieces if g.area > 0.0]
-    va = np.asarray(a.exterior.coords, dtype=float)[0]
-    vb = np.asarray(b.exterior.coords, dtype=float)[0]
-    pieces += [shapely.affinity.translate(a, *vb), shapely.affinity.translate(b, *va)]
-    x0, y0, x1, y1 = a.bounds
-    u0, v0, u1, v1 = b.bounds
-    size = max(x1 - x0, y1 - y0) + max(u1 - u0, v1 - v0)
-    return _without_slivers(unary_union(pieces), 1e-12 * size * size)
+    return regular_polygon(radius, n, outside=True, phase=math.pi / n)
 
 
 def _radius(target: Polygon) -> float:
@@ -155,8 +131,8 @@ def swept_target(target: Any, goal: Any = None, *, rotating: bool = False) -> Re
     if g is None:
         return a
     if rotating:
-        return _minkowski(g, Polygon(_disc_polygon(_radius(a))))
-    return _minkowski(a, g)
+        return minkowski_sum(g, Polygon(_disc_polygon(_radius(a))))
+    return minkowski_sum(a, g)
 
 
 def swept_hull(target: Any, goal: Any = None, *, rotating: bool = False) -> Polygon:
@@ -204,8 +180,7 @@ def _validate_swept(env: Environment, swept: Region, what: str) -> None:
 def _prepare(
     env: Any, target: Any, goal: Any, rotating: bool
 ) -> tuple[Environment, Polygon, Region]:
-    if not isinstance(env, Environment):
-        raise SceneError(f"env: expected a visplan.Environment, got {type(env).__name__}")
+    env = as_environment(env)
     a, g = _inputs(target, goal, rotating)
     if g is None:
         env.validate_target(a, "target")
@@ -216,7 +191,7 @@ def _prepare(
         inner = g.buffer(_radius(a), quad_segs=32)
         _validate_swept(env, inner, "target swept through the goal (rotating)")
     else:
-        _validate_swept(env, _minkowski(a, g), "target swept through the goal")
+        _validate_swept(env, minkowski_sum(a, g), "target swept through the goal")
     return env, swept_hull(a, g, rotating=rotating), swept_target(a, g, rotating=rotating)
 
 
@@ -224,20 +199,7 @@ def _region(env: Environment, hull: Polygon) -> tuple[Region, Any]:
     bad = shadow_union(env, hull)
     region = env.boundary.difference(bad).difference(hull)
     # Overlay noise along shadow rays that run exactly along an edge: drop slivers.
-    return _without_slivers(region, env.tolerance * env.scale), bad
-
-
-def _without_slivers(geom: Any, min_area: float) -> Region:
-    """``geom`` without pieces or holes smaller than ``min_area`` [m^2] (floating-point noise)."""
-    parts = []
-    for p in polygons_of(geom):
-        if p.area <= min_area:
-            continue
-        holes = [h for h in p.interiors if Polygon(h).area > min_area]
-        parts.append(p if len(holes) == len(p.interiors) else Polygon(p.exterior, holes))
-    if len(parts) == 1:
-        return parts[0]
-    return as_region(MultiPolygon(parts)) if parts else Polygon()
+    return without_slivers(region, env.tolerance * env.scale), bad
 
 
 def complete_visibility(

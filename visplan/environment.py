@@ -7,26 +7,27 @@ enclose a pocket of free space, which then appears as a hole of that obstacle).
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from functools import cached_property
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 import shapely
-from shapely.geometry import Point, Polygon
+from shapely.geometry import MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
-from shapely.ops import unary_union
 from shapely.prepared import PreparedGeometry, prep
 
 from visplan.errors import SceneError
 from visplan.geometry import Region, as_polygon, as_region, polygons_of, ring_edges
 
-__all__ = ["Environment"]
+__all__ = ["Environment", "as_environment"]
+
+_T = TypeVar("_T")
 
 
 class Environment:
-    """A validated 2-D environment.
+    """A validated 2-D environment (immutable).
 
     Parameters
     ----------
@@ -53,6 +54,12 @@ class Environment:
     SceneError
         A malformed polygon, or an obstacle that leaves the boundary.
 
+    Notes
+    -----
+    An environment never changes after it is built (setting an attribute raises
+    ``AttributeError``), so what the algorithms derive from it alone (edge indices, blocking
+    edges) is computed once and kept on the instance (:meth:`derived`).
+
     Examples
     --------
     >>> env = Environment([[0, 0], [4, 0], [4, 3], [0, 3]],
@@ -63,6 +70,12 @@ class Environment:
     10.0
     """
 
+    boundary: Polygon
+    raw_obstacles: tuple[Polygon, ...]
+    obstacles: tuple[Polygon, ...]
+    obstacle_union: BaseGeometry
+    free_space: Region
+
     def __init__(
         self,
         boundary: Any,
@@ -70,7 +83,9 @@ class Environment:
         *,
         names: Iterable[str] | None = None,
     ) -> None:
-        self.boundary: Polygon = as_polygon(boundary, "boundary")
+        init = object.__setattr__
+        init(self, "_derived", {})
+        init(self, "boundary", as_polygon(boundary, "boundary"))
         if isinstance(obstacles, (str, bytes, dict)) or not isinstance(obstacles, Iterable):
             raise SceneError(
                 f"obstacles: expected a list of polygons, got {type(obstacles).__name__}"
@@ -80,25 +95,63 @@ class Environment:
         if len(labels) != len(obstacles):
             labels = [f"obstacles[{i}]" for i in range(len(obstacles))]
         raw = [as_polygon(o, label) for o, label in zip(obstacles, labels, strict=True)]
-        tol = self.tolerance
-        for poly, label in zip(raw, labels, strict=True):
-            outside = poly.difference(self.boundary).area
-            if outside > tol * max(poly.length, 1.0):
-                raise SceneError(f"{label}: lies outside the boundary ({outside:.3g} m^2 outside)")
-        self.raw_obstacles: tuple[Polygon, ...] = tuple(raw)
-        merged = unary_union(raw) if raw else Polygon()
+        self._check_inside(raw, labels)
+        init(self, "raw_obstacles", tuple(raw))
+        merged = self._merge(raw)
+        init(self, "obstacles", tuple(merged))
+        union: BaseGeometry = (
+            Polygon() if not merged else merged[0] if len(merged) == 1 else MultiPolygon(merged)
+        )
+        init(self, "obstacle_union", union)
+        init(self, "free_space", as_region(self.boundary.difference(union)))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"Environment is immutable: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"Environment is immutable: cannot delete {name!r}")
+
+    def _check_inside(self, raw: list[Polygon], labels: list[str]) -> None:
+        """SceneError naming the first obstacle that leaves the boundary (checked all at once)."""
+        if not raw:
+            return
+        arr = np.asarray(raw, dtype=object)
+        shapely.prepare(self.boundary)
+        out = np.flatnonzero(~shapely.covers(self.boundary, arr))
+        if len(out) == 0:
+            return
+        outside = shapely.area(shapely.difference(arr[out], self.boundary))
+        limit = self.tolerance * np.maximum(shapely.length(arr[out]), 1.0)
+        bad = np.flatnonzero(outside > limit)
+        if len(bad):
+            k = int(bad[0])
+            raise SceneError(
+                f"{labels[int(out[k])]}: lies outside the boundary ({outside[k]:.3g} m^2 outside)"
+            )
+
+    def _merge(self, raw: list[Polygon]) -> list[Polygon]:
+        """Touching and overlapping obstacles merged by one union, clipped to the room."""
+        if not raw:
+            return []
+        merged = shapely.union_all(np.asarray(raw, dtype=object))
         # Obstacles are only meaningful inside the room: clip slivers that poke through a wall
         # by less than the tolerance so that every obstacle edge lies in the closed boundary.
-        merged = merged.intersection(self.boundary) if raw else merged
+        if not self.boundary.covers(merged):
+            merged = merged.intersection(self.boundary)
         # Merging leaves collinear vertices along the seams; they are no corners of the map.
-        merged = merged.simplify(0.0) if raw else merged
-        self.obstacles: tuple[Polygon, ...] = tuple(
-            orient(p, sign=1.0) for p in polygons_of(merged) if p.area > 0.0
-        )
-        self.obstacle_union: BaseGeometry = (
-            unary_union(self.obstacles) if self.obstacles else (Polygon())
-        )
-        self.free_space: Region = as_region(self.boundary.difference(self.obstacle_union))
+        merged = merged.simplify(0.0)
+        return [orient(p, sign=1.0) for p in polygons_of(merged) if p.area > 0.0]
+
+    def derived(self, key: str, build: Callable[[Environment], _T]) -> _T:
+        """What ``build(self)`` returns, computed on the first call for ``key`` and kept.
+
+        For data that depends on the environment alone (the algorithms' edge indices); the
+        environment is immutable, so it never goes stale.
+        """
+        cache: dict[str, Any] = self.__dict__["_derived"]
+        if key not in cache:
+            cache[key] = build(self)
+        return cache[key]
 
     # -- sizes and tolerances -------------------------------------------------------------
 
@@ -177,8 +230,22 @@ class Environment:
         """A new environment with ``extra`` obstacles added to this one's."""
         return Environment(self.boundary, [*self.raw_obstacles, *extra])
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # Pickle the inputs, not the caches (they are rebuilt on demand).
+        return (Environment, (self.boundary, self.raw_obstacles))
+
     def __repr__(self) -> str:
         return (
             f"Environment(boundary={len(self.boundary.exterior.coords) - 1} vertices, "
             f"obstacles={len(self.obstacles)}, n={self.n_vertices})"
         )
+
+
+def as_environment(value: Any) -> Environment:
+    """``value`` if it is an :class:`Environment`, else a SceneError naming ``env``.
+
+    The one check of the ``env`` argument of every geometry function.
+    """
+    if not isinstance(value, Environment):
+        raise SceneError(f"env: expected a visplan.Environment, got {type(value).__name__}")
+    return value

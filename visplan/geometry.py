@@ -16,7 +16,7 @@ from typing import Any, TypeAlias
 
 import numpy as np
 import shapely
-from shapely.geometry import LinearRing, MultiPolygon, Point, Polygon
+from shapely.geometry import MultiPolygon, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
@@ -24,12 +24,15 @@ from visplan.errors import SceneError
 
 __all__ = [
     "MAX_COORDINATE",
+    "MAX_VERTICES",
     "Region",
+    "arc_factor",
     "as_point",
     "as_polygon",
     "as_pose",
     "as_region",
     "polygons_of",
+    "real_number",
     "ring_edges",
     "wrap_angle",
 ]
@@ -37,6 +40,10 @@ __all__ = [
 #: Largest coordinate magnitude accepted [m]. Beyond it the tolerances used throughout (relative
 #: to the scene size) stop meaning anything in double precision.
 MAX_COORDINATE = 1.0e7
+
+#: Most vertices accepted in one polygon. The geometry built on a polygon (overlays, visibility
+#: sweeps) grows at least linearly with it; a larger polygon is refused before any work is done.
+MAX_VERTICES = 1_000_000
 
 #: A placement region: a polygon, a multipolygon, or an empty polygon.
 Region: TypeAlias = Polygon | MultiPolygon
@@ -57,17 +64,97 @@ def _real(value: Any, what: str) -> float:
     return x
 
 
-def _coordinates(value: Any, what: str) -> list[tuple[float, float]]:
-    if isinstance(value, (str, bytes, dict)) or not isinstance(value, (Sequence, np.ndarray)):
+def real_number(
+    value: Any,
+    what: str,
+    *,
+    unit: str,
+    low: float = -math.inf,
+    high: float = math.inf,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """A finite number in ``[low, high]`` (an end excluded when open), or a SceneError.
+
+    The one numeric validator of the geometry functions' keyword arguments: the message names
+    the argument, its unit and the allowed range.
+
+    Examples
+    --------
+    >>> real_number(0.1, "resolution", unit="m", low=0.0, low_open=True)
+    0.1
+    >>> real_number(-1, "resolution", unit="m", low=0.0, low_open=True)
+    Traceback (most recent call last):
+    ...
+    visplan.errors.SceneError: resolution: must be a finite number in (0, inf) m, got -1.0
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SceneError(f"{what}: expected a number [{unit}], got {type(value).__name__}")
+    try:
+        x = float(value)
+    except (OverflowError, ValueError) as exc:  # pragma: no cover - huge numpy integers
+        raise SceneError(f"{what}: not representable as a float") from exc
+    too_low = x <= low if low_open else x < low
+    too_high = x >= high if high_open else x > high
+    if not math.isfinite(x) or too_low or too_high:
+        lo = "(" if low_open or math.isinf(low) else "["
+        hi = ")" if high_open or math.isinf(high) else "]"
+        raise SceneError(
+            f"{what}: must be a finite number in {lo}{low:g}, {high:g}{hi} {unit}, got {x}"
+        )
+    return x
+
+
+def _is_sequence(value: Any) -> bool:
+    return not isinstance(value, (str, bytes, dict)) and isinstance(value, (Sequence, np.ndarray))
+
+
+def _coordinates(value: Any, what: str) -> np.ndarray:
+    """The ``(k, 2)`` float array of a list of ``[x, y]`` vertices, checked all at once.
+
+    The fast path converts the whole list with numpy and checks it with array operations; when
+    that finds anything wrong the vertices are walked one by one to name the first bad one.
+    """
+    if not _is_sequence(value):
         raise SceneError(f"{what}: expected a list of [x, y] vertices, got {type(value).__name__}")
+    if len(value) > MAX_VERTICES + 1:
+        raise SceneError(
+            f"{what}: {len(value)} vertices, more than the limit of {MAX_VERTICES:,} "
+            "(visplan.geometry.MAX_VERTICES; raise it to accept larger polygons)"
+        )
+    arr = _numeric_array(value)
+    if arr is not None:
+        ok = np.isfinite(arr).all() and float(np.abs(arr).max(initial=0.0)) <= MAX_COORDINATE
+        if ok:
+            return arr
     pts: list[tuple[float, float]] = []
     for i, v in enumerate(value):
-        if isinstance(v, (str, bytes, dict)) or not isinstance(v, (Sequence, np.ndarray)):
+        if not _is_sequence(v):
             raise SceneError(f"{what}: vertex {i}: expected [x, y], got {type(v).__name__}")
         if len(v) != 2:
             raise SceneError(f"{what}: vertex {i}: expected 2 coordinates, got {len(v)}")
         pts.append((_real(v[0], f"{what}: vertex {i}"), _real(v[1], f"{what}: vertex {i}")))
-    return pts
+    return np.asarray(pts, dtype=float).reshape(-1, 2)
+
+
+def _numeric_array(value: Any) -> np.ndarray | None:
+    """``value`` as a ``(k, 2)`` float array if it is plainly numeric (no bools, no strings)."""
+    if isinstance(value, np.ndarray):
+        arr = value
+    else:
+        try:
+            arr = np.asarray(value)
+        except (ValueError, TypeError, OverflowError):
+            return None
+    if arr.ndim != 2 or arr.shape[1] != 2 or arr.dtype.kind not in "fiu":
+        return None
+    if not isinstance(value, np.ndarray) and any(
+        type(x) is bool
+        for v in value
+        for x in v  # numpy turns True into 1: refuse it here
+    ):
+        return None
+    return arr.astype(float, copy=False)
 
 
 def as_polygon(value: Any, what: str = "polygon") -> Polygon:
@@ -101,35 +188,38 @@ def as_polygon(value: Any, what: str = "polygon") -> Polygon:
             raise SceneError(f"{what}: the polygon is empty")
         if len(value.interiors):
             raise SceneError(f"{what}: polygons with holes are not supported")
-        value = list(value.exterior.coords)
+        value = np.asarray(value.exterior.coords, dtype=float)
     elif isinstance(value, BaseGeometry):
         raise SceneError(f"{what}: expected a Polygon, got {value.geom_type}")
     pts = _coordinates(value, what)
-    if len(pts) >= 2 and pts[0] == pts[-1]:
-        pts.pop()
-    dedup = [p for i, p in enumerate(pts) if i == 0 or p != pts[i - 1]]
-    while len(dedup) > 1 and dedup[0] == dedup[-1]:
-        dedup.pop()
-    if len(set(dedup)) < 3:
-        raise SceneError(
-            f"{what}: a polygon needs at least 3 distinct vertices, got {len(set(dedup))}"
-        )
+    if len(pts) >= 2 and (pts[0] == pts[-1]).all():
+        pts = pts[:-1]
+    if len(pts):
+        # Repeated consecutive vertices (the ring wraps around) are one vertex.
+        keep = (pts != np.roll(pts, 1, axis=0)).any(axis=1)
+        keep[0] = True
+        dedup = pts[keep]
+        while len(dedup) > 1 and (dedup[0] == dedup[-1]).all():
+            dedup = dedup[:-1]
+    else:
+        dedup = pts
+    distinct = len(np.unique(dedup, axis=0)) if len(dedup) else 0
+    if distinct < 3:
+        raise SceneError(f"{what}: a polygon needs at least 3 distinct vertices, got {distinct}")
     try:
-        ring = LinearRing(dedup)
-        simple = ring.is_simple
-        poly = Polygon(ring)
-        area = poly.area
-        hull_area = poly.convex_hull.area
+        poly = shapely.polygons(dedup)
+        valid = bool(shapely.is_valid(poly))
+        area = float(poly.area)
+        hull_area = float(poly.convex_hull.area)
     except (shapely.errors.ShapelyError, ValueError, FloatingPointError) as exc:  # pragma: no cover
         raise SceneError(f"{what}: not a valid polygon ({exc})") from exc
-    xs = [p[0] for p in dedup]
-    ys = [p[1] for p in dedup]
-    size = max(max(xs) - min(xs), max(ys) - min(ys))
+    span = dedup.max(axis=0) - dedup.min(axis=0)
+    size = float(span.max())
     tiny = 1e-12 * size * size
     # Collinear vertices first (their ring also self-overlaps), then crossings, then slivers.
     if not math.isfinite(hull_area) or hull_area <= tiny or size == 0.0:
         raise SceneError(f"{what}: the polygon has zero area")
-    if not simple or not poly.is_valid:
+    if not valid:
         raise SceneError(f"{what}: the polygon intersects itself")
     if not math.isfinite(area) or area <= tiny:  # pragma: no cover - simple rings have area
         raise SceneError(f"{what}: the polygon has zero area")
@@ -140,7 +230,7 @@ def as_point(value: Any, what: str = "point") -> tuple[float, float]:
     """A validated ``(x, y)`` pair [m]."""
     if isinstance(value, Point):
         value = (value.x, value.y)
-    if isinstance(value, (str, bytes, dict)) or not isinstance(value, (Sequence, np.ndarray)):
+    if not _is_sequence(value):
         raise SceneError(f"{what}: expected [x, y], got {type(value).__name__}")
     if len(value) != 2:
         raise SceneError(f"{what}: expected 2 coordinates, got {len(value)}")
@@ -149,7 +239,7 @@ def as_point(value: Any, what: str = "point") -> tuple[float, float]:
 
 def as_pose(value: Any, what: str = "pose") -> tuple[float, float, float]:
     """A validated pose ``(x [m], y [m], theta [rad])``; theta is wrapped to (-pi, pi]."""
-    if isinstance(value, (str, bytes, dict)) or not isinstance(value, (Sequence, np.ndarray)):
+    if not _is_sequence(value):
         raise SceneError(f"{what}: expected [x, y, theta], got {type(value).__name__}")
     if len(value) != 3:
         raise SceneError(f"{what}: expected 3 numbers [x, y, theta], got {len(value)}")
@@ -195,3 +285,33 @@ def ring_edges(polys: Iterable[Polygon]) -> np.ndarray:
     if not chunks:
         return np.zeros((0, 2, 2))
     return np.concatenate(chunks, axis=0)
+
+
+def arc_factor(quad_segs: int) -> float:
+    """How much to grow a radius so that GEOS's polygonised arcs stay outside the true circle.
+
+    GEOS approximates a buffer's arcs by chords whose end points lie *on* the arc. With
+    ``quad_segs`` segments a quadrant it splits an arc of angle ``A`` into
+    ``round(A / (pi / 2q))`` equal chords (one chord when that rounds to zero), so no chord spans
+    more than ``1.5 * pi / (2q)`` and its midpoint is at least ``r cos(3 pi / (8 q))`` from the
+    centre. A radius grown by ``1 / cos(3 pi / (8 q))`` keeps every chord at least ``r`` away:
+    an erosion by the grown radius stays ``r`` inside, a dilation covers the true disc.
+
+    Examples
+    --------
+    >>> round(arc_factor(16), 6)
+    1.002717
+    """
+    return 1.0 / math.cos(3.0 * math.pi / (8.0 * quad_segs))
+
+
+def regular_polygon(radius: float, sides: int, *, outside: bool, phase: float = 0.0) -> np.ndarray:
+    """The ``(sides, 2)`` vertices of a regular polygon about the origin [m].
+
+    Inscribed in the circle of ``radius`` (vertices on it), or with ``outside`` circumscribed
+    about it (edges tangent to it, vertices ``radius / cos(pi / sides)`` away). The first vertex
+    is at angle ``phase`` [rad].
+    """
+    r = radius / math.cos(math.pi / sides) if outside else radius
+    ang = phase + np.arange(sides) * (2.0 * math.pi / sides)
+    return np.column_stack([r * np.cos(ang), r * np.sin(ang)])

@@ -17,18 +17,17 @@ point at the origin) and the goal is the world region of the reference point (DE
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-import shapely
-from shapely.geometry import Polygon
-from shapely.geometry.base import BaseGeometry
-
-from visplan.environment import Environment
-from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_region
+from visplan.environment import Environment, as_environment
+from visplan.geometry import Region, as_polygon
+from visplan.stationary_partial import (
+    PartialVisibility,
+    check_aim_uncertainty,
+    stationary_details,
+    stationary_region,
+)
+from visplan.swept_partial import partial_visibility_bounds_details
 from visplan.visibility_graph import VisibilityTriangles, sweep_visibility_triangles
 
 __all__ = [
@@ -37,93 +36,6 @@ __all__ = [
     "partial_visibility_details",
     "visibility_triangles",
 ]
-
-
-@dataclass(frozen=True)
-class PartialVisibility:
-    """A stationary target's partial visibility region and what it is made of (paper 3.2.1, 4).
-
-    Attributes
-    ----------
-    region : Polygon or MultiPolygon
-        The placements from which part of the target is visible (aim-filtered if
-        ``aim_uncertainty > 0``) [m], world frame.
-    unfiltered : Polygon or MultiPolygon
-        The exact region without the aim filter (equal to ``region`` when the filter is off).
-    target : Polygon
-        The target, world frame.
-    triangles : VisibilityTriangles
-        The visibility triangles and rays (paper Figure 8).
-    shadows : Polygon or MultiPolygon
-        Free space minus the target minus ``unfiltered``: the places from which the target is
-        completely hidden (paper Figure 9).
-    fat_triangles : ndarray of Polygon
-        The core triangles kept by the aim filter (empty when it is off; paper Figure 10).
-    aim_uncertainty : float
-        The aim uncertainty used [rad].
-    """
-
-    region: Region
-    unfiltered: Region
-    target: Polygon
-    triangles: VisibilityTriangles
-    shadows: Region
-    fat_triangles: np.ndarray
-    aim_uncertainty: float
-
-
-def check_environment(env: Any) -> Environment:
-    """``env`` if it is an :class:`~visplan.environment.Environment`, else a SceneError."""
-    if not isinstance(env, Environment):
-        raise SceneError(f"env: expected a visplan.Environment, got {type(env).__name__}")
-    return env
-
-
-def check_aim_uncertainty(value: Any) -> float:
-    """A validated aim uncertainty [rad]: a finite number >= 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise SceneError(f"aim_uncertainty: expected a number of radians, got {value!r:.60}")
-    eps = float(value)
-    if math.isnan(eps) or eps < 0.0 or math.isinf(eps):
-        raise SceneError(f"aim_uncertainty: must be a finite angle >= 0 rad, got {eps}")
-    return eps
-
-
-def _clip(env: Environment, geom: BaseGeometry, target: BaseGeometry) -> Region:
-    try:
-        return as_region(geom.intersection(env.free_space).difference(target))
-    except shapely.errors.GEOSException:  # pragma: no cover - defensive against GEOS failures
-        clean = shapely.make_valid(geom)
-        return as_region(clean.intersection(env.free_space).difference(target))
-
-
-def _union(polys: list[Polygon] | np.ndarray) -> BaseGeometry:
-    arr = np.asarray(polys, dtype=object)
-    if len(arr) == 0:
-        return Polygon()
-    bad = ~shapely.is_valid(arr)
-    if bad.any():
-        arr = arr.copy()
-        arr[bad] = shapely.make_valid(arr[bad])
-    return shapely.union_all(arr)
-
-
-def stationary_details(
-    env: Environment, target: Polygon, aim_uncertainty: float
-) -> PartialVisibility:
-    """The computation behind :func:`partial_visibility_details`, on validated input."""
-    tri = sweep_visibility_triangles(env, target)
-    unfiltered = _clip(env, _union(tri.fans), target)
-    if aim_uncertainty > 0.0:
-        from visplan.aim_uncertainty import aim_filtered_triangles
-
-        fat = aim_filtered_triangles(tri, aim_uncertainty)
-        region = _clip(env, _union(fat), target)
-    else:
-        fat = np.empty(0, dtype=object)
-        region = unfiltered
-    shadows = _clip(env, env.free_space.difference(unfiltered), target)
-    return PartialVisibility(region, unfiltered, target, tri, shadows, fat, aim_uncertainty)
 
 
 def partial_visibility_details(
@@ -150,7 +62,7 @@ def partial_visibility_details(
         A malformed target, a target that overlaps an obstacle or leaves the room, or a NaN or
         negative aim uncertainty.
     """
-    env = check_environment(env)
+    env = as_environment(env)
     eps = check_aim_uncertainty(aim_uncertainty)
     poly = env.validate_target(as_polygon(target, "target"), "target")
     return stationary_details(env, poly, eps)
@@ -170,7 +82,7 @@ def visibility_triangles(env: Environment, target: Any) -> VisibilityTriangles:
     >>> len(tri) > 0
     True
     """
-    env = check_environment(env)
+    env = as_environment(env)
     poly = env.validate_target(as_polygon(target, "target"), "target")
     return sweep_visibility_triangles(env, poly)
 
@@ -230,11 +142,9 @@ def partial_visibility(
     >>> region.covers(Point(5, 3.5)), region.covers(Point(5, 0.2))
     (True, False)
     """
-    env = check_environment(env)
+    env = as_environment(env)
     eps = check_aim_uncertainty(aim_uncertainty)
     if goal is None:
         poly = env.validate_target(as_polygon(target, "target"), "target")
-        return stationary_details(env, poly, eps).region
-    from visplan.swept_partial import partial_visibility_bounds_details
-
+        return stationary_region(env, poly, eps)
     return partial_visibility_bounds_details(env, target, goal, aim_uncertainty=eps).inner

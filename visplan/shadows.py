@@ -38,7 +38,6 @@ Frames and units: world frame, metres.
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -306,26 +305,21 @@ def shadow_union(env: Environment, hull: Polygon) -> BaseGeometry:
             return bad
 
 
-#: Per-environment data that does not depend on the target: the blocking edges and which
-#: obstacles are convex. Environments are immutable, so a weak cache is safe.
-_CACHE: weakref.WeakKeyDictionary[Environment, tuple[BlockingEdges, np.ndarray]] = (
-    weakref.WeakKeyDictionary()
-)
+def _blocking_and_convex(env: Environment) -> tuple[BlockingEdges, np.ndarray]:
+    obstacles = np.asarray(env.obstacles, dtype=object)
+    if len(obstacles):
+        hull_area = shapely.area(shapely.convex_hull(obstacles))
+        holes = shapely.get_num_interior_rings(obstacles)
+        convex = (holes == 0) & (hull_area - shapely.area(obstacles) <= 1e-12 * hull_area)
+    else:
+        convex = np.zeros(0, dtype=bool)
+    return blocking_edges(env), convex
 
 
 def _cached(env: Environment) -> tuple[BlockingEdges, np.ndarray]:
-    hit = _CACHE.get(env)
-    if hit is None:
-        obstacles = np.asarray(env.obstacles, dtype=object)
-        if len(obstacles):
-            hull_area = shapely.area(shapely.convex_hull(obstacles))
-            holes = shapely.get_num_interior_rings(obstacles)
-            convex = (holes == 0) & (hull_area - shapely.area(obstacles) <= 1e-12 * hull_area)
-        else:
-            convex = np.zeros(0, dtype=bool)
-        hit = (blocking_edges(env), convex)
-        _CACHE[env] = hit
-    return hit
+    """Per-environment data that does not depend on the target: the blocking edges and which
+    obstacles are convex (kept on the immutable environment)."""
+    return env.derived("shadows.blocking", _blocking_and_convex)
 
 
 def inner_tangents(env: Environment, hull: Polygon) -> np.ndarray:

@@ -38,18 +38,23 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import Point, Polygon, box
+from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
-from visplan.environment import Environment
-from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_region, polygons_of
-from visplan.partial_visibility import (
-    check_aim_uncertainty,
-    check_environment,
-    stationary_details,
+from visplan.cells import (
+    CellBudget,
+    check_resolution,
+    default_resolution,
+    grid,
+    split_in_four,
 )
+from visplan.environment import Environment, as_environment
+from visplan.errors import SceneError
+from visplan.geometry import Region, as_polygon, as_region, polygons_of, regular_polygon
+from visplan.minkowski import common_part, minkowski_sum
+from visplan.overlay import meet, union_polygons
+from visplan.stationary_partial import check_aim_uncertainty, stationary_region
 
 __all__ = [
     "PartialBounds",
@@ -59,8 +64,6 @@ __all__ = [
     "partial_visibility_bounds_details",
 ]
 
-#: At most this many cells by default (the default resolution grows for large goals).
-_MAX_DEFAULT_CELLS = 256
 #: How often a cell with an empty common part is split in four before it is given up.
 _MAX_SPLITS = 6
 
@@ -107,87 +110,10 @@ def _coords(p: Polygon) -> np.ndarray:
     return np.asarray(p.exterior.coords, dtype=float)[:-1]
 
 
-def minkowski_sum(a: Polygon, b: Polygon) -> Region:
-    """``a (+) b`` for two simple polygons [m].
-
-    Uses ``a (+) b = (a + b0) u (a0 + b) u (edge (+) edge for all edge pairs)``: for connected
-    sets a point ``x`` of the sum has ``x - b`` either inside ``a`` or crossing its boundary.
-    """
-    ca, cb = _coords(a), _coords(b)
-    ea = np.stack([ca, np.roll(ca, -1, axis=0)], axis=1)
-    eb = np.stack([cb, np.roll(cb, -1, axis=0)], axis=1)
-    p0 = ea[:, None, 0] + eb[None, :, 0]
-    p1 = ea[:, None, 1] + eb[None, :, 0]
-    p2 = ea[:, None, 1] + eb[None, :, 1]
-    p3 = ea[:, None, 0] + eb[None, :, 1]
-    quads = np.stack([p0, p1, p2, p3], axis=2).reshape(-1, 4, 2)
-    hulls = shapely.convex_hull(shapely.multipoints(quads))
-    pieces = [
-        affinity.translate(a, *cb[0]),
-        affinity.translate(b, *ca[0]),
-        *[h for h in hulls if isinstance(h, Polygon) and h.area > 0.0],
-    ]
-    return as_region(shapely.union_all(pieces))
-
-
-def common_part(a: Polygon, cell: Polygon) -> Region:
-    """``K = intersection of a + c over c in cell``, for a convex ``cell`` [m].
-
-    ``x`` is in ``K`` iff ``x - cell`` lies inside ``a``: iff ``x - c0`` is in ``a`` for one
-    corner ``c0`` and ``x - cell`` does not meet ``a``'s boundary, i.e. ``x`` is outside
-    ``boundary(a) (+) cell``, the union of the hulls of each edge moved over the cell's corners.
-    """
-    ca = _coords(a)
-    cc = _coords(cell)
-    ea = np.stack([ca, np.roll(ca, -1, axis=0)], axis=1)
-    pts = (ea[:, :, None, :] + cc[None, None, :, :]).reshape(len(ea), -1, 2)
-    band = shapely.union_all(shapely.convex_hull(shapely.multipoints(pts)))
-    return as_region(affinity.translate(a, *cc[0]).difference(band))
-
-
-def _check_resolution(value: Any) -> float | None:
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise SceneError(f"resolution: expected a cell size in metres, got {value!r:.60}")
-    r = float(value)
-    if not math.isfinite(r) or r <= 0.0:
-        raise SceneError(f"resolution: must be a finite cell size > 0 m, got {r}")
-    return r
-
-
 def _default_resolution(a: Polygon, g: Polygon) -> float:
     """Small enough that a square cell fits in the target's largest inscribed disc."""
     circle = shapely.maximum_inscribed_circle(a)
-    rho = float(circle.length)
-    x0, y0, x1, y1 = g.bounds
-    r = min(rho, max(x1 - x0, y1 - y0) / 4.0)
-    return max(r, math.sqrt(g.area / _MAX_DEFAULT_CELLS), 1e-6)
-
-
-def _grid(g: Polygon, r: float) -> tuple[list[tuple[Polygon, Polygon]], np.ndarray]:
-    """Squares of side ``r`` aligned at the goal's lower-left corner, clipped to the goal."""
-    x0, y0, x1, y1 = g.bounds
-    nx = max(1, math.ceil((x1 - x0) / r - 1e-9))
-    ny = max(1, math.ceil((y1 - y0) / r - 1e-9))
-    squares = [
-        box(x0 + i * r, y0 + j * r, x0 + (i + 1) * r, y0 + (j + 1) * r)
-        for i in range(nx)
-        for j in range(ny)
-    ]
-    cells = []
-    for sq in squares:
-        part = as_region(g.intersection(sq))
-        if part.area > 1e-12 * g.area:
-            cells.append((sq, part))
-    # Clamped: x0 + nx * r can overshoot x1 by a rounding error and drop the last row.
-    gx, gy = np.meshgrid(
-        np.minimum(x0 + r * np.arange(nx + 1), x1), np.minimum(y0 + r * np.arange(ny + 1), y1)
-    )
-    corners = np.column_stack([gx.ravel(), gy.ravel()])
-    inside = shapely.covers(g, shapely.points(corners))
-    samples = np.vstack([corners[inside], _coords(g)])
-    return cells, np.unique(samples, axis=0)
+    return default_resolution(float(circle.length), g)
 
 
 def _hull(geom: BaseGeometry) -> Polygon:
@@ -202,10 +128,10 @@ def _sees_some(env: Environment, k: Region, eps: float) -> Region:
         if part.area <= 0.0:
             continue
         filled = orient(Polygon(part.exterior), sign=1.0)
-        regions.append(stationary_details(env, filled, eps).region)
+        regions.append(stationary_region(env, filled, eps))
     if not regions:
         return Polygon()
-    return as_region(shapely.union_all(regions))
+    return as_region(union_polygons(regions))
 
 
 #: Sides of the polygons that stand in for discs when the target rotates.
@@ -216,9 +142,7 @@ ROTATING_ORIENTATIONS = 8
 
 def _disc(radius: float, *, outside: bool) -> Polygon:
     """A regular polygon inscribed in (or, with ``outside``, circumscribed about) a disc."""
-    r = radius / math.cos(math.pi / DISC_SIDES) if outside else radius
-    ang = np.arange(DISC_SIDES) * (2.0 * math.pi / DISC_SIDES)
-    return Polygon(np.column_stack([r * np.cos(ang), r * np.sin(ang)]))
+    return Polygon(regular_polygon(radius, DISC_SIDES, outside=outside))
 
 
 @dataclass(frozen=True)
@@ -322,20 +246,23 @@ def partial_visibility_bounds_details(
         A malformed target, goal or resolution, or a target whose sweep through the goal
         overlaps an obstacle or leaves the room.
     """
-    env = check_environment(env)
+    env = as_environment(env)
     eps = check_aim_uncertainty(aim_uncertainty)
-    r = _check_resolution(resolution)
+    r = check_resolution(resolution)
     a, g, motion = _validate(env, target, goal, bool(rotating))
     body = motion.common_body
     if r is None:
         r = _default_resolution(body if body is not None else a, g)
-    squares, samples = _grid(g, r)
+    cells_grid = grid(g, r, "goal")
+    samples = cells_grid.samples
+    work = CellBudget("goal")
+    work.take(len(cells_grid.parts))
 
     cells: list[Polygon] = []
     commons: list[BaseGeometry] = []
     inner_parts: list[BaseGeometry] = []
     uncertified = 0.0 if body is not None else float(g.area)
-    todo = [(part, 0) for _, part in squares] if body is not None else []
+    todo = [(part, 0) for part in cells_grid.parts] if body is not None else []
     while todo and body is not None:
         part, depth = todo.pop()
         cell = _hull(part)
@@ -344,17 +271,9 @@ def partial_visibility_bounds_details(
             if depth >= _MAX_SPLITS:
                 uncertified += part.area
                 continue
-            x0, y0, x1, y1 = part.bounds
-            xm, ym = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-            for sub in (
-                box(x0, y0, xm, ym),
-                box(xm, y0, x1, ym),
-                box(x0, ym, xm, y1),
-                box(xm, ym, x1, y1),
-            ):
-                piece = as_region(part.intersection(sub))
-                if piece.area > 1e-12 * g.area:
-                    todo.append((piece, depth + 1))
+            pieces = split_in_four(part)
+            work.take(len(pieces))
+            todo.extend((piece, depth + 1) for piece in pieces)
             continue
         cells.append(cell)
         commons.append(k)
@@ -363,14 +282,14 @@ def partial_visibility_bounds_details(
     if uncertified > 0.0 or not inner_parts:
         inner: Region = Polygon()
     else:
-        inner = as_region(shapely.intersection_all(inner_parts))
+        inner = meet(inner_parts, env.scale, inner=True)
 
     outer_parts = [
-        stationary_details(env, _placed(a, float(x), float(y), theta), 0.0).region
+        stationary_region(env, _placed(a, float(x), float(y), theta), 0.0)
         for x, y in samples
         for theta in motion.orientations
     ]
-    outer = as_region(shapely.intersection_all(outer_parts).difference(motion.swept_inner))
+    outer = as_region(meet(outer_parts, env.scale, inner=False).difference(motion.swept_inner))
     # The inner bound is inside each sampled stationary region up to rounding; make it exact.
     inner = as_region(inner.intersection(outer)) if not inner.is_empty else inner
     return PartialBounds(

@@ -30,7 +30,6 @@ Frames and units: world frame, metres, radians. Edges are stored with the obstac
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -296,15 +295,9 @@ class _EnvIndex:
         return out
 
 
-_CACHE: weakref.WeakKeyDictionary[Environment, _EnvIndex] = weakref.WeakKeyDictionary()
-
-
 def _env_index(env: Environment) -> _EnvIndex:
-    idx = _CACHE.get(env)
-    if idx is None:
-        idx = _EnvIndex(env)
-        _CACHE[env] = idx
-    return idx
+    """The environment's edge index, built once and kept on the (immutable) environment."""
+    return env.derived("visibility_graph.index", _EnvIndex)
 
 
 # -- sweeps -----------------------------------------------------------------------------------

@@ -1,0 +1,249 @@
+"""Certified cells of EDR for polygonal goal and failure regions (paper 5.2).
+
+For an edge ``e_i`` of the target and an interval ``sigma`` of it whose sweep over a convex cell
+``C`` of reference-point placements misses the overlap, the translates ``sigma + q`` (``q`` in
+``C``) all cross a *notch* rectangle ``N`` aligned with the edge: its width the part of ``sigma``
+common to all of them, its depth the cell's extent along the normal. A sight line that enters
+``N`` through its top and reaches its bottom crosses every ``sigma + q`` from the outward side
+before anything of ``A_q`` can hide it. So the placements that see the notch bottoms of the
+opaque body ``(A (+) C) - notches`` see ``A'(q)`` for every ``q`` in the cell; they are computed
+exactly by the one-sided sweep of :func:`visplan.visibility_graph.sweep_visibility_triangles`.
+
+Units: metres; the target in its body frame, cells in the world frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely import affinity
+from shapely.geometry import LineString, Polygon
+from shapely.geometry.base import BaseGeometry
+from shapely.geometry.polygon import orient
+
+from visplan.edr_overlap import Edge, Overlap, good_intervals, line_intervals
+from visplan.environment import Environment
+from visplan.geometry import polygons_of
+from visplan.minkowski import minkowski_sum, segment_sum
+from visplan.overlay import union_polygons
+from visplan.visibility_graph import sweep_visibility_triangles
+
+__all__ = ["Notch", "certified_cell", "seen_flagged"]
+
+#: Notches keep this fraction of an edge's length clear of its ends (room for their walls).
+_WALL = 1e-3
+
+
+def seen_flagged(env: Environment, body: Polygon, flags: np.ndarray) -> BaseGeometry:
+    """Exactly the placements that see a flagged edge of the opaque ``body`` (unclipped)."""
+    if not flags.any():
+        return Polygon()
+    tri = sweep_visibility_triangles(env, body, None if flags.all() else flags)
+    if not tri.fans:
+        return Polygon()
+    return union_polygons(tri.fans, env.tolerance)
+
+
+@dataclass(frozen=True)
+class Notch:
+    """A rectangle aligned with edge ``e`` that every ``sigma + q`` (q in the cell) crosses."""
+
+    e: Edge
+    c0: float  # along ``u`` from ``e.a`` [m]
+    c1: float
+    h0: float  # along ``n`` from ``e.a`` [m]: the lowest and highest edge positions
+    h1: float
+    wall: float
+
+    def _rect(self, s0: float, s1: float, t0: float, t1: float) -> Polygon:
+        e = self.e
+        pts = [
+            e.a + s0 * e.u + t0 * e.n,
+            e.a + s1 * e.u + t0 * e.n,
+            e.a + s1 * e.u + t1 * e.n,
+            e.a + s0 * e.u + t1 * e.n,
+        ]
+        return Polygon(pts)
+
+    @property
+    def rect(self) -> Polygon:
+        """The notch to carve, a little taller than the band: its top then lies clearly
+        outside the swept body, which rounding would otherwise close over it. Nothing of the
+        target is there (:func:`_notches` checks it for non-convex targets)."""
+        return self._rect(self.c0, self.c1, self.h0, self.h1 + self.wall)
+
+    @property
+    def bottom(self) -> np.ndarray:
+        e = self.e
+        return np.array([e.a + self.c0 * e.u + self.h0 * e.n, e.a + self.c1 * e.u + self.h0 * e.n])
+
+    def walls(self) -> list[Polygon]:
+        """Thin strips just outside the two sides and the bottom: they must be opaque."""
+        w = self.wall / 16.0
+        return [
+            self._rect(self.c0 - w, self.c0, self.h0, self.h1),
+            self._rect(self.c1, self.c1 + w, self.h0, self.h1),
+            self._rect(self.c0, self.c1, self.h0 - w, self.h0),
+        ]
+
+
+def _notches(
+    a: Polygon,
+    convex: bool,
+    edges: list[Edge],
+    cell: Polygon,
+    overlap_minus_cell: list[BaseGeometry],
+    tol: float,
+) -> tuple[list[Notch], bool]:
+    """The cell's notches, and whether a non-overlap interval was too short for one."""
+    cc = np.asarray(cell.exterior.coords, dtype=float)[:-1]
+    out = []
+    starved = False
+    for i, e in enumerate(edges):
+        s = cc @ e.u
+        h = cc @ e.n
+        s_min, s_max, h0, h1 = float(s.min()), float(s.max()), float(h.min()), float(h.max())
+        line = LineString([e.a, e.b])
+        # s is bad iff a + s u + q meets the overlap for some q in the cell: a + s u in O (+) -C.
+        bad = line_intervals(e.a, e.u, line.intersection(overlap_minus_cell[i]))
+        wall = _WALL * e.length
+        for g0, g1 in good_intervals(bad, e.length, tol):
+            s0, s1 = max(g0, wall), min(g1, e.length - wall)
+            c0, c1 = s0 + s_max, s1 + s_min
+            if c1 - c0 <= wall:
+                starved |= g1 - g0 > 4.0 * wall
+                continue
+            if not convex:
+                # Between the crossing and the notch's top the sight line runs just outside
+                # e + q; for a non-convex target nothing of it may be there.
+                above = Polygon(
+                    [
+                        e.a + s0 * e.u + tol * e.n,
+                        e.a + s1 * e.u + tol * e.n,
+                        e.a + s1 * e.u + (h1 - h0 + wall) * e.n,
+                        e.a + s0 * e.u + (h1 - h0 + wall) * e.n,
+                    ]
+                )
+                if a.intersection(above).area > tol * e.length:
+                    continue
+            out.append(Notch(e, c0, c1, h0, h1, wall))
+    return out, starved
+
+
+def _carve(swept: Polygon, notches: list[Notch], tol: float) -> tuple[Polygon, list[Notch]] | None:
+    """``swept - notches`` as one polygon whose notches are walled by it (drop the others).
+
+    Kept notches are apart from each other (a sight line then never passes through another
+    notch, where the target may be), and the strips just outside their sides and bottom are
+    body: a sight line reaches a notch's bottom only through its top.
+    """
+    apart: list[Notch] = []
+    for n in sorted(notches, key=lambda n: -n.rect.area):
+        if all(n.rect.distance(m.rect) > (n.wall + m.wall) / 16.0 for m in apart):
+            apart.append(n)
+    notches = apart
+    while notches:
+        carved = swept.difference(shapely.union_all([n.rect for n in notches]))
+        # Rounding slivers are no parts of the body.
+        parts = [p for p in polygons_of(carved) if p.area > 1e-9 * swept.area]
+        if not parts:
+            return None
+        if len(parts) > 1:
+            # Two notches meet near a vertex and cut a corner off: drop the smaller of them.
+            near = [
+                n for n in notches if sum(p.distance(n.rect) <= n.wall for p in parts) > 1
+            ] or notches
+            drop = min(near, key=lambda n: n.rect.area)
+            notches = [n for n in notches if n is not drop]
+            continue
+        body = parts[0]
+        if body.interiors:
+            holes = [Polygon(r) for r in body.interiors]
+            keep = [n for n in notches if not any(h.covers(n.rect.centroid) for h in holes)]
+            if len(keep) < len(notches):
+                notches = keep  # enclosed notches cannot be seen
+                continue
+            body = Polygon(body.exterior)  # other pockets: filled, so opaque (conservative)
+        grown = body.buffer(tol, quad_segs=2)
+        keep = [n for n in notches if all(grown.covers(w) for w in n.walls())]
+        if len(keep) == len(notches):
+            return orient(body, sign=1.0), notches
+        notches = keep
+    return None
+
+
+def _bottom_flags(body: Polygon, notches: list[Notch], tol: float) -> np.ndarray:
+    """Flags for the body's edges that lie on a notch bottom."""
+    c = np.asarray(body.exterior.coords, dtype=float)
+    p0, p1 = c[:-1], c[1:]
+    flags = np.zeros(len(p0), dtype=bool)
+    for n in notches:
+        b0, b1 = n.bottom
+        d = b1 - b0
+        dd = float(d @ d)
+
+        def dist(
+            p: np.ndarray, b0: np.ndarray = b0, d: np.ndarray = d, dd: float = dd
+        ) -> np.ndarray:
+            t = np.clip((p - b0) @ d / dd, 0.0, 1.0)
+            return np.hypot(*(p - b0 - t[:, None] * d).T)
+
+        on = (dist(p0) <= 10 * tol) & (dist(p1) <= 10 * tol)
+        on &= np.hypot(*(p1 - p0).T) > tol
+        flags |= on
+    return flags
+
+
+def certified_cell(
+    env: Environment,
+    a: Polygon,
+    convex: bool,
+    edges: list[Edge],
+    ov: Overlap,
+    cell: Polygon,
+    tol: float,
+    refine: bool,
+) -> tuple[BaseGeometry | None, bool]:
+    """Placements that see ``A'(q)`` for every ``q`` in the convex ``cell`` (unclipped).
+
+    Returns ``(region or None, split)``: with ``refine``, ``split`` asks for the cell to be split
+    instead (an interval of ``A'`` was too short for a notch at this cell size).
+    """
+    swept = minkowski_sum(a, cell)
+    if not isinstance(swept, Polygon):
+        return None, False
+    if swept.interiors:
+        filled = Polygon(swept.exterior)
+        if env.obstacles and filled.intersection(env.obstacle_union).area > tol * swept.length:
+            return None, False
+        swept = filled
+    neg = affinity.scale(cell, -1.0, -1.0, origin=(0.0, 0.0))
+    other = ov.other
+    if other.point is not None:
+        z: BaseGeometry = affinity.translate(neg, *other.point)
+    else:
+        assert other.poly is not None
+        z = minkowski_sum(other.poly, orient(neg, sign=1.0))
+    memo: dict[tuple[int, ...], BaseGeometry] = {}
+    grown = []
+    for i in range(len(edges)):
+        key = ov.parallel[i]
+        if key not in memo:
+            parts = [segment_sum(edges[j].a, edges[j].b, z) for j in key]
+            memo[key] = shapely.union_all(parts).buffer(tol, quad_segs=2)
+        grown.append(memo[key])
+    notches, starved = _notches(a, convex, edges, cell, grown, tol)
+    if starved and refine:
+        return None, True
+    if not notches:
+        return None, False
+    carved = _carve(swept, notches, tol)
+    if carved is None:
+        return None, False
+    body, notches = carved
+    flags = _bottom_flags(body, notches, tol)
+    if not flags.any():
+        return None, False
+    return seen_flagged(env, body, flags), False
