@@ -37,6 +37,20 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
 
+from visplan.angular_sweep import (
+    TWO_PI,
+    Pieces,
+    SweepContext,
+    clip_arcs,
+    free_arcs,
+    half_plane,
+    intersect_arcs,
+    merge,
+    pass_through_arcs,
+    points_on,
+    runs,
+    wedge,
+)
 from visplan.environment import Environment
 
 __all__ = [
@@ -54,8 +68,9 @@ TARGET = -1
 #: and from a point of the target's boundary (its visibility polygon).
 KIND_FORWARD, KIND_BACKWARD, KIND_DIRECT = 0, 1, 2
 
-_TWO_PI = 2.0 * math.pi
-_ANGLE_EPS = 1e-12
+#: Environments with at least this many edges sweep outwards from a small radius (see
+#: :mod:`visplan.angular_sweep`); smaller ones sweep the whole room at once.
+_PROGRESSIVE = 2000
 
 
 @dataclass(frozen=True)
@@ -110,106 +125,7 @@ class VisibilityTriangles:
         return shapely.polygons(coords)
 
 
-# -- angular arcs -----------------------------------------------------------------------------
-
-
-def _angle(dx: float, dy: float) -> float:
-    return math.atan2(dy, dx)
-
-
-def _in_arcs(theta: np.ndarray, arcs: list[tuple[float, float]]) -> np.ndarray:
-    """Whether each angle lies strictly inside one of the arcs ``(lo, hi)`` [rad]."""
-    out = np.zeros(theta.shape, dtype=bool)
-    for lo, hi in arcs:
-        rel = np.mod(theta - lo, _TWO_PI)
-        out |= rel < hi - lo
-    return out
-
-
-def _arcs_from_mask(cuts: np.ndarray, keep: np.ndarray) -> list[tuple[float, float]]:
-    """Merge the circular pieces ``[cuts[i], cuts[i+1]]`` (last wraps) kept by ``keep``."""
-    k = len(cuts)
-    if k == 0:
-        return []
-    if keep.all():
-        return [(float(cuts[0]), float(cuts[0]) + _TWO_PI)]
-    ends = np.append(cuts[1:], cuts[0] + _TWO_PI)
-    arcs: list[tuple[float, float]] = []
-    # Start the scan just after a dropped piece so that runs never wrap inside the loop.
-    start = int(np.flatnonzero(~keep)[0]) + 1
-    cur: list[float] | None = None
-    for step in range(k):
-        i = (start + step) % k
-        lo = float(cuts[i]) + (_TWO_PI if i < start else 0.0)
-        hi = float(ends[i]) + (_TWO_PI if i < start else 0.0)
-        if keep[i]:
-            if cur is None:
-                cur = [lo, hi]
-            else:
-                cur[1] = hi
-        elif cur is not None:
-            arcs.append((cur[0], cur[1]))
-            cur = None
-    if cur is not None:
-        arcs.append((cur[0], cur[1]))
-    return [(math.remainder(lo, _TWO_PI), math.remainder(lo, _TWO_PI) + hi - lo) for lo, hi in arcs]
-
-
-def _cuts(angles: list[float]) -> np.ndarray:
-    if not angles:
-        return np.array([0.0])
-    return np.unique(np.mod(np.asarray(angles, dtype=float), _TWO_PI))
-
-
-def _mids(cuts: np.ndarray) -> np.ndarray:
-    ends = np.append(cuts[1:], cuts[0] + _TWO_PI)
-    return 0.5 * (cuts + ends)
-
-
-def _free_arcs(blocked: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """The complement of a union of open arcs, as closed arcs."""
-    if not blocked:
-        return [(-math.pi, math.pi)]
-    cuts = _cuts([a for arc in blocked for a in arc])
-    keep = ~_in_arcs(_mids(cuts), blocked)
-    return _arcs_from_mask(cuts, keep)
-
-
-def _pass_through_arcs(free: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """Directions ``theta`` with both ``theta`` and ``theta + pi`` free."""
-    if not free:
-        return []
-    cuts = _cuts([a + s for arc in free for a in arc for s in (0.0, math.pi)])
-    mids = _mids(cuts)
-    keep = _in_arcs(mids, free) & _in_arcs(mids + math.pi, free)
-    return _arcs_from_mask(cuts, keep)
-
-
-def _intersect_arcs(
-    a: list[tuple[float, float]], b: list[tuple[float, float]]
-) -> list[tuple[float, float]]:
-    if not a or not b:
-        return []
-    cuts = _cuts([x for arc in (*a, *b) for x in arc])
-    mids = _mids(cuts)
-    return _arcs_from_mask(cuts, _in_arcs(mids, a) & _in_arcs(mids, b))
-
-
-def _wedge(v: np.ndarray, incoming: np.ndarray, outgoing: np.ndarray) -> tuple[float, float]:
-    """The material wedge at a ring vertex ``v`` (material on the left of both edges)."""
-    lo = _angle(*(outgoing[1] - outgoing[0]))
-    back = incoming[0] - incoming[1]
-    hi = _angle(*back)
-    width = (hi - lo) % _TWO_PI
-    return (lo, lo + width)
-
-
-def _half_plane(seg: np.ndarray) -> tuple[float, float]:
-    lo = _angle(*(seg[1] - seg[0]))
-    return (lo, lo + math.pi)
-
-
-# -- the environment's edges, cached per environment ------------------------------------------
+# -- the environment's edges, kept on the environment ----------------------------------------
 
 
 class _EnvIndex:
@@ -243,12 +159,14 @@ class _EnvIndex:
         self.lines = shapely.linestrings(self.ab)
         self.tree = shapely.STRtree(self.lines)
         self.points = shapely.points(self.ab[:, 0])
-        self._pass: list[tuple[int, list[tuple[float, float]]]] | None = None
+        self._pass: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        d = self.ab[:, 1] - self.ab[:, 0]
+        self.median_edge = float(np.median(np.hypot(d[:, 0], d[:, 1])))
 
     def blocked_at(self, i: int, extra: np.ndarray) -> list[tuple[float, float]]:
         """Material arcs at env vertex ``i`` (start of edge i), with extra touching edges."""
         v = self.ab[i, 0]
-        arcs = [_wedge(v, self.ab[self.prev[i]], self.ab[i])]
+        arcs = [wedge(v, self.ab[self.prev[i]], self.ab[i])]
         arcs.extend(self.touching_arcs(v, extra, exclude=(i, int(self.prev[i]))))
         return arcs
 
@@ -263,36 +181,57 @@ class _EnvIndex:
                 continue
             a, b = self.ab[j]
             if np.hypot(*(a - v)) <= self.tol:
-                arcs.append(_wedge(v, self.ab[self.prev[j]], self.ab[j]))
+                arcs.append(wedge(v, self.ab[self.prev[j]], self.ab[j]))
             elif np.hypot(*(b - v)) <= self.tol:
                 continue  # the wedge is added when the next edge (starting at v) is met
             else:
-                arcs.append(_half_plane(self.ab[j]))
+                arcs.append(half_plane(self.ab[j]))
         return arcs
 
-    def pass_through(self) -> list[tuple[int, list[tuple[float, float]]]]:
-        """Env vertices where a line can graze free space, with their pass-through arcs."""
+    def pass_through(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Env vertices where a line can graze free space, with their pass-through arcs.
+
+        Returns ``(vertex, lo, hi)``, one row per arc [rad]. A reflex vertex whose free wedge
+        ``[a, a + f]`` (``f > pi``) no other edge touches has the two arcs ``[a, a + f - pi]``
+        and ``[a + pi, a + f]``, computed for all such vertices at once; vertices that other
+        edges touch (within the tolerance) are worked out one by one.
+        """
         if self._pass is not None:
             return self._pass
         d_in = self.ab[self.prev, 1] - self.ab[self.prev, 0]
         d_out = self.ab[:, 1] - self.ab[:, 0]
         turn = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
         cand = np.flatnonzero(turn > 0.0)
-        near = self.tree.query(self.points[cand], predicate="dwithin", distance=self.tol)
+        qi, j = self.tree.query(self.points[cand], predicate="dwithin", distance=self.tol)
+        i = cand[qi]
+        other = (j != i) & (j != self.prev[i])
+        touched = np.unique(i[other])
+        plain = np.setdiff1d(cand, touched, assume_unique=True)
+        lo_m = np.arctan2(d_out[plain, 1], d_out[plain, 0])
+        back = -d_in[plain]
+        width_m = np.mod(np.arctan2(back[:, 1], back[:, 0]) - lo_m, TWO_PI)
+        a = lo_m + width_m
+        f = TWO_PI - width_m
+        a = np.remainder(a + math.pi, TWO_PI) - math.pi
+        rows_v = [plain, plain]
+        rows_lo = [a, a + math.pi]
+        rows_hi = [a + f - math.pi, a + f]
         extras: dict[int, list[int]] = {}
-        for qi, j in zip(near[0], near[1], strict=True):
-            i = int(cand[qi])
-            if j != i and j != self.prev[i]:
-                extras.setdefault(i, []).append(int(j))
-        out: list[tuple[int, list[tuple[float, float]]]] = []
-        for ci in cand:
-            i = int(ci)
-            blocked = self.blocked_at(i, np.asarray(extras.get(i, []), dtype=int))
-            arcs = _pass_through_arcs(_free_arcs(blocked))
-            if arcs:
-                out.append((i, arcs))
-        self._pass = out
-        return out
+        for ii, jj in zip(i[other], j[other], strict=True):
+            extras.setdefault(int(ii), []).append(int(jj))
+        for vi in touched:
+            blocked = self.blocked_at(int(vi), np.asarray(extras[int(vi)], dtype=int))
+            for lo, hi in pass_through_arcs(free_arcs(blocked)):
+                rows_v.append(np.array([vi]))
+                rows_lo.append(np.array([lo]))
+                rows_hi.append(np.array([hi]))
+        v = np.concatenate(rows_v).astype(np.int64)
+        lo_all = np.concatenate(rows_lo)
+        hi_all = np.concatenate(rows_hi)
+        keep = hi_all - lo_all > 0.0
+        order = np.lexsort((lo_all[keep], v[keep]))
+        self._pass = (v[keep][order], lo_all[keep][order], hi_all[keep][order])
+        return self._pass
 
 
 def _env_index(env: Environment) -> _EnvIndex:
@@ -300,207 +239,309 @@ def _env_index(env: Environment) -> _EnvIndex:
     return env.derived("visibility_graph.index", _EnvIndex)
 
 
-# -- sweeps -----------------------------------------------------------------------------------
+# -- assembling triangles, fans and rays --------------------------------------------------------
 
 
-@dataclass
-class _Sweep:
-    """The pieces of one angular sweep: boundaries ``b`` (K+1) and first-hit edges (K)."""
+class _Builder:
+    """Accumulates the triangles of every run, their fans and the visibility rays."""
 
-    b: np.ndarray
-    hit: np.ndarray  # global segment index, or -1 when the ray hits nothing
-
-
-def _sweep(
-    v: np.ndarray,
-    lo: float,
-    hi: float,
-    seg: np.ndarray,
-    seg_ids: np.ndarray,
-    extra: np.ndarray,
-    tol: float,
-) -> _Sweep:
-    """First edge hit from ``v`` between consecutive events of the arc ``[lo, hi]``."""
-    width = hi - lo
-    ends = seg.reshape(-1, 2) - v
-    rel = np.mod(np.arctan2(ends[:, 1], ends[:, 0]) - lo, _TWO_PI)
-    rel_x = np.mod(extra - lo, _TWO_PI) if len(extra) else extra
-    ev = np.concatenate([rel, rel_x])
-    ev = ev[(ev > _ANGLE_EPS) & (ev < width - _ANGLE_EPS)]
-    ev = np.unique(np.concatenate([[0.0], ev, [width]]))
-    b = lo + ev
-    if len(seg) == 0:
-        return _Sweep(b, np.full(len(b) - 1, -1, dtype=int))
-    mids = 0.5 * (b[:-1] + b[1:])
-    d = np.stack([np.cos(mids), np.sin(mids)], axis=1)
-    if len(seg) <= _CHUNK:
-        t, j = _first_hits(v, d, seg, tol)
-        return _Sweep(b, np.where(np.isfinite(t), seg_ids[j], -1))
-    # Many edges: test them nearest first, and stop for a ray once its hit is nearer than every
-    # edge left (a far edge cannot be hit first).
-    near = _distance_to_segments(v, seg)
-    order = np.argsort(near, kind="stable")
-    best_t = np.full(len(d), np.inf)
-    best = np.full(len(d), -1, dtype=int)
-    todo = np.arange(len(d))
-    for start in range(0, len(seg), _CHUNK):
-        chunk = order[start : start + _CHUNK]
-        t, j = _first_hits(v, d[todo], seg[chunk], tol)
-        better = t < best_t[todo]
-        best_t[todo[better]] = t[better]
-        best[todo[better]] = chunk[j[better]]
-        if start + _CHUNK >= len(seg):
-            break
-        todo = todo[best_t[todo] > near[order[start + _CHUNK]]]
-        if len(todo) == 0:
-            break
-    return _Sweep(b, np.where(best >= 0, seg_ids[np.maximum(best, 0)], -1))
-
-
-#: Edges tested against all rays of a sweep at once.
-_CHUNK = 192
-
-
-def _first_hits(
-    v: np.ndarray, d: np.ndarray, seg: np.ndarray, tol: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Distance to the first of ``seg`` hit by each unit ray ``v + t d`` (inf if none), index."""
-    a = seg[:, 0]
-    e = seg[:, 1] - a
-    w = a - v
-    denom = d[:, :1] * e[None, :, 1] - d[:, 1:] * e[None, :, 0]
-    num_t = w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]
-    num_s = w[None, :, 0] * d[:, 1:] - w[None, :, 1] * d[:, :1]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = num_t[None, :] / denom
-        s = num_s / denom
-    ok = (np.abs(denom) > 1e-300) & (t > tol) & (s >= 0.0) & (s <= 1.0)
-    t = np.where(ok, t, np.inf)
-    j = np.argmin(t, axis=1)
-    return t[np.arange(len(j)), j], j
-
-
-def _distance_to_segments(v: np.ndarray, seg: np.ndarray) -> np.ndarray:
-    """Euclidean distance from ``v`` to each segment [m]."""
-    a = seg[:, 0]
-    e = seg[:, 1] - a
-    ee = np.einsum("ij,ij->i", e, e)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        f = np.clip(np.einsum("ij,ij->i", v - a, e) / ee, 0.0, 1.0)
-    f = np.where(ee > 0.0, f, 0.0)
-    q = a + f[:, None] * e - v
-    return np.hypot(q[:, 0], q[:, 1])
-
-
-def _merge(sw: _Sweep) -> _Sweep:
-    """Join consecutive pieces that hit the same edge (their common side is no ray)."""
-    if len(sw.hit) <= 1:
-        return sw
-    keep_b = np.ones(len(sw.b), dtype=bool)
-    same = sw.hit[1:] == sw.hit[:-1]
-    keep_b[1:-1] = ~same
-    keep_h = np.ones(len(sw.hit), dtype=bool)
-    keep_h[1:] = ~same
-    return _Sweep(sw.b[keep_b], sw.hit[keep_h])
-
-
-def _points_on(v: np.ndarray, angles: np.ndarray, seg: np.ndarray) -> np.ndarray:
-    """Where the rays from ``v`` at ``angles`` meet the lines of ``seg`` (one edge each) [m]."""
-    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    a = seg[:, 0]
-    e = seg[:, 1] - a
-    w = a - v
-    denom = u[:, 0] * e[:, 1] - u[:, 1] * e[:, 0]
-    num_s = w[:, 0] * u[:, 1] - w[:, 1] * u[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(np.abs(denom) > 1e-300, num_s / denom, 0.0)
-    s = np.clip(np.nan_to_num(s), 0.0, 1.0)
-    return a + s[:, None] * e
-
-
-class _Collector:
-    """Accumulates triangles, rays and fans."""
-
-    def __init__(self) -> None:
-        self.rows: list[tuple] = []
+    def __init__(self, seg: np.ndarray, poly: np.ndarray) -> None:
+        self.seg = seg
+        self.poly = poly
+        self.parts: list[tuple[np.ndarray, ...]] = []
         self.rays: list[np.ndarray] = []
-        self.fans: list[np.ndarray] = []
         self.n_runs = 0
 
-    def add_run(
-        self, v: np.ndarray, sw: _Sweep, seg: np.ndarray, poly: np.ndarray, kind: int
-    ) -> None:
-        """One contiguous run of pieces that all hit something."""
-        k = len(sw.hit)
-        if k == 0:
+    def add(self, apex: np.ndarray, p: Pieces, run: np.ndarray, kind: int) -> None:
+        """The pieces of runs (``run`` numbers them from 0, consecutive per run) at ``apex``
+        (one row per piece)."""
+        if len(p) == 0:
             return
-        hs = seg[sw.hit]
-        p0 = _points_on(v, sw.b[:-1], hs)
-        p1 = _points_on(v, sw.b[1:], hs)
-        run = self.n_runs
-        self.n_runs += 1
-        self.rows.append(
+        hs = self.seg[p.hit]
+        p0 = points_on(apex, p.b0, hs)
+        p1 = points_on(apex, p.b1, hs)
+        self.parts.append(
             (
-                np.broadcast_to(v, (k, 2)),
+                apex,
                 p0,
                 p1,
-                sw.b[:-1],
-                sw.b[1:],
-                np.full(k, kind),
-                poly[sw.hit],
-                np.full(k, run),
+                p.b0,
+                p.b1,
+                np.full(len(p), kind),
+                self.poly[p.hit],
+                self.n_runs + run,
             )
         )
-        fan = np.empty((2 * k + 1, 2))
-        fan[0] = v
-        fan[1::2] = p0
-        fan[2::2] = p1
-        self.fans.append(fan)
+        self.n_runs += int(run.max()) + 1
 
     def result(self) -> VisibilityTriangles:
-        if not self.rows:
+        rays = np.concatenate(self.rays) if self.rays else np.zeros((0, 2, 2))
+        if not self.parts:
             z2 = np.zeros((0, 2))
             z = np.zeros(0)
             zi = np.zeros(0, dtype=int)
-            return VisibilityTriangles(z2, z2, z2, z, z, zi, zi, zi, np.zeros((0, 2, 2)), [])
-        cols = [np.concatenate([r[c] for r in self.rows]) for c in range(8)]
-        fans = [Polygon(f) for f in self.fans if len(f) >= 3]
-        rays = np.concatenate(self.rays) if self.rays else np.zeros((0, 2, 2))
+            return VisibilityTriangles(z2, z2, z2, z, z, zi, zi, zi, rays, [])
+        cols = [np.concatenate([part[c] for part in self.parts]) for c in range(8)]
+        apex, p0, p1, run = cols[0], cols[1], cols[2], cols[7].astype(int)
+        # One fan per run: the apex, then the far corners of its triangles in angular order.
+        first = np.r_[True, run[1:] != run[:-1]]
+        starts = np.flatnonzero(first)
+        k = len(run)
+        coords = np.empty((k * 2 + len(starts), 2))
+        ids = np.empty(len(coords), dtype=np.int64)
+        # Position of each piece's two corners: after its run's apex and the earlier pieces.
+        slot = np.arange(k) * 2 + np.cumsum(first)
+        coords[slot] = p0
+        coords[slot + 1] = p1
+        ids[slot] = run
+        ids[slot + 1] = run
+        apex_slot = slot[starts] - 1
+        coords[apex_slot] = apex[starts]
+        ids[apex_slot] = run[starts]
+        rings = shapely.linearrings(coords, indices=ids)
+        fans = list(shapely.polygons(rings))
         return VisibilityTriangles(
-            cols[0].astype(float),
-            cols[1],
-            cols[2],
+            apex.astype(float),
+            p0,
+            p1,
             cols[3],
             cols[4],
             cols[5].astype(int),
             cols[6].astype(int),
-            cols[7].astype(int),
+            run,
             rays,
             fans,
         )
 
 
-def _runs(sw: _Sweep, good: np.ndarray) -> list[_Sweep]:
-    """Split a sweep into maximal runs of consecutive pieces where ``good`` holds."""
-    out: list[_Sweep] = []
-    idx = np.flatnonzero(good)
-    if len(idx) == 0:
-        return out
-    breaks = np.flatnonzero(np.diff(idx) > 1)
-    starts = np.concatenate([[0], breaks + 1])
-    stops = np.concatenate([breaks + 1, [len(idx)]])
-    for s0, s1 in zip(starts, stops, strict=True):
-        i0, i1 = idx[s0], idx[s1 - 1]
-        out.append(_Sweep(sw.b[i0 : i1 + 2], sw.hit[i0 : i1 + 1]))
-    return out
+def _run_ends(p: Pieces, run: np.ndarray) -> np.ndarray:
+    """For each run, the index of its last piece."""
+    return np.r_[np.flatnonzero(run[1:] != run[:-1]), len(run) - 1]
 
 
-def _sector(v: np.ndarray, lo: float, hi: float, radius: float) -> Polygon:
-    n = max(2, math.ceil((hi - lo) / (math.pi / 8)) + 1)
-    ang = np.linspace(lo, hi, n)
-    r = radius / math.cos(min(math.pi / 3, (hi - lo) / (2 * (n - 1))))
-    pts = v + r * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    return Polygon(np.vstack([v, pts]))
+def _boundaries(p: Pieces, run: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every boundary angle of every run with a piece beside it: ``(piece, angle, run)``."""
+    last = _run_ends(p, run)
+    piece = np.concatenate([np.arange(len(p)), last])
+    angle = np.concatenate([p.b0, p.b1[last]])
+    return piece, angle, run[piece]
+
+
+def _locate(group: np.ndarray, b0: np.ndarray, q_group: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """For queries ``(q_group, q)``, the last row of ``group`` (sorted by group, then ``b0``)
+    in the same group with ``b0 <= q``, or the group's first row."""
+    base = np.full(int(group.max()) + 1, np.inf)
+    np.minimum.at(base, group, b0)
+    width = 8.0 * math.pi
+    key = group * width + (b0 - base[group])
+    q_key = q_group * width + (q - base[q_group])
+    pos = np.searchsorted(key, q_key + 1e-12, side="right") - 1
+    start = np.searchsorted(group, q_group, side="left")
+    end = np.searchsorted(group, q_group, side="right") - 1
+    return np.clip(pos, start, end)
+
+
+# -- the phases of the sweep ------------------------------------------------------------------
+
+
+def _edge_flags(visible: Sequence[bool] | np.ndarray | None, m: int, ccw: bool) -> np.ndarray:
+    """Per-edge flags in counter-clockwise order (edge ``k`` from vertex ``k`` to ``k + 1``)."""
+    if visible is None:
+        return np.ones(m, dtype=bool)
+    flags = np.asarray(visible, dtype=bool).reshape(-1)
+    if len(flags) != m:
+        raise ValueError(f"visible: expected one flag per target edge ({m}), got {len(flags)}")
+    if ccw:
+        return flags
+    # Reversing the ring turns original edge m - 2 - k into edge k.
+    return flags[(m - 2 - np.arange(m)) % m]
+
+
+def _outward(seg: np.ndarray) -> tuple[float, float]:
+    """Directions towards the outward side of a target edge (material on its left) [rad]."""
+    return half_plane(seg[::-1])
+
+
+def _target_arcs(
+    v: np.ndarray, tseg: np.ndarray, near: np.ndarray, tol: float
+) -> list[tuple[float, float]]:
+    """Material arcs of the target at a point ``v`` on or next to its boundary."""
+    arcs: list[tuple[float, float]] = []
+    m = len(tseg)
+    for j in near:
+        j = int(j)
+        a, b = tseg[j]
+        if np.hypot(*(a - v)) <= tol:
+            arcs.append(wedge(v, tseg[(j - 1) % m], tseg[j]))
+        elif np.hypot(*(b - v)) <= tol:
+            continue
+        else:
+            arcs.append(half_plane(tseg[j]))
+    return arcs
+
+
+@dataclass
+class _Target:
+    """The target's pieces a sweep needs."""
+
+    tc: np.ndarray  # (m, 2) counter-clockwise vertices
+    tseg: np.ndarray  # (m, 2, 2) edges
+    flags: np.ndarray  # (m,) edges to be seen
+    masked: bool
+    hull: Polygon
+    touching: np.ndarray  # env vertices on the target's boundary
+    direct: list[tuple[np.ndarray, list[tuple[float, float]]]] = field(default_factory=list)
+    grazing: list[tuple[np.ndarray, list[tuple[float, float]]]] = field(default_factory=list)
+
+
+def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
+    """The target's own vertices and the env vertices on its boundary: their free arcs, as
+    direct apexes (their visibility polygons) and, with unflagged edges, grazing ones."""
+    tol = idx.tol
+    tseg, flags, m = tgt.tseg, tgt.flags, len(tgt.tseg)
+    t_lines = shapely.linestrings(tseg)
+    for ti in np.flatnonzero(tgt.touching):
+        v = idx.ab[ti, 0]
+        near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
+        blocked = idx.blocked_at(int(ti), near_env)
+        near_t = np.flatnonzero(shapely.dwithin(t_lines, Point(v), tol))
+        blocked.extend(_target_arcs(v, tseg, near_t, tol))
+        free = free_arcs(blocked)
+        if not tgt.masked:
+            tgt.direct.append((v, free))
+            continue
+        on_seen = [int(j) for j in near_t if flags[j]]
+        if on_seen:
+            tgt.direct.append((v, intersect_arcs(free, [_outward(tseg[j]) for j in on_seen])))
+        tgt.grazing.append((v, pass_through_arcs(free)))
+    for k in range(m):
+        v = tgt.tc[k]
+        blocked = [wedge(v, tseg[(k - 1) % m], tseg[k])]
+        near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
+        blocked.extend(idx.touching_arcs(v, near_env))
+        free = free_arcs(blocked)
+        if not tgt.masked:
+            tgt.direct.append((v, free))
+            continue
+        ends = [j for j in ((k - 1) % m, k) if flags[j]]
+        if ends:
+            tgt.direct.append((v, intersect_arcs(free, [_outward(tseg[j]) for j in ends])))
+        tgt.grazing.append((v, pass_through_arcs(free)))
+
+
+def _jobs(apexes: list[tuple[np.ndarray, list[tuple[float, float]]]]) -> tuple[np.ndarray, ...]:
+    rows = [(v, lo, hi) for v, arcs in apexes for lo, hi in arcs]
+    if not rows:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+    return (
+        np.array([r[0] for r in rows], dtype=float),
+        np.array([r[1] for r in rows]),
+        np.array([r[2] for r in rows]),
+    )
+
+
+def _direct(ctx: SweepContext, out: _Builder, tgt: _Target) -> None:
+    """Visibility polygons of the points of the target's boundary (direct triangles)."""
+    apex, lo, hi = _jobs(tgt.direct)
+    if len(apex) == 0:
+        return
+    p = merge(ctx.sweep(apex, lo, hi))
+    sel, run = runs(p, p.hit >= 0)
+    if len(sel) == 0:
+        return
+    v = apex[sel.job]
+    out.add(v, sel, run, KIND_DIRECT)
+    piece, angle, _ = _boundaries(sel, run)
+    pts = points_on(v[piece], angle, out.seg[sel.hit[piece]])
+    out.rays.append(np.stack([v[piece], pts], axis=1))
+
+
+def _forward_and_backward(
+    ctx: SweepContext, out: _Builder, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+    seen: np.ndarray,
+) -> None:
+    """Forward sweeps towards the target from pass-through apexes, and behind each run that
+    sees a flagged target edge, the backward sweep away from it (paper 3.2.1)."""
+    if len(apex) == 0:
+        return
+    p = merge(ctx.sweep(apex, lo, hi))
+    fwd, run = runs(p, (p.hit >= 0) & seen[np.maximum(p.hit, 0)])
+    if len(fwd) == 0:
+        return
+    v_f = apex[fwd.job]
+    out.add(v_f, fwd, run, KIND_FORWARD)
+    # One backward sweep per forward run, over the opposite directions; the forward
+    # breakpoints stay as sides (they are rays).
+    n_runs = int(run.max()) + 1
+    first = np.r_[0, np.flatnonzero(run[1:] != run[:-1]) + 1]
+    last = _run_ends(fwd, run)
+    v_r = v_f[first]
+    interior = np.flatnonzero(np.r_[False, run[1:] == run[:-1]])
+    bw = ctx.sweep(
+        v_r,
+        fwd.b0[first] + math.pi,
+        fwd.b1[last] + math.pi,
+        run[interior],
+        fwd.b0[interior] + math.pi,
+    )
+    bw_m = merge(bw)
+    back, b_run = runs(bw_m, bw_m.hit >= 0)
+    if len(back):
+        out.add(v_r[back.job], back, b_run, KIND_BACKWARD)
+    # Rays: every side of a forward or backward triangle, from behind v to the target.
+    _, f_ang, f_run = _boundaries(fwd, run)
+    m_last = _run_ends(bw_m, bw_m.job)
+    b_ang = np.concatenate([bw_m.b0, bw_m.b1[m_last]]) - math.pi
+    b_job = np.concatenate([bw_m.job, bw_m.job[m_last]])
+    side_run = np.concatenate([f_run, b_job])
+    side = np.concatenate([f_ang, b_ang])
+    order = np.lexsort((side, side_run))
+    side_run, side = side_run[order], side[order]
+    uniq = np.r_[True, (side_run[1:] != side_run[:-1]) | (side[1:] != side[:-1])]
+    side_run, side = side_run[uniq], side[uniq]
+    kf = _locate(run, fwd.b0, side_run, side)
+    kb = _locate(bw.job, bw.b0, side_run, side + math.pi)
+    hit_b = bw.hit[kb]
+    ok = hit_b >= 0
+    if ok.any():
+        vv = v_r[side_run[ok]]
+        front = points_on(vv, side[ok], out.seg[fwd.hit[kf[ok]]])
+        behind = points_on(vv, side[ok] + math.pi, out.seg[hit_b[ok]])
+        out.rays.append(np.stack([behind, front], axis=1))
+    del n_runs
+
+
+def _pass_through(
+    ctx: SweepContext, out: _Builder, idx: _EnvIndex, tgt: _Target, seen: np.ndarray
+) -> None:
+    """Forward and backward triangles at the environment's pass-through vertices."""
+    vert, a_lo, a_hi = idx.pass_through()
+    keep = ~tgt.touching[vert]
+    vert, a_lo, a_hi = vert[keep], a_lo[keep], a_hi[keep]
+    if len(vert) == 0:
+        return
+    # The directions from each vertex towards the target: the angular span of its vertices
+    # (measured from the direction of the hull's centroid), or everything from on the hull.
+    v = idx.ab[vert, 0]
+    hull_xy = np.asarray(tgt.hull.exterior.coords, dtype=float)[:-1]
+    centroid = np.asarray(tgt.hull.centroid.coords[0])
+    ref = np.arctan2(centroid[1] - v[:, 1], centroid[0] - v[:, 0])
+    rel = tgt.tc[None, :, :] - v[:, None, :]
+    ang = np.mod(np.arctan2(rel[..., 1], rel[..., 0]) - ref[:, None] + math.pi, TWO_PI) - math.pi
+    s0 = ref + ang.min(axis=1)
+    s1 = ref + ang.max(axis=1)
+    on_hull = shapely.distance(tgt.hull, shapely.points(v)) <= idx.tol
+    s0 = np.where(on_hull, -math.pi, s0)
+    s1 = np.where(on_hull, math.pi, s1)
+    del hull_xy
+    row, lo, hi = clip_arcs(vert, a_lo, a_hi, s0, s1)
+    _forward_and_backward(ctx, out, v[row], lo, hi, seen)
+
+
+def _grazing(ctx: SweepContext, out: _Builder, tgt: _Target, seen: np.ndarray) -> None:
+    """With unflagged edges: pass-through sweeps at points of the target's own boundary."""
+    apex, lo, hi = _jobs(tgt.grazing)
+    _forward_and_backward(ctx, out, apex, lo, hi, seen)
 
 
 def sweep_visibility_triangles(
@@ -534,6 +575,9 @@ def sweep_visibility_triangles(
     so the target's convex vertices (and environment vertices on its boundary) also act as
     pass-through vertices, and the direct sweeps at the ends of flagged edges keep to their
     outward half-planes. With every edge flagged the computation is the plain 3.2.1 one.
+
+    The sweeps of each phase (direct, pass-through, grazing) run together as array operations
+    (:mod:`visplan.angular_sweep`).
     """
     idx = _env_index(env)
     tol = idx.tol
@@ -542,193 +586,25 @@ def sweep_visibility_triangles(
     flags = _edge_flags(visible, m, bool(target.exterior.is_ccw))
     if not target.exterior.is_ccw:
         tc = tc[::-1]
-    masked = not bool(flags.all())
     tseg = np.stack([tc, np.roll(tc, -1, axis=0)], axis=1)
     seg = np.concatenate([idx.ab, tseg], axis=0)
     poly = np.concatenate([idx.poly, np.full(m, TARGET, dtype=int)])
     seen = np.concatenate([np.zeros(idx.n, dtype=bool), flags])
-    t_ids = np.arange(idx.n, idx.n + m)
-    all_ids = np.arange(len(seg))
-    hull = target.convex_hull
-    hull_xy = np.asarray(hull.exterior.coords, dtype=float)[:-1]
-    centroid = np.asarray(hull.centroid.coords[0])
-    out = _Collector()
-    radius = 2.0 * idx.scale
-
-    # Environment vertices on the target's boundary are points of the target: direct apexes.
-    touching = shapely.dwithin(idx.points, target.exterior, tol)
-    direct: list[tuple[np.ndarray, list[tuple[float, float]]]] = []
-    # With unflagged edges: points of the target's boundary where a sight line can graze it.
-    grazing: list[tuple[np.ndarray, list[tuple[float, float]], np.ndarray]] = []
-    t_lines = shapely.linestrings(tseg)
-    for ti in np.flatnonzero(touching):
-        v = idx.ab[ti, 0]
-        near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
-        blocked = idx.blocked_at(int(ti), near_env)
-        near_t = np.flatnonzero(shapely.dwithin(t_lines, Point(v), tol))
-        blocked.extend(_target_arcs(v, tseg, near_t, tol))
-        free = _free_arcs(blocked)
-        if not masked:
-            direct.append((v, free))
-            continue
-        on_seen = [int(j) for j in near_t if flags[j]]
-        if on_seen:
-            direct.append((v, _intersect_arcs(free, [_outward(tseg[j]) for j in on_seen])))
-        grazing.append((v, _pass_through_arcs(free), np.array([ti, idx.prev[ti]])))
-    # The target's own vertices.
-    for k in range(m):
-        v = tc[k]
-        blocked = [_wedge(v, tseg[(k - 1) % m], tseg[k])]
-        near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
-        blocked.extend(idx.touching_arcs(v, near_env))
-        free = _free_arcs(blocked)
-        if not masked:
-            direct.append((v, free))
-            continue
-        ends = [j for j in ((k - 1) % m, k) if flags[j]]
-        if ends:
-            direct.append((v, _intersect_arcs(free, [_outward(tseg[j]) for j in ends])))
-        grazing.append((v, _pass_through_arcs(free), np.empty(0, dtype=int)))
-    for v, arcs in direct:
-        for lo, hi in arcs:
-            sw = _merge(_sweep(v, lo, hi, seg, all_ids, np.empty(0), tol))
-            for r in _runs(sw, sw.hit >= 0):
-                out.add_run(v, r, seg, poly, KIND_DIRECT)
-                pts = _points_on(v, r.b, _edge_for_boundaries(r, seg))
-                out.rays.append(np.stack([np.broadcast_to(v, pts.shape), pts], axis=1))
-
-    # Pass-through vertices: forward towards the target, backward away from it.
-    todo: list[tuple[int, list[tuple[float, float]]]] = []
-    for i, arcs in idx.pass_through():
-        if touching[i]:
-            continue
-        v = idx.ab[i, 0]
-        if hull.distance(Point(v)) <= tol:
-            span = [(-math.pi, math.pi)]
-        else:
-            rel = tc - v
-            ref = _angle(*(centroid - v))
-            ang = np.mod(np.arctan2(rel[:, 1], rel[:, 0]) - ref + math.pi, _TWO_PI) - math.pi
-            span = [(ref + float(ang.min()), ref + float(ang.max()))]
-        fwd = _intersect_arcs(arcs, span)
-        if fwd:
-            todo.append((i, fwd))
-    if todo:
-        verts = np.array([idx.ab[i, 0] for i, _ in todo])
-        pts = np.concatenate(
-            [verts[:, None, :], np.broadcast_to(hull_xy, (len(verts), *hull_xy.shape))], axis=1
-        )
-        cones = shapely.convex_hull(shapely.multipoints(pts))
-        pairs = idx.tree.query(cones, predicate="intersects")
-        order = np.argsort(pairs[0], kind="stable")
-        q, cand = pairs[0][order], pairs[1][order]
-        bounds = np.searchsorted(q, np.arange(len(todo) + 1))
-        for n_apex, (i, fwd) in enumerate(todo):
-            v = idx.ab[i, 0]
-            exclude = np.array([i, idx.prev[i]])
-            near = cand[bounds[n_apex] : bounds[n_apex + 1]]
-            near = _without(near, exclude)
-            ids = np.concatenate([near, t_ids])
-            for lo, hi in fwd:
-                sw = _merge(_sweep(v, lo, hi, seg[ids], ids, np.empty(0), tol))
-                for r in _runs(sw, (sw.hit >= 0) & seen[np.maximum(sw.hit, 0)]):
-                    _pass_through_run(out, v, exclude, r, idx, seg, poly, t_ids, tol, radius)
-    if grazing:
-        # Apexes on the target: every blocking env edge meets the target's hull.
-        near_hull = idx.tree.query(hull, predicate="intersects")
-        for v, arcs, exclude in grazing:
-            near = _without(near_hull, exclude)
-            ids = np.concatenate([near, t_ids])
-            for lo, hi in arcs:
-                sw = _merge(_sweep(v, lo, hi, seg[ids], ids, np.empty(0), tol))
-                for r in _runs(sw, (sw.hit >= 0) & seen[np.maximum(sw.hit, 0)]):
-                    _pass_through_run(out, v, exclude, r, idx, seg, poly, t_ids, tol, radius)
+    tgt = _Target(
+        tc,
+        tseg,
+        flags,
+        not bool(flags.all()),
+        target.convex_hull,
+        shapely.dwithin(idx.points, target.exterior, tol),
+    )
+    reach = 2.0 * idx.scale
+    start = reach if idx.n < _PROGRESSIVE else 8.0 * idx.median_edge
+    ctx = SweepContext(idx.ab, idx.tree, tseg, tol, reach, start)
+    out = _Builder(seg, poly)
+    _apexes_on_target(idx, target, tgt)
+    _direct(ctx, out, tgt)
+    _pass_through(ctx, out, idx, tgt, seen)
+    if tgt.masked:
+        _grazing(ctx, out, tgt, seen)
     return out.result()
-
-
-def _edge_flags(visible: Sequence[bool] | np.ndarray | None, m: int, ccw: bool) -> np.ndarray:
-    """Per-edge flags in counter-clockwise order (edge ``k`` from vertex ``k`` to ``k + 1``)."""
-    if visible is None:
-        return np.ones(m, dtype=bool)
-    flags = np.asarray(visible, dtype=bool).reshape(-1)
-    if len(flags) != m:
-        raise ValueError(f"visible: expected one flag per target edge ({m}), got {len(flags)}")
-    if ccw:
-        return flags
-    # Reversing the ring turns original edge m - 2 - k into edge k.
-    return flags[(m - 2 - np.arange(m)) % m]
-
-
-def _without(ids: np.ndarray, exclude: np.ndarray) -> np.ndarray:
-    """``ids`` without the (at most two) edges in ``exclude``."""
-    keep = np.ones(len(ids), dtype=bool)
-    for j in exclude:
-        keep &= ids != j
-    return ids[keep]
-
-
-def _outward(seg: np.ndarray) -> tuple[float, float]:
-    """Directions towards the outward side of a target edge (material on its left) [rad]."""
-    return _half_plane(seg[::-1])
-
-
-def _edge_for_boundaries(r: _Sweep, seg: np.ndarray) -> np.ndarray:
-    """For each boundary angle of a run, an edge hit next to it (the piece after, or before)."""
-    h = np.append(r.hit, r.hit[-1])
-    return seg[h]
-
-
-def _target_arcs(
-    v: np.ndarray, tseg: np.ndarray, near: np.ndarray, tol: float
-) -> list[tuple[float, float]]:
-    """Material arcs of the target at a point ``v`` on or next to its boundary."""
-    arcs: list[tuple[float, float]] = []
-    m = len(tseg)
-    for j in near:
-        j = int(j)
-        a, b = tseg[j]
-        if np.hypot(*(a - v)) <= tol:
-            arcs.append(_wedge(v, tseg[(j - 1) % m], tseg[j]))
-        elif np.hypot(*(b - v)) <= tol:
-            continue
-        else:
-            arcs.append(_half_plane(tseg[j]))
-    return arcs
-
-
-def _pass_through_run(
-    out: _Collector,
-    v: np.ndarray,
-    exclude: np.ndarray,
-    fwd: _Sweep,
-    idx: _EnvIndex,
-    seg: np.ndarray,
-    poly: np.ndarray,
-    t_ids: np.ndarray,
-    tol: float,
-    radius: float,
-) -> None:
-    """Forward triangles of a run that sees the target, and the backward sweep behind ``v``.
-
-    ``exclude`` holds the env edges that end at ``v`` (they cannot block rays leaving it).
-    """
-    out.add_run(v, fwd, seg, poly, KIND_FORWARD)
-    lo, hi = float(fwd.b[0]) + math.pi, float(fwd.b[-1]) + math.pi
-    near = idx.tree.query(_sector(v, lo, hi, radius), predicate="intersects")
-    near = _without(near, exclude)
-    ids = np.concatenate([near, t_ids])
-    bw = _sweep(v, lo, hi, seg[ids], ids, fwd.b[1:-1] + math.pi, tol)
-    # Keep the forward breakpoints as sides (they are rays) but merge hidden events.
-    bw_m = _merge(bw)
-    for r in _runs(bw_m, bw_m.hit >= 0):
-        out.add_run(v, r, seg, poly, KIND_BACKWARD)
-    # Rays: every side of a forward or backward triangle, from behind v to the target.
-    sides = np.unique(np.concatenate([fwd.b, bw_m.b - math.pi]))
-    kf = np.clip(np.searchsorted(fwd.b, sides, side="right") - 1, 0, len(fwd.hit) - 1)
-    kb = np.clip(np.searchsorted(bw.b, sides + math.pi, side="right") - 1, 0, len(bw.hit) - 1)
-    hit_b = bw.hit[kb]
-    okb = hit_b >= 0
-    if okb.any():
-        front = _points_on(v, sides[okb], seg[fwd.hit[kf[okb]]])
-        back = _points_on(v, sides[okb] + math.pi, seg[hit_b[okb]])
-        out.rays.append(np.stack([back, front], axis=1))

@@ -1,0 +1,472 @@
+"""Angular sweeps at many apexes at once: free arcs, events and first hits (paper 3.2.1).
+
+A *sweep* at an apex ``v`` over an arc of directions ``[lo, hi]`` splits the arc at its *events*
+(the directions of segment endpoints seen from ``v``) into pieces; between two consecutive
+events the first segment a ray from ``v`` hits cannot change, because segments do not cross.
+:func:`sweep` runs every sweep of one phase of
+:func:`visplan.visibility_graph.sweep_visibility_triangles` together, as array operations:
+
+* events come from the segments near each apex: an STRtree query of the sector of directions,
+  truncated at a radius ``r``;
+* the first hit of each piece is found by casting its middle ray, of length ``r``, against the
+  STRtree of the environment's edges and against the target's edges;
+* a piece is *settled* when the segment ``s`` its middle ray hits first is nearer than ``r`` at
+  both ends of the piece: the distance from ``v`` to ``s`` along a ray is ``h / cos(angle)``
+  over the piece, largest at its ends, so every ray of the piece meets ``s`` within ``r``; any
+  segment hit before ``s`` anywhere in the piece would then meet the truncated sector, be a
+  candidate and put an event inside the piece. The unsettled pieces are swept again with four
+  times the radius, until the radius covers the room.
+
+Far apexes that are walled in near them (most of them in a cluttered room) are thus settled by
+the few edges around them, which keeps the work close to linear in the number of vertices.
+
+Frames and units: world frame, metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+__all__ = [
+    "Pieces",
+    "free_arcs",
+    "half_plane",
+    "intersect_arcs",
+    "pass_through_arcs",
+    "points_on",
+    "sweep",
+    "wedge",
+]
+
+TWO_PI = 2.0 * math.pi
+ANGLE_EPS = 1e-12
+
+
+# -- arcs of directions -----------------------------------------------------------------------
+
+
+def _in_arcs(theta: np.ndarray, arcs: list[tuple[float, float]]) -> np.ndarray:
+    """Whether each angle lies strictly inside one of the arcs ``(lo, hi)`` [rad]."""
+    out = np.zeros(theta.shape, dtype=bool)
+    for lo, hi in arcs:
+        rel = np.mod(theta - lo, TWO_PI)
+        out |= rel < hi - lo
+    return out
+
+
+def _arcs_from_mask(cuts: np.ndarray, keep: np.ndarray) -> list[tuple[float, float]]:
+    """Merge the circular pieces ``[cuts[i], cuts[i+1]]`` (last wraps) kept by ``keep``."""
+    k = len(cuts)
+    if k == 0:
+        return []
+    if keep.all():
+        return [(float(cuts[0]), float(cuts[0]) + TWO_PI)]
+    ends = np.append(cuts[1:], cuts[0] + TWO_PI)
+    arcs: list[tuple[float, float]] = []
+    # Start the scan just after a dropped piece so that runs never wrap inside the loop.
+    start = int(np.flatnonzero(~keep)[0]) + 1
+    cur: list[float] | None = None
+    for step in range(k):
+        i = (start + step) % k
+        lo = float(cuts[i]) + (TWO_PI if i < start else 0.0)
+        hi = float(ends[i]) + (TWO_PI if i < start else 0.0)
+        if keep[i]:
+            if cur is None:
+                cur = [lo, hi]
+            else:
+                cur[1] = hi
+        elif cur is not None:
+            arcs.append((cur[0], cur[1]))
+            cur = None
+    if cur is not None:
+        arcs.append((cur[0], cur[1]))
+    return [(math.remainder(lo, TWO_PI), math.remainder(lo, TWO_PI) + hi - lo) for lo, hi in arcs]
+
+
+def _cuts(angles: list[float]) -> np.ndarray:
+    if not angles:
+        return np.array([0.0])
+    return np.unique(np.mod(np.asarray(angles, dtype=float), TWO_PI))
+
+
+def _mids(cuts: np.ndarray) -> np.ndarray:
+    ends = np.append(cuts[1:], cuts[0] + TWO_PI)
+    return 0.5 * (cuts + ends)
+
+
+def free_arcs(blocked: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The complement of a union of open arcs, as closed arcs."""
+    if not blocked:
+        return [(-math.pi, math.pi)]
+    cuts = _cuts([a for arc in blocked for a in arc])
+    keep = ~_in_arcs(_mids(cuts), blocked)
+    return _arcs_from_mask(cuts, keep)
+
+
+def pass_through_arcs(free: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Directions ``theta`` with both ``theta`` and ``theta + pi`` free."""
+    if not free:
+        return []
+    cuts = _cuts([a + s for arc in free for a in arc for s in (0.0, math.pi)])
+    mids = _mids(cuts)
+    keep = _in_arcs(mids, free) & _in_arcs(mids + math.pi, free)
+    return _arcs_from_mask(cuts, keep)
+
+
+def intersect_arcs(
+    a: list[tuple[float, float]], b: list[tuple[float, float]]
+) -> list[tuple[float, float]]:
+    """The common directions of two unions of arcs."""
+    if not a or not b:
+        return []
+    cuts = _cuts([x for arc in (*a, *b) for x in arc])
+    mids = _mids(cuts)
+    return _arcs_from_mask(cuts, _in_arcs(mids, a) & _in_arcs(mids, b))
+
+
+def wedge(v: np.ndarray, incoming: np.ndarray, outgoing: np.ndarray) -> tuple[float, float]:
+    """The material wedge at a ring vertex ``v`` (material on the left of both edges)."""
+    lo = math.atan2(*(outgoing[1] - outgoing[0])[::-1])
+    back = incoming[0] - incoming[1]
+    hi = math.atan2(back[1], back[0])
+    width = (hi - lo) % TWO_PI
+    return (lo, lo + width)
+
+
+def half_plane(seg: np.ndarray) -> tuple[float, float]:
+    """The directions into the left side of a segment (its material side)."""
+    lo = math.atan2(*(seg[1] - seg[0])[::-1])
+    return (lo, lo + math.pi)
+
+
+def clip_arcs(
+    owner: np.ndarray, lo: np.ndarray, hi: np.ndarray, s0: np.ndarray, s1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The intersections of arcs ``[lo, hi]`` with arcs ``[s0, s1]``, row by row.
+
+    Both are arcs of width at most ``2 pi``; their intersection has up to two pieces. Returns
+    ``(row, lo, hi)`` of the non-empty pieces, ``row`` indexing the inputs.
+    """
+    wa = hi - lo
+    ws = s1 - s0
+    full_a = wa >= TWO_PI - ANGLE_EPS
+    full_s = ws >= TWO_PI - ANGLE_EPS
+    rows, los, his = [], [], []
+    # Piece starting where S starts (S's start inside A).
+    d1 = np.mod(s0 - lo, TWO_PI)
+    start1 = lo + d1
+    end1 = np.minimum(lo + wa, start1 + ws)
+    ok1 = (d1 < wa) & ~full_a & ~full_s
+    # Piece starting where A starts (A's start inside S), unless both start together.
+    d2 = np.mod(lo - s0, TWO_PI)
+    end2 = np.minimum(lo + wa, lo + ws - d2)
+    ok2 = (d2 < ws) & (d1 > 0.0) & ~full_a & ~full_s
+    for ok, a0, a1 in ((ok1, start1, end1), (ok2, lo, end2)):
+        ok = ok & (a1 - a0 > ANGLE_EPS)
+        rows.append(np.flatnonzero(ok))
+        los.append(a0[ok])
+        his.append(a1[ok])
+    # A full circle meets S in S (and the other way round).
+    fa = full_a & ~full_s
+    rows.append(np.flatnonzero(fa))
+    los.append(s0[fa])
+    his.append(s1[fa])
+    fs = full_s
+    rows.append(np.flatnonzero(fs))
+    los.append(lo[fs])
+    his.append(hi[fs])
+    row = np.concatenate(rows)
+    out_lo = np.concatenate(los)
+    out_hi = np.concatenate(his)
+    order = np.lexsort((out_lo, owner[row]))
+    return row[order], out_lo[order], out_hi[order]
+
+
+# -- batched sweeps -----------------------------------------------------------------------------
+
+
+@dataclass
+class Pieces:
+    """Angular pieces of many sweeps, grouped by job and in angular order within each.
+
+    ``hit`` indexes the sweep's segments (the environment's edges, then the target's), or is
+    -1 when the middle ray meets nothing.
+    """
+
+    job: np.ndarray
+    b0: np.ndarray
+    b1: np.ndarray
+    hit: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.job)
+
+    def take(self, keep: np.ndarray) -> Pieces:
+        return Pieces(self.job[keep], self.b0[keep], self.b1[keep], self.hit[keep])
+
+
+def points_on(v: np.ndarray, angles: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Where the rays from ``v`` (one row each, or one apex) at ``angles`` meet the lines of
+    ``seg`` (one edge each) [m], clamped to the edges."""
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    a = seg[:, 0]
+    e = seg[:, 1] - a
+    w = a - v
+    denom = u[:, 0] * e[:, 1] - u[:, 1] * e[:, 0]
+    num_s = w[:, 0] * u[:, 1] - w[:, 1] * u[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(np.abs(denom) > 1e-300, num_s / denom, 0.0)
+    s = np.clip(np.nan_to_num(s), 0.0, 1.0)
+    return a + s[:, None] * e
+
+
+def _ray_params(
+    v: np.ndarray, d: np.ndarray, seg: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For rays ``v + t d`` and segments ``a + s e`` row by row: ``t``, ``s`` and the
+    denominator (zero for parallel ones)."""
+    a = seg[:, 0]
+    e = seg[:, 1] - a
+    w = a - v
+    denom = d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
+        s = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / denom
+    return t, s, denom
+
+
+def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
+    """For each group ``0..n-1``, the row with the smallest value (-1 for an empty group)."""
+    out = np.full(n, -1, dtype=np.int64)
+    if len(group) == 0:
+        return out
+    order = np.lexsort((value, group))
+    g = group[order]
+    first = np.r_[True, g[1:] != g[:-1]]
+    out[g[first]] = order[first]
+    return out
+
+
+class SweepContext:
+    """What every sweep of one call shares: the environment's edges and tree, the target."""
+
+    def __init__(
+        self,
+        env_seg: np.ndarray,
+        tree: shapely.STRtree,
+        target_seg: np.ndarray,
+        tol: float,
+        reach: float,
+        start_radius: float,
+    ) -> None:
+        self.env_seg = env_seg
+        self.tree = tree
+        self.target_seg = target_seg
+        self.seg = np.concatenate([env_seg, target_seg], axis=0)
+        self.n_env = len(env_seg)
+        self.tol = tol
+        self.reach = reach
+        self.start_radius = min(start_radius, reach)
+
+    def _candidates(
+        self, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(interval, env edge) pairs of the edges that may meet each truncated sector."""
+        width = hi - lo
+        wide = width > math.pi / 2
+        qi_parts, sj_parts = [], []
+        if wide.any():
+            w = np.flatnonzero(wide)
+            boxes = shapely.box(
+                apex[w, 0] - r[w], apex[w, 1] - r[w], apex[w, 0] + r[w], apex[w, 1] + r[w]
+            )
+            q, s = self.tree.query(boxes)
+            qi_parts.append(w[q])
+            sj_parts.append(s)
+        if (~wide).any():
+            nw = np.flatnonzero(~wide)
+            k = 5
+            t = np.linspace(0.0, 1.0, k)
+            ang = lo[nw, None] + width[nw, None] * t[None, :]
+            rr = (r[nw] / math.cos(math.pi / 16.0))[:, None]
+            arc = apex[nw, None, :] + rr[..., None] * np.stack([np.cos(ang), np.sin(ang)], -1)
+            ring = np.concatenate([apex[nw, None, :], arc, apex[nw, None, :]], axis=1)
+            sectors = shapely.polygons(ring)
+            q, s = self.tree.query(sectors, predicate="intersects")
+            qi_parts.append(nw[q])
+            sj_parts.append(s)
+        return np.concatenate(qi_parts), np.concatenate(sj_parts)
+
+    def _events(
+        self,
+        apex: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        r: np.ndarray,
+        extra_iv: np.ndarray,
+        extra_angle: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sorted ``(interval, angle)`` of the piece boundaries of every interval."""
+        n = len(apex)
+        qi, sj = self._candidates(apex, lo, hi, r)
+        ends = self.env_seg[sj].reshape(-1, 2)
+        owner = np.repeat(qi, 2)
+        m = len(self.target_seg)
+        if m:
+            tv = self.target_seg[:, 0]
+            ends = np.concatenate([ends, np.tile(tv, (n, 1))])
+            owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
+        rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
+        rel = np.mod(rel_ang - lo[owner], TWO_PI)
+        if len(extra_iv):
+            owner = np.concatenate([owner, extra_iv])
+            rel = np.concatenate([rel, np.mod(extra_angle - lo[extra_iv], TWO_PI)])
+        width = hi - lo
+        inside = (rel > ANGLE_EPS) & (rel < width[owner] - ANGLE_EPS)
+        owner = np.concatenate([owner[inside], np.arange(n), np.arange(n)])
+        rel = np.concatenate([rel[inside], np.zeros(n), width])
+        order = np.lexsort((rel, owner))
+        owner, rel = owner[order], rel[order]
+        keep = np.r_[True, (owner[1:] != owner[:-1]) | (rel[1:] != rel[:-1])]
+        return owner[keep], rel[keep]
+
+    def _hits(
+        self, apex: np.ndarray, theta: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """First segment met by each ray ``apex + t (cos theta, sin theta)``, ``t <= r``."""
+        k = len(apex)
+        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        best_t = np.full(k, np.inf)
+        best = np.full(k, -1, dtype=np.int64)
+        lines = shapely.linestrings(np.stack([apex, apex + r[:, None] * d], axis=1))
+        pi, sj = self.tree.query(lines, predicate="intersects")
+        if len(pi):
+            t, s, den = _ray_params(apex[pi], d[pi], self.env_seg[sj])
+            ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
+            pi, sj, t = pi[ok], sj[ok], t[ok]
+            first = _first_per_group(pi, t, k)
+            has = first >= 0
+            best_t[has] = t[first[has]]
+            best[has] = sj[first[has]]
+        m = len(self.target_seg)
+        if m:
+            rows = np.repeat(np.arange(k), m)
+            cols = np.tile(np.arange(m), k)
+            t, s, den = _ray_params(apex[rows], d[rows], self.target_seg[cols])
+            ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
+            t = np.where(ok, t, np.inf).reshape(k, m)
+            j = np.argmin(t, axis=1)
+            tj = t[np.arange(k), j]
+            better = tj < best_t
+            best_t[better] = tj[better]
+            best[better] = self.n_env + j[better]
+        return best, best_t
+
+    def _reach_at(self, apex: np.ndarray, theta: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """Distance along the rays at ``theta`` to the lines of the hit segments (inf if none)."""
+        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        t, _, den = _ray_params(apex, d, self.seg[np.maximum(hit, 0)])
+        t = np.where((np.abs(den) > 1e-300) & (hit >= 0), t, np.inf)
+        return np.where(t >= 0.0, t, np.inf)
+
+    def sweep(
+        self,
+        apex: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        extra_job: np.ndarray | None = None,
+        extra_angle: np.ndarray | None = None,
+    ) -> Pieces:
+        """The pieces and first hits of the sweeps ``[lo[j], hi[j]]`` at ``apex[j]``.
+
+        ``extra_job`` / ``extra_angle`` add breakpoints of one's own to a job (kept even where
+        the first hit does not change).
+        """
+        n_jobs = len(apex)
+        if n_jobs == 0:
+            z = np.zeros(0)
+            return Pieces(np.zeros(0, dtype=np.int64), z, z, np.zeros(0, dtype=np.int64))
+        ex_job = np.zeros(0, dtype=np.int64) if extra_job is None else np.asarray(extra_job)
+        ex_ang = np.zeros(0) if extra_angle is None else np.asarray(extra_angle, dtype=float)
+        # Intervals still to sweep: (job, lo, hi, radius).
+        iv_job = np.arange(n_jobs)
+        iv_lo = np.asarray(lo, dtype=float)
+        iv_hi = np.asarray(hi, dtype=float)
+        iv_r = np.full(n_jobs, self.start_radius)
+        done: list[Pieces] = []
+        while len(iv_job):
+            v = apex[iv_job]
+            # Extra breakpoints of each interval's job.
+            if len(ex_job):
+                order = np.argsort(iv_job, kind="stable")
+                pos = np.searchsorted(iv_job[order], ex_job, side="left")
+                cnt = np.searchsorted(iv_job[order], ex_job, side="right") - pos
+                rep = np.repeat(np.arange(len(ex_job)), cnt)
+                offs = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+                e_iv = order[pos[rep] + offs]
+                e_ang = ex_ang[rep]
+            else:
+                e_iv, e_ang = np.zeros(0, dtype=np.int64), np.zeros(0)
+            owner, rel = self._events(v, iv_lo, iv_hi, iv_r, e_iv, e_ang)
+            same = owner[1:] == owner[:-1]
+            k = np.flatnonzero(same)
+            p_iv = owner[k]
+            b0 = iv_lo[p_iv] + rel[k]
+            b1 = iv_lo[p_iv] + rel[k + 1]
+            mid = 0.5 * (b0 + b1)
+            hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
+            final = iv_r[p_iv] >= self.reach
+            near = np.maximum(
+                self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit)
+            )
+            settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
+            done.append(Pieces(iv_job[p_iv[settled]], b0[settled], b1[settled], hit[settled]))
+            # Unsettled pieces, joined where contiguous, are swept again farther out.
+            un = np.flatnonzero(~settled)
+            if len(un) == 0:
+                break
+            start = np.r_[True, (p_iv[un[1:]] != p_iv[un[:-1]]) | (b0[un[1:]] != b1[un[:-1]])]
+            grp = np.cumsum(start) - 1
+            first = un[start]
+            last = un[np.r_[start[1:], True]]
+            iv_job = iv_job[p_iv[first]]
+            iv_r = np.minimum(iv_r[p_iv[first]] * 4.0, self.reach)
+            iv_lo, iv_hi = b0[first], b1[last]
+            del grp
+        out = Pieces(
+            np.concatenate([p.job for p in done]),
+            np.concatenate([p.b0 for p in done]),
+            np.concatenate([p.b1 for p in done]),
+            np.concatenate([p.hit for p in done]),
+        )
+        order = np.lexsort((out.b0, out.job))
+        return out.take(order)
+
+
+def sweep(ctx: SweepContext, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Pieces:
+    """:meth:`SweepContext.sweep` without extra breakpoints."""
+    return ctx.sweep(apex, lo, hi)
+
+
+def merge(p: Pieces) -> Pieces:
+    """Join consecutive pieces of a job that hit the same segment (their side is no ray)."""
+    if len(p) <= 1:
+        return p
+    start = np.r_[True, (p.job[1:] != p.job[:-1]) | (p.hit[1:] != p.hit[:-1])]
+    first = np.flatnonzero(start)
+    last = np.r_[first[1:] - 1, len(p) - 1]
+    return Pieces(p.job[first], p.b0[first], p.b1[last], p.hit[first])
+
+
+def runs(p: Pieces, good: np.ndarray) -> tuple[Pieces, np.ndarray]:
+    """The pieces where ``good`` holds, and for each the index of its maximal run of
+    consecutive good pieces of one job (numbered from 0 in order)."""
+    idx = np.flatnonzero(good)
+    if len(idx) == 0:
+        return p.take(idx), np.zeros(0, dtype=np.int64)
+    start = np.r_[True, (np.diff(idx) > 1) | (p.job[idx[1:]] != p.job[idx[:-1]])]
+    return p.take(idx), np.cumsum(start) - 1
