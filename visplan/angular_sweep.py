@@ -258,48 +258,52 @@ class SweepContext:
         self,
         env_seg: np.ndarray,
         tree: shapely.STRtree,
+        vertices: np.ndarray,
+        vertex_tree: shapely.STRtree,
         target_seg: np.ndarray,
         tol: float,
         reach: float,
         start_radius: float,
+        ray_step: float,
     ) -> None:
         self.env_seg = env_seg
         self.tree = tree
+        self.vertices = vertices
+        self.vertex_tree = vertex_tree
         self.target_seg = target_seg
         self.seg = np.concatenate([env_seg, target_seg], axis=0)
+        # The target's edges join the environment's in one tree for the ray casts.
+        self.all_tree = shapely.STRtree(shapely.linestrings(self.seg)) if len(target_seg) else tree
         self.n_env = len(env_seg)
         self.tol = tol
         self.reach = reach
         self.start_radius = min(start_radius, reach)
+        self.ray_step = min(ray_step, reach)
 
     def _candidates(
         self, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(interval, env edge) pairs of the edges that may meet each truncated sector."""
+        """(interval, env vertex) pairs of the vertices within ``r`` of each apex, in (a box
+        around) its sector: the only endpoints that can bound a settled piece (module notes)."""
         width = hi - lo
+        k = 5
+        t = np.linspace(0.0, 1.0, k)
+        ang = lo[:, None] + width[:, None] * t[None, :]
+        rr = (r / math.cos(math.pi / 16.0))[:, None]
+        arc = apex[:, None, :] + rr[..., None] * np.stack([np.cos(ang), np.sin(ang)], -1)
+        x0 = np.minimum(apex[:, 0], arc[..., 0].min(axis=1))
+        x1 = np.maximum(apex[:, 0], arc[..., 0].max(axis=1))
+        y0 = np.minimum(apex[:, 1], arc[..., 1].min(axis=1))
+        y1 = np.maximum(apex[:, 1], arc[..., 1].max(axis=1))
         wide = width > math.pi / 2
-        qi_parts, sj_parts = [], []
-        if wide.any():
-            w = np.flatnonzero(wide)
-            boxes = shapely.box(
-                apex[w, 0] - r[w], apex[w, 1] - r[w], apex[w, 0] + r[w], apex[w, 1] + r[w]
-            )
-            q, s = self.tree.query(boxes)
-            qi_parts.append(w[q])
-            sj_parts.append(s)
-        if (~wide).any():
-            nw = np.flatnonzero(~wide)
-            k = 5
-            t = np.linspace(0.0, 1.0, k)
-            ang = lo[nw, None] + width[nw, None] * t[None, :]
-            rr = (r[nw] / math.cos(math.pi / 16.0))[:, None]
-            arc = apex[nw, None, :] + rr[..., None] * np.stack([np.cos(ang), np.sin(ang)], -1)
-            ring = np.concatenate([apex[nw, None, :], arc, apex[nw, None, :]], axis=1)
-            sectors = shapely.polygons(ring)
-            q, s = self.tree.query(sectors, predicate="intersects")
-            qi_parts.append(nw[q])
-            sj_parts.append(s)
-        return np.concatenate(qi_parts), np.concatenate(sj_parts)
+        x0 = np.where(wide, apex[:, 0] - r, x0)
+        x1 = np.where(wide, apex[:, 0] + r, x1)
+        y0 = np.where(wide, apex[:, 1] - r, y0)
+        y1 = np.where(wide, apex[:, 1] + r, y1)
+        qi, vj = self.vertex_tree.query(shapely.box(x0, y0, x1, y1))
+        d = self.vertices[vj] - apex[qi]
+        close = np.hypot(d[:, 0], d[:, 1]) <= rr[qi, 0]
+        return qi[close], vj[close]
 
     def _events(
         self,
@@ -312,9 +316,9 @@ class SweepContext:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Sorted ``(interval, angle)`` of the piece boundaries of every interval."""
         n = len(apex)
-        qi, sj = self._candidates(apex, lo, hi, r)
-        ends = self.env_seg[sj].reshape(-1, 2)
-        owner = np.repeat(qi, 2)
+        qi, vj = self._candidates(apex, lo, hi, r)
+        ends = self.vertices[vj]
+        owner = qi
         m = len(self.target_seg)
         if m:
             tv = self.target_seg[:, 0]
@@ -337,33 +341,41 @@ class SweepContext:
     def _hits(
         self, apex: np.ndarray, theta: np.ndarray, r: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
-        """First segment met by each ray ``apex + t (cos theta, sin theta)``, ``t <= r``."""
+        """First segment met by each ray ``apex + t (cos theta, sin theta)``, ``t <= r``.
+
+        The segments are found with an STRtree a stretch of the ray at a time (the first of
+        ``ray_step``, each next one twice as long, so that a long diagonal ray never asks
+        for every edge in its bounding box); only rays that met nothing go on. The exact test
+        is the arithmetic of ``_ray_params``.
+        """
         k = len(apex)
         d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
         best_t = np.full(k, np.inf)
         best = np.full(k, -1, dtype=np.int64)
-        lines = shapely.linestrings(np.stack([apex, apex + r[:, None] * d], axis=1))
-        pi, sj = self.tree.query(lines, predicate="intersects")
-        if len(pi):
-            t, s, den = _ray_params(apex[pi], d[pi], self.env_seg[sj])
-            ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
-            pi, sj, t = pi[ok], sj[ok], t[ok]
-            first = _first_per_group(pi, t, k)
-            has = first >= 0
-            best_t[has] = t[first[has]]
-            best[has] = sj[first[has]]
-        m = len(self.target_seg)
-        if m:
-            rows = np.repeat(np.arange(k), m)
-            cols = np.tile(np.arange(m), k)
-            t, s, den = _ray_params(apex[rows], d[rows], self.target_seg[cols])
-            ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
-            t = np.where(ok, t, np.inf).reshape(k, m)
-            j = np.argmin(t, axis=1)
-            tj = t[np.arange(k), j]
-            better = tj < best_t
-            best_t[better] = tj[better]
-            best[better] = self.n_env + j[better]
+        step = self.ray_step
+        todo = np.arange(k)
+        t0 = np.zeros(k)
+        while len(todo):
+            t1 = np.minimum(t0[todo] + step, np.minimum(r[todo], best_t[todo]))
+            a = apex[todo] + t0[todo, None] * d[todo]
+            b = apex[todo] + t1[:, None] * d[todo]
+            qi, sj = self.all_tree.query(shapely.linestrings(np.stack([a, b], axis=1)))
+            found = np.zeros(len(todo), dtype=bool)
+            if len(qi):
+                pi = todo[qi]
+                t, s, den = _ray_params(apex[pi], d[pi], self.seg[sj])
+                ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
+                ok &= t <= np.minimum(r[pi], best_t[pi])
+                qi, sj, t = qi[ok], sj[ok], t[ok]
+                first = _first_per_group(qi, t, len(todo))
+                found = first >= 0
+                rows = todo[found]
+                best_t[rows] = t[first[found]]
+                best[rows] = sj[first[found]]
+            t0[todo] = t1
+            more = ~found & (t1 < np.minimum(r[todo], best_t[todo]))
+            todo = todo[more]
+            step *= 2.0  # the few rays still going are far from everything: longer stretches
         return best, best_t
 
     def _reach_at(self, apex: np.ndarray, theta: np.ndarray, hit: np.ndarray) -> np.ndarray:
@@ -420,9 +432,7 @@ class SweepContext:
             mid = 0.5 * (b0 + b1)
             hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
             final = iv_r[p_iv] >= self.reach
-            near = np.maximum(
-                self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit)
-            )
+            near = np.maximum(self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit))
             settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
             done.append(Pieces(iv_job[p_iv[settled]], b0[settled], b1[settled], hit[settled]))
             # Unsettled pieces, joined where contiguous, are swept again farther out.

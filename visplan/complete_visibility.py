@@ -237,7 +237,8 @@ def complete_visibility(
     --------
     >>> env = Environment([[0, 0], [10, 0], [10, 10], [0, 10]], [[[4, 4], [6, 4], [6, 6], [4, 6]]])
     >>> region = complete_visibility(env, [[1, 4.5], [2, 4.5], [2, 5.5], [1, 5.5]])
-    >>> region.contains(shapely.Point(1.5, 8)), region.contains(shapely.Point(8, 5))
+    >>> from shapely.geometry import Point
+    >>> region.contains(Point(1.5, 8)), region.contains(Point(8, 5))
     (True, False)
     """
     env, hull, _ = _prepare(env, target, goal, rotating)

@@ -71,9 +71,17 @@ def union_polygons(polys: Sequence[BaseGeometry] | np.ndarray, tol: float = 0.0)
 
 
 def _not_covered(out: BaseGeometry, arr: np.ndarray, tol: float) -> np.ndarray:
-    """Indices of the inputs that lose area in ``out`` (more than rounding)."""
-    shapely.prepare(out)
-    cand = np.flatnonzero(~shapely.covers(out, arr))
+    """Indices of the inputs that lose area in ``out`` (more than rounding).
+
+    Inputs covered by ``out`` grown by ten times the tolerance are fine (an exact ``covers``
+    fails on most fans, whose sides lie on the union's boundary up to rounding); only the
+    others have their lost area measured.
+    """
+    x0, y0, x1, y1 = out.bounds if not out.is_empty else (0.0, 0.0, 1.0, 1.0)
+    grow = max(10.0 * tol, 1e-12 * max(x1 - x0, y1 - y0, 1.0))
+    near = out.buffer(grow, quad_segs=1)
+    shapely.prepare(near)
+    cand = np.flatnonzero(~shapely.covers(near, arr))
     if len(cand) == 0:
         return cand
     missing = shapely.area(shapely.difference(arr[cand], out))

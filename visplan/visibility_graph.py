@@ -68,9 +68,9 @@ TARGET = -1
 #: and from a point of the target's boundary (its visibility polygon).
 KIND_FORWARD, KIND_BACKWARD, KIND_DIRECT = 0, 1, 2
 
-#: Environments with at least this many edges sweep outwards from a small radius (see
-#: :mod:`visplan.angular_sweep`); smaller ones sweep the whole room at once.
-_PROGRESSIVE = 2000
+#: Maps with at least this many edges are swept outwards from a small radius
+#: (:mod:`visplan.angular_sweep`); smaller ones are swept whole at once.
+_PROGRESSIVE = 300
 
 
 @dataclass(frozen=True)
@@ -159,6 +159,7 @@ class _EnvIndex:
         self.lines = shapely.linestrings(self.ab)
         self.tree = shapely.STRtree(self.lines)
         self.points = shapely.points(self.ab[:, 0])
+        self.vertex_tree = shapely.STRtree(self.points)
         self._pass: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         d = self.ab[:, 1] - self.ab[:, 0]
         self.median_edge = float(np.median(np.hypot(d[:, 0], d[:, 1])))
@@ -457,7 +458,11 @@ def _direct(ctx: SweepContext, out: _Builder, tgt: _Target) -> None:
 
 
 def _forward_and_backward(
-    ctx: SweepContext, out: _Builder, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+    ctx: SweepContext,
+    out: _Builder,
+    apex: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
     seen: np.ndarray,
 ) -> None:
     """Forward sweeps towards the target from pass-through apexes, and behind each run that
@@ -599,8 +604,12 @@ def sweep_visibility_triangles(
         shapely.dwithin(idx.points, target.exterior, tol),
     )
     reach = 2.0 * idx.scale
+    # Small maps are swept whole at once; large ones outwards from a few edge lengths.
     start = reach if idx.n < _PROGRESSIVE else 8.0 * idx.median_edge
-    ctx = SweepContext(idx.ab, idx.tree, tseg, tol, reach, start)
+    step = 8.0 * idx.median_edge
+    ctx = SweepContext(
+        idx.ab, idx.tree, idx.ab[:, 0], idx.vertex_tree, tseg, tol, reach, start, step
+    )
     out = _Builder(seg, poly)
     _apexes_on_target(idx, target, tgt)
     _direct(ctx, out, tgt)
