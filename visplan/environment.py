@@ -19,7 +19,7 @@ from shapely.geometry.polygon import orient
 from shapely.prepared import PreparedGeometry, prep
 
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_region, polygons_of, ring_edges
+from visplan.geometry import Region, as_polygon, as_polygons, as_region, polygons_of, ring_edges
 
 __all__ = ["Environment", "as_environment"]
 
@@ -74,7 +74,6 @@ class Environment:
     raw_obstacles: tuple[Polygon, ...]
     obstacles: tuple[Polygon, ...]
     obstacle_union: BaseGeometry
-    free_space: Region
 
     def __init__(
         self,
@@ -94,7 +93,7 @@ class Environment:
         labels = list(names) if names is not None else []
         if len(labels) != len(obstacles):
             labels = [f"obstacles[{i}]" for i in range(len(obstacles))]
-        raw = [as_polygon(o, label) for o, label in zip(obstacles, labels, strict=True)]
+        raw = as_polygons(obstacles, labels)
         self._check_inside(raw, labels)
         init(self, "raw_obstacles", tuple(raw))
         merged = self._merge(raw)
@@ -103,7 +102,6 @@ class Environment:
             Polygon() if not merged else merged[0] if len(merged) == 1 else MultiPolygon(merged)
         )
         init(self, "obstacle_union", union)
-        init(self, "free_space", as_region(self.boundary.difference(union)))
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"Environment is immutable: cannot set {name!r}")
@@ -130,17 +128,36 @@ class Environment:
             )
 
     def _merge(self, raw: list[Polygon]) -> list[Polygon]:
-        """Touching and overlapping obstacles merged by one union, clipped to the room."""
+        """Touching and overlapping obstacles merged, clipped to the room.
+
+        Only the obstacles that meet another one go through the union (found with an STRtree
+        of all of them); the others are kept as they are. Merging leaves collinear vertices
+        along the seams, which are no corners of the map, so merged ones are simplified.
+        """
         if not raw:
             return []
-        merged = shapely.union_all(np.asarray(raw, dtype=object))
+        arr = np.asarray(raw, dtype=object)
+        tree = shapely.STRtree(arr)
+        i, j = tree.query(arr, predicate="intersects")
+        meets = np.zeros(len(arr), dtype=bool)
+        meets[i[i != j]] = True
+        alone = list(arr[~meets])
+        merged: list[Polygon] = []
+        if meets.any():
+            union = shapely.union_all(arr[meets])
+            merged = [p for p in polygons_of(union.simplify(0.0)) if p.area > 0.0]
+        parts = np.asarray([*alone, *merged], dtype=object)
         # Obstacles are only meaningful inside the room: clip slivers that poke through a wall
         # by less than the tolerance so that every obstacle edge lies in the closed boundary.
-        if not self.boundary.covers(merged):
-            merged = merged.intersection(self.boundary)
-        # Merging leaves collinear vertices along the seams; they are no corners of the map.
-        merged = merged.simplify(0.0)
-        return [orient(p, sign=1.0) for p in polygons_of(merged) if p.area > 0.0]
+        shapely.prepare(self.boundary)
+        out = ~shapely.covers(self.boundary, parts)
+        if out.any():
+            clipped = shapely.intersection(parts[out], self.boundary)
+            parts = np.asarray(
+                [*parts[~out], *(p for g in clipped for p in polygons_of(g.simplify(0.0)))],
+                dtype=object,
+            )
+        return [orient(p, sign=1.0) for p in parts if p.area > 0.0]
 
     def derived(self, key: str, build: Callable[[Environment], _T]) -> _T:
         """What ``build(self)`` returns, computed on the first call for ``key`` and kept.
@@ -185,6 +202,11 @@ class Environment:
         return len(self.edges)
 
     # -- queries ---------------------------------------------------------------------------
+
+    @cached_property
+    def free_space(self) -> Region:
+        """``boundary`` minus the obstacles (computed on first use)."""
+        return as_region(self.boundary.difference(self.obstacle_union))
 
     @cached_property
     def _prepared_free(self) -> PreparedGeometry:

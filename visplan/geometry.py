@@ -29,6 +29,7 @@ __all__ = [
     "arc_factor",
     "as_point",
     "as_polygon",
+    "as_polygons",
     "as_pose",
     "as_region",
     "polygons_of",
@@ -224,6 +225,76 @@ def as_polygon(value: Any, what: str = "polygon") -> Polygon:
     if not math.isfinite(area) or area <= tiny:  # pragma: no cover - simple rings have area
         raise SceneError(f"{what}: the polygon has zero area")
     return orient(poly, sign=1.0)
+
+
+def as_polygons(values: Sequence[Any], names: Sequence[str]) -> list[Polygon]:
+    """:func:`as_polygon` for many polygons at once (the obstacles of a large map).
+
+    Plain vertex lists and polygons are checked together with array operations (one validity
+    test, one area computation for all); anything the fast path does not accept goes through
+    :func:`as_polygon` on its own, which names the polygon and the reason.
+
+    Raises
+    ------
+    SceneError
+        As :func:`as_polygon`, for the first bad polygon.
+    """
+    n = len(values)
+    arrays: list[np.ndarray | None] = []
+    for v in values:
+        if isinstance(v, Polygon) and not v.is_empty and not v.interiors:
+            ring = np.asarray(v.exterior.coords, dtype=float)
+            arrays.append(ring[:-1] if ring.shape[1:] == (2,) else None)
+            continue
+        a = _numeric_array(v) if _is_sequence(v) and len(v) <= MAX_VERTICES + 1 else None
+        if a is not None and len(a) >= 2 and (a[0] == a[-1]).all():
+            a = a[:-1]
+        arrays.append(a)
+    fast = [
+        i
+        for i, a in enumerate(arrays)
+        if a is not None
+        and len(a) >= 3
+        and np.isfinite(a).all()
+        and float(np.abs(a).max()) <= MAX_COORDINATE
+    ]
+    out: list[Polygon | None] = [None] * n
+    if fast:
+        coords = np.concatenate([arrays[i] for i in fast])
+        counts = np.array([len(arrays[i]) for i in fast])  # type: ignore[arg-type]
+        owner = np.repeat(np.arange(len(fast)), counts)
+        # No repeated consecutive vertices (the slow path removes them and re-checks).
+        nxt = np.roll(coords, -1, axis=0)
+        last = np.cumsum(counts) - 1
+        nxt[last] = coords[last - counts + 1]
+        repeat = (coords == nxt).all(axis=1)
+        bad_rows = np.zeros(len(fast), dtype=bool)
+        np.logical_or.at(bad_rows, owner, repeat)
+        polys = shapely.polygons(shapely.linearrings(coords, indices=owner))
+        span = np.zeros((len(fast), 2))
+        lo = np.full((len(fast), 2), np.inf)
+        hi = np.full((len(fast), 2), -np.inf)
+        np.minimum.at(lo, owner, coords)
+        np.maximum.at(hi, owner, coords)
+        span = (hi - lo).max(axis=1)
+        tiny = 1e-12 * span * span
+        ok = (
+            ~bad_rows
+            & shapely.is_valid(polys)
+            & (shapely.area(polys) > tiny)
+            & (shapely.area(shapely.convex_hull(polys)) > tiny)
+        )
+        if hasattr(shapely, "orient_polygons"):  # shapely >= 2.1
+            oriented = shapely.orient_polygons(polys[ok]) if ok.any() else []
+        else:  # pragma: no cover - older shapely
+            oriented = [orient(p, sign=1.0) for p in polys[ok]]
+        for k, poly in zip(np.flatnonzero(ok), oriented, strict=True):
+            out[fast[int(k)]] = poly
+    result: list[Polygon] = []
+    for i in range(n):
+        poly = out[i]
+        result.append(poly if poly is not None else as_polygon(values[i], names[i]))
+    return result
 
 
 def as_point(value: Any, what: str = "point") -> tuple[float, float]:
