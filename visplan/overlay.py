@@ -121,18 +121,23 @@ def closed(geom: BaseGeometry, scale: float) -> BaseGeometry:
 def meet(parts: Sequence[BaseGeometry], scale: float, *, inner: bool) -> Region:
     """The intersection of ``parts``, simplified if it blows up (see the module notes).
 
-    Pairwise, so that no single GEOS call sees all the inputs at once (``intersection_all``
-    over hundreds of cell regions ran out of memory); an inner bound is opened (a subset), an
-    outer bound closed (a superset) when an intermediate result passes the vertex budget.
+    Computed as ``p0 - union(p0 - p_i)``: the parts are nearly equal regions (stationary
+    regions of nearby placements), so each difference is small, all of them are taken in one
+    vectorised call and joined by one cascaded union. No intermediate result accumulates the
+    vertices of all the parts (``intersection_all`` over hundreds of cell regions ran out of
+    memory). An inner bound whose result passes the vertex budget is opened (a subset), an
+    outer bound closed (a superset).
     """
     if not parts:
         return Polygon()
-    limit = budget(parts)
-    acc: BaseGeometry = parts[0]
-    for part in parts[1:]:
-        if acc.is_empty:
-            break
-        acc = as_region(acc.intersection(part))
-        if shapely.get_num_coordinates(acc) > limit:
-            acc = opened(acc, scale) if inner else closed(acc, scale)
-    return as_region(acc)
+    first = as_region(parts[0])
+    if len(parts) == 1 or first.is_empty:
+        return first
+    rest = np.asarray([p for p in parts[1:]], dtype=object)
+    shapely.prepare(first)
+    pieces = shapely.difference(first, rest)
+    pieces = pieces[~shapely.is_empty(pieces)]
+    acc = as_region(first.difference(shapely.union_all(pieces))) if len(pieces) else first
+    if shapely.get_num_coordinates(acc) > budget(parts):
+        acc = as_region(opened(acc, scale) if inner else closed(acc, scale))
+    return acc

@@ -26,7 +26,14 @@ from visplan.geometry import Region, as_region, real_number
 from visplan.overlay import union_polygons
 from visplan.visibility_graph import VisibilityTriangles, sweep_visibility_triangles
 
-__all__ = ["PartialVisibility", "check_aim_uncertainty", "clip_to_free", "stationary_details"]
+__all__ = [
+    "PartialVisibility",
+    "check_aim_uncertainty",
+    "clip_to_free",
+    "fan_union",
+    "stationary_details",
+    "stationary_region",
+]
 
 
 @dataclass(frozen=True)
@@ -76,14 +83,21 @@ def clip_to_free(env: Environment, geom: BaseGeometry, target: BaseGeometry) -> 
         return as_region(clean.intersection(env.free_space).difference(target))
 
 
-def stationary_region(env: Environment, target: Polygon, aim_uncertainty: float) -> Region:
-    """Only the region of :func:`stationary_details` (no shadows computed)."""
+def fan_union(env: Environment, target: Polygon, aim_uncertainty: float) -> BaseGeometry:
+    """The union of the visibility fans (or, with aim uncertainty, of the fat core
+    triangles), not yet clipped to free space: :func:`stationary_region` before the clip, for
+    callers that intersect many such unions and clip once."""
     tri = sweep_visibility_triangles(env, target)
     if aim_uncertainty > 0.0:
         polys = aim_filtered_triangles(tri, aim_uncertainty)
     else:
         polys = np.asarray(tri.fans, dtype=object)
-    return clip_to_free(env, union_polygons(polys, env.tolerance), target)
+    return union_polygons(polys, env.tolerance)
+
+
+def stationary_region(env: Environment, target: Polygon, aim_uncertainty: float) -> Region:
+    """Only the region of :func:`stationary_details` (no shadows computed)."""
+    return clip_to_free(env, fan_union(env, target, aim_uncertainty), target)
 
 
 def stationary_details(

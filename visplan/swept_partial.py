@@ -54,7 +54,7 @@ from visplan.errors import SceneError
 from visplan.geometry import Region, as_polygon, as_region, polygons_of, regular_polygon
 from visplan.minkowski import common_part, minkowski_sum
 from visplan.overlay import meet, union_polygons
-from visplan.stationary_partial import check_aim_uncertainty, stationary_region
+from visplan.stationary_partial import check_aim_uncertainty, clip_to_free, fan_union
 
 __all__ = [
     "PartialBounds",
@@ -121,17 +121,18 @@ def _hull(geom: BaseGeometry) -> Polygon:
     return orient(h, sign=1.0) if isinstance(h, Polygon) else Polygon()
 
 
-def _sees_some(env: Environment, k: Region, eps: float) -> Region:
-    """Placements that see some point of ``k`` (any of its parts; holes filled: see module)."""
+def _sees_some(env: Environment, k: Region, eps: float) -> BaseGeometry:
+    """Placements that see some point of ``k`` (any of its parts; holes filled: see module),
+    not yet clipped to free space (the bounds are clipped once, at the end)."""
     regions = []
     for part in polygons_of(k):
         if part.area <= 0.0:
             continue
         filled = orient(Polygon(part.exterior), sign=1.0)
-        regions.append(stationary_region(env, filled, eps))
+        regions.append(fan_union(env, filled, eps))
     if not regions:
         return Polygon()
-    return as_region(union_polygons(regions))
+    return regions[0] if len(regions) == 1 else union_polygons(regions)
 
 
 #: Sides of the polygons that stand in for discs when the target rotates.
@@ -277,19 +278,27 @@ def partial_visibility_bounds_details(
             continue
         cells.append(cell)
         commons.append(k)
-        seen = _sees_some(env, k, eps)
-        inner_parts.append(seen.difference(minkowski_sum(motion.sweep_body, cell)))
+        inner_parts.append(_sees_some(env, k, eps))
     if uncertified > 0.0 or not inner_parts:
         inner: Region = Polygon()
     else:
-        inner = meet(inner_parts, env.scale, inner=True)
+        # The intersection over cells of (seen - body (+) cell) is the intersection of the
+        # seen regions minus the union of the cells' swept areas: one Minkowski sum.
+        swept_cells = [
+            minkowski_sum(motion.sweep_body, orient(p, sign=1.0))
+            for p in polygons_of(shapely.union_all(cells))
+        ]
+        inner = as_region(
+            meet(inner_parts, env.scale, inner=True).difference(shapely.union_all(swept_cells))
+        )
 
-    outer_parts = [
-        stationary_region(env, _placed(a, float(x), float(y), theta), 0.0)
-        for x, y in samples
-        for theta in motion.orientations
+    placed = [
+        _placed(a, float(x), float(y), theta) for x, y in samples for theta in motion.orientations
     ]
-    outer = as_region(meet(outer_parts, env.scale, inner=False).difference(motion.swept_inner))
+    outer_parts = [fan_union(env, p, 0.0) for p in placed]
+    # Each sampled region excludes its own placement of the target; so does their meet.
+    keep_out = shapely.union_all([motion.swept_inner, *placed])
+    outer = clip_to_free(env, meet(outer_parts, env.scale, inner=False), keep_out)
     # The inner bound is inside each sampled stationary region up to rounding; make it exact.
     inner = as_region(inner.intersection(outer)) if not inner.is_empty else inner
     return PartialBounds(
