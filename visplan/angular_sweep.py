@@ -44,6 +44,10 @@ __all__ = [
 
 TWO_PI = 2.0 * math.pi
 ANGLE_EPS = 1e-12
+#: Sweeps over at most this many segments test every ray against every segment.
+_DENSE = 400
+#: Rays times segments tested in one array operation at most (memory).
+_BLOCK = 1 << 20
 
 
 # -- arcs of directions -----------------------------------------------------------------------
@@ -279,6 +283,9 @@ class SweepContext:
         self.reach = reach
         self.start_radius = min(start_radius, reach)
         self.ray_step = min(ray_step, reach)
+        # Few segments: every ray against every segment, as one array operation, is cheaper
+        # than any tree.
+        self.dense = len(self.seg) <= _DENSE and self.start_radius >= reach
 
     def _candidates(
         self, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: np.ndarray
@@ -316,8 +323,13 @@ class SweepContext:
     ) -> tuple[np.ndarray, np.ndarray]:
         """Sorted ``(interval, angle)`` of the piece boundaries of every interval."""
         n = len(apex)
-        qi, vj = self._candidates(apex, lo, hi, r)
-        ends = self.vertices[vj]
+        if self.dense:
+            nv = len(self.vertices)
+            qi = np.repeat(np.arange(n), nv)
+            ends = np.tile(self.vertices, (n, 1))
+        else:
+            qi, vj = self._candidates(apex, lo, hi, r)
+            ends = self.vertices[vj]
         owner = qi
         m = len(self.target_seg)
         if m:
@@ -350,6 +362,8 @@ class SweepContext:
         """
         k = len(apex)
         d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        if self.dense:
+            return self._dense_hits(apex, d, r)
         best_t = np.full(k, np.inf)
         best = np.full(k, -1, dtype=np.int64)
         step = self.ray_step
@@ -376,6 +390,33 @@ class SweepContext:
             more = ~found & (t1 < np.minimum(r[todo], best_t[todo]))
             todo = todo[more]
             step *= 2.0  # the few rays still going are far from everything: longer stretches
+        return best, best_t
+
+    def _dense_hits(
+        self, apex: np.ndarray, d: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_hits` by testing every ray against every segment (few segments)."""
+        k = len(apex)
+        a = self.seg[:, 0]
+        e = self.seg[:, 1] - a
+        best = np.full(k, -1, dtype=np.int64)
+        best_t = np.full(k, np.inf)
+        rows = max(1, _BLOCK // max(len(a), 1))
+        for s0 in range(0, k, rows):
+            v = apex[s0 : s0 + rows, None, :]
+            dd = d[s0 : s0 + rows, None, :]
+            w = a[None, :, :] - v
+            denom = dd[..., 0] * e[None, :, 1] - dd[..., 1] * e[None, :, 0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / denom
+                sp = (w[..., 0] * dd[..., 1] - w[..., 1] * dd[..., 0]) / denom
+            ok = (np.abs(denom) > 1e-300) & (t > self.tol) & (sp >= 0.0) & (sp <= 1.0)
+            ok &= t <= r[s0 : s0 + rows, None]
+            t = np.where(ok, t, np.inf)
+            j = np.argmin(t, axis=1)
+            tj = t[np.arange(len(j)), j]
+            best_t[s0 : s0 + rows] = tj
+            best[s0 : s0 + rows] = np.where(np.isfinite(tj), j, -1)
         return best, best_t
 
     def _reach_at(self, apex: np.ndarray, theta: np.ndarray, hit: np.ndarray) -> np.ndarray:
