@@ -29,7 +29,7 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_region
+from visplan.geometry import Region, arc_factor, as_region
 
 __all__ = ["QUAD_SEGMENTS", "shrink"]
 
@@ -37,7 +37,7 @@ __all__ = ["QUAD_SEGMENTS", "shrink"]
 QUAD_SEGMENTS = 16
 
 #: ``eps' / eps``: the chords of the arcs stay at least ``eps`` from the region's boundary.
-_ARC_FACTOR = 1.0 / math.cos(3.0 * math.pi / (8.0 * QUAD_SEGMENTS))
+_ARC_FACTOR = arc_factor(QUAD_SEGMENTS)
 
 
 def shrink(region: Any, position_uncertainty: float) -> Region:
@@ -63,7 +63,8 @@ def shrink(region: Any, position_uncertainty: float) -> Region:
     Raises
     ------
     SceneError
-        ``eps`` negative, NaN or infinite, or ``region`` not polygonal.
+        ``eps`` negative, NaN or infinite, or ``region`` not polygonal or not a valid polygon
+        (a bow-tie).
 
     Examples
     --------
@@ -90,6 +91,10 @@ def shrink(region: Any, position_uncertainty: float) -> Region:
         "GeometryCollection",
     ):
         raise SceneError(f"region: expected a Polygon or MultiPolygon, got {type(region).__name__}")
+    if not region.is_empty and not shapely.is_valid(region):
+        reason = str(shapely.is_valid_reason(region))[:80]
+        raise SceneError(f"region: not a valid polygon ({reason}); a bow-tie or a ring that "
+                         "crosses itself has no inside to shrink")
     if eps == 0.0 or region.is_empty:
         return as_region(region)
     try:
