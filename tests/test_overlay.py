@@ -12,35 +12,36 @@ import visplan
 from visplan import overlay
 
 
-def _dropping_union(real):  # type: ignore[no-untyped-def]
-    """A stand-in for GEOS's cascaded union that loses the thinnest of many inputs, as
-    ``union_all`` did with a 1 mm sliver of a visibility fan (a pairwise union kept it)."""
+def _union_losing(real, sliver):  # type: ignore[no-untyped-def]
+    """A stand-in for GEOS's cascaded union that loses a sliver, as ``union_all`` lost a
+    1.6e-4 m^2 piece about 1 mm high along a target edge (a pairwise union kept it)."""
 
     def union_all(geoms, *args, **kwargs):  # type: ignore[no-untyped-def]
         arr = np.asarray(geoms, dtype=object).reshape(-1)
-        if len(arr) > 20:
-            thin = np.argmin(shapely.area(arr) / np.maximum(shapely.length(arr), 1e-12) ** 2)
-            arr = np.delete(arr, thin)
-        return real(arr, *args, **kwargs)
+        out = real(arr, *args, **kwargs)
+        return out.difference(sliver) if len(arr) > 20 else out
 
     return union_all
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_a_piece_lost_by_the_cascaded_union_is_put_back(
+def test_a_sliver_lost_by_the_cascaded_union_is_put_back(
     seed: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     env, target = random_scene(seed)
-    tri = visplan.visibility_triangles(env, target)
-    fans = np.asarray(tri.fans, dtype=object)
-    assert len(fans) > 20
-    monkeypatch.setattr(shapely, "union_all", _dropping_union(shapely.union_all))
+    exact = visplan.partial_visibility(env, target)
+    x, y = exact.representative_point().coords[0]
+    sliver = box(x - 0.08, y - 0.0005, x + 0.08, y + 0.0005).intersection(exact)
+    assert sliver.area > 1e-5
+    monkeypatch.setattr(shapely, "union_all", _union_losing(shapely.union_all, sliver))
     region = visplan.partial_visibility(env, target)
-    # By area, triangle by triangle: every fan, clipped to free space minus the target, lies
-    # in the region (the check that caught the real defect; sampled points missed it).
+    # By area, fan by fan: every fan, clipped to free space minus the target, lies in the
+    # region (the check that caught the real defect; sampled points missed it).
+    fans = visplan.visibility_triangles(env, target).fans
     keep = env.free_space.difference(target)
     lost = max(f.intersection(keep).difference(region).area for f in fans if f.is_valid)
     assert lost < 1e-9
+    assert region.symmetric_difference(exact).area < 1e-9
 
 
 def test_union_polygons_keeps_every_input() -> None:
