@@ -12,13 +12,18 @@ Prints, in one run:
   overlap decided point by point, sight lines tested against every edge with numpy; its time,
   the ratio, and its agreement with the exact sampled regions away from their boundaries.
 
-Run: ``python benchmarks/bench_edr.py`` (about a minute on 2 cores).
+* three runs of the lab at 0.1 m cells and of goal and failure sharing an edge (the failure
+  region put on the doorway's top edge), with the medians against the goals (under 1 s, at
+  least 30x the baseline, the shared edge under 2 s).
+
+Run: ``python benchmarks/bench_edr.py`` (a few minutes on 2 shared cores).
 """
 
 from __future__ import annotations
 
 import itertools
 import math
+import statistics
 import time
 
 import numpy as np
@@ -38,6 +43,10 @@ def timed(fn):  # type: ignore[no-untyped-def]
     t0 = time.perf_counter()
     out = fn()
     return time.perf_counter() - t0, out
+
+
+def three(fn) -> list[float]:  # type: ignore[no-untyped-def]
+    return [timed(fn)[0] for _ in range(3)]
 
 
 # -- baseline ---------------------------------------------------------------------------------
@@ -163,6 +172,20 @@ def main() -> None:
     print(
         f"  certified inner bound: {inner_pts.sum()} grid points inside it, "
         f"{(inner_pts & rec_bf).sum()} of them recognizable for the baseline"
+    )
+
+    lab_runs = three(lambda: visplan.edr_placements(env, SQUARE, g, h, resolution=0.1))
+    x0, _, x1, y1 = g.bounds
+    shared = Polygon([(x0, y1), (x1, y1), (x1, y1 + 0.6), (x0, y1 + 0.6)])
+    shared_runs = three(lambda: visplan.edr_placements(env, SQUARE, g, shared, resolution=0.1))
+    t_lab = statistics.median(lab_runs)
+    print(
+        f"\nthree runs, lab at 0.1 m: {', '.join(f'{t:.2f}' for t in lab_runs)} s, median "
+        f"{t_lab:.2f} s (goal < 1 s); baseline/median {t_bf / t_lab:.1f}x (goal >= 30x)"
+    )
+    print(
+        f"goal and failure sharing an edge, 0.1 m: {', '.join(f'{t:.2f}' for t in shared_runs)}"
+        f" s, median {statistics.median(shared_runs):.2f} s (goal < 2 s)"
     )
 
 

@@ -1,17 +1,20 @@
 """Benchmark: partial visibility regions (paper 3.2.1), the aim filter (4) and the goal bounds.
 
-Prints, in one run:
+Prints, in one run (three repetitions of each timed figure, the median and the runs):
 
-* the median time of the exact stationary region for the lab's doorway and for random scenes of
-  about 100, 300 and 1,000 vertices (cold: the per-environment index is rebuilt every run);
+* the exact stationary region for the lab's doorway, and for random maps of about 1,000, 3,000
+  and 10,000 vertices (visplan.testing.scattered_scene), each on a freshly built environment
+  (so the per-environment index is part of the time), with the complete visibility region of
+  the same target in the same map beside it (the issue's peer) and the ratio; the growth
+  exponent ``log(t(10k) / t(1k)) / log(10)``;
 * a baseline a user would otherwise write, on the lab: a 5 cm grid where each free point casts
   rays to 64 samples of the target's boundary and sees it if one ray is unobstructed (numpy,
   vectorised over rays and edges); its agreement with the exact region; the speed ratio;
 * the aim filter's time at 3 degrees;
 * the bounds of a 0.2 m robot footprint translating through the doorway: inner and outer area,
-  gap and time at three resolutions.
+  gap and time at 0.2, 0.1 and 0.05 m, with the ratio of the 0.05 m time to the 0.1 m one.
 
-Run: ``python benchmarks/bench_partial.py`` (about a minute on 2 cores).
+Run: ``python benchmarks/bench_partial.py`` (a few minutes on 2 shared cores).
 """
 
 from __future__ import annotations
@@ -26,41 +29,39 @@ from shapely.geometry import Point, Polygon
 
 import visplan
 from visplan.environment import Environment
-from visplan.errors import SceneError
 from visplan.geometry import ring_edges
-from visplan.testing import random_environment, random_target
+from visplan.testing import scattered_scene
 
 
 def timed(fn, repeat: int) -> tuple[float, object]:  # type: ignore[no-untyped-def]
+    times, out = runs(fn, repeat)
+    return statistics.median(times), out
+
+
+def runs(fn, repeat: int = 3) -> tuple[list[float], object]:  # type: ignore[no-untyped-def]
     times = []
     out = None
     for _ in range(repeat):
         t0 = time.perf_counter()
         out = fn()
         times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+    return times, out
 
 
-def scene_of_size(n: int, seed: int) -> tuple[Environment, Polygon]:
-    """A random rectangular room with about ``n`` vertices and a target in free space."""
-    side = 8.0 * math.sqrt(n / 50.0)
-    for attempt in range(40):
-        try:
-            env = random_environment(
-                seed * 100 + attempt,
-                n_obstacles=max(1, round((n - 4) / 5)),
-                vertices_per_obstacle=5,
-                size=(side * 1.3, side),
-                # testing.random_polygon can make self-intersecting non-convex obstacles, which
-                # Environment rejects; with 200 obstacles a few non-convex ones still get through.
-                nonconvex_fraction=0.1,
-            )
-        except SceneError:
-            continue
-        target = random_target(np.random.default_rng(seed), env, radius=0.4)
-        if target is not None and abs(env.n_vertices - n) < 0.15 * n:
-            return env, target
-    raise RuntimeError(f"no random scene of {n} vertices")
+def fmt(times: list[float]) -> str:
+    return f"median {statistics.median(times):7.3f} s (runs {', '.join(f'{t:.3f}' for t in times)})"
+
+
+def cold(boundary, obstacles, fn, repeat: int = 3) -> list[float]:  # type: ignore[no-untyped-def]
+    """``fn(env)`` on a new environment each time (built outside the timer)."""
+    times = []
+    for _ in range(repeat):
+        env = Environment(boundary, obstacles)
+        _ = env.free_space
+        t0 = time.perf_counter()
+        fn(env)
+        times.append(time.perf_counter() - t0)
+    return times
 
 
 def grid_baseline(
@@ -105,16 +106,23 @@ def main() -> None:
         f"  lab doorway        n = {env.n_vertices:5d}   median {t_lab * 1e3:8.1f} ms   "
         f"region {region.area:.2f} m^2"
     )
-    for n in (100, 300, 1000):
-        renv, rtarget = scene_of_size(n, seed=n)
-        t, rregion = timed(
-            lambda e=renv, g=rtarget: visplan.partial_visibility(e, g), 5 if n < 1000 else 3
-        )
-        assert isinstance(rregion, (shapely.Polygon, shapely.MultiPolygon))
+    growth = {}
+    for n in (1000, 3000, 10000):
+        boundary, obstacles, target = scattered_scene(n, seed=n)
+        t_part = cold(boundary, obstacles, lambda e, k=target: visplan.partial_visibility(e, k))
+        t_comp = cold(boundary, obstacles, lambda e, k=target: visplan.complete_visibility(e, k))
+        env_n = Environment(boundary, obstacles)
+        growth[n] = statistics.median(t_part)
         print(
-            f"  random scene       n = {renv.n_vertices:5d}   median {t * 1e3:8.1f} ms   "
-            f"region {rregion.area:.2f} m^2"
+            f"  random map n = {env_n.n_vertices:6d}   partial {fmt(t_part)}   complete "
+            f"(peer) {statistics.median(t_comp) * 1e3:7.1f} ms   ratio "
+            f"{statistics.median(t_part) / statistics.median(t_comp):5.1f}x"
         )
+    exponent = math.log(growth[10000] / growth[1000]) / math.log(10.0)
+    print(
+        f"  growth exponent 1k -> 10k vertices: {exponent:.2f} (goal < 1.1); 10k: "
+        f"{growth[10000]:.3f} s (goal < 1 s)"
+    )
 
     print("baseline: 5 cm grid, 64 rays to the target's boundary per point (numpy), lab")
     t0 = time.perf_counter()
@@ -140,14 +148,21 @@ def main() -> None:
 
     print("bounds for a 0.2 m robot translating through the doorway (paper 3.2.2)")
     robot = Point(0, 0).buffer(0.2, quad_segs=4)
+    medians = {}
     for r in (0.2, 0.1, 0.05):
-        t0 = time.perf_counter()
-        b = visplan.partial_visibility_bounds_details(env, robot, door, resolution=r)
-        dt = time.perf_counter() - t0
+        times, b = runs(
+            lambda r=r: visplan.partial_visibility_bounds_details(env, robot, door, resolution=r)
+        )
+        assert isinstance(b, visplan.PartialBounds)
+        medians[r] = statistics.median(times)
         print(
             f"  resolution {r:5.3f} m   inner {b.inner.area:8.4f} m^2   outer {b.outer.area:8.4f}"
-            f" m^2   gap {b.gap_area:.5f} m^2   {len(b.cells):4d} cells   {dt:6.2f} s"
+            f" m^2   gap {b.gap_area:.5f} m^2   {len(b.cells):4d} cells   {fmt(times)}"
         )
+    print(
+        f"  0.05 m: {medians[0.05]:.2f} s (goal < 2 s), {medians[0.05] / medians[0.1]:.1f}x the "
+        "0.1 m run (4x the cells)"
+    )
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ from visplan.environment import Environment
 __all__ = [
     "assert_geometries_close",
     "random_environment",
+    "scattered_scene",
     "random_polygon",
     "random_target",
 ]
@@ -140,3 +141,35 @@ def assert_geometries_close(a: BaseGeometry, b: BaseGeometry, tolerance: float =
         raise AssertionError(
             f"geometries differ by {sym.area:.3g} m^2 (areas {a.area:.6g} and {b.area:.6g})"
         )
+
+
+def scattered_scene(
+    n_vertices: int, seed: int = 0, *, vertices_per_obstacle: int = 10
+) -> tuple[list[list[float]], list[list[list[float]]], Polygon]:
+    """A large random map as raw input: ``(boundary, obstacles, target)`` for benchmarks.
+
+    About ``n_vertices`` obstacle vertices in convex obstacles scattered uniformly over a room
+    that grows with their number (the density of a 20 x 15 m room with 10 obstacles); they may
+    overlap (the environment merges them). The target, a 0.6 m square at the centre, is kept
+    clear. Unlike :func:`random_environment` nothing is rejected, so 100k vertices take about
+    a second to draw.
+    """
+    rng = np.random.default_rng(seed)
+    n_obstacles = max(1, round(n_vertices / vertices_per_obstacle))
+    side = 20.0 * math.sqrt(n_obstacles / 10.0)
+    w, h = side, 0.75 * side
+    target = box(w / 2 - 0.3, h / 2 - 0.3, w / 2 + 0.3, h / 2 + 0.3)
+    r_max = 0.35 * math.sqrt(w * h / n_obstacles) / 1.2
+    cx = rng.uniform(r_max + 0.1, w - r_max - 0.1, n_obstacles)
+    cy = rng.uniform(r_max + 0.1, h - r_max - 0.1, n_obstacles)
+    radius = rng.uniform(0.3, 1.0, n_obstacles) * r_max
+    far = np.hypot(cx - w / 2, cy - h / 2) > radius + 0.6
+    ang = np.sort(rng.uniform(0.0, 2.0 * math.pi, (n_obstacles, vertices_per_obstacle)), axis=1)
+    gaps = np.diff(np.concatenate([ang, ang[:, :1] + 2.0 * math.pi], axis=1), axis=1)
+    even = (gaps.min(axis=1) < 1e-3) | (gaps.max(axis=1) > 0.95 * math.pi)
+    ang[even] = np.linspace(0.0, 2.0 * math.pi, vertices_per_obstacle, endpoint=False)
+    xs = cx[:, None] + radius[:, None] * np.cos(ang)
+    ys = cy[:, None] + radius[:, None] * np.sin(ang)
+    obstacles = np.stack([xs, ys], axis=-1)[far].tolist()
+    boundary = [[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]]
+    return boundary, obstacles, target
