@@ -12,7 +12,7 @@ Prints, measured in this process on this machine:
   grid, on the lab and the 100-vertex scene, and the speed-up;
 * the scaling ``time(10,000) / time(1,000)``.
 
-Goals (issue 3): lab and 100-vertex regions at least 100x faster than the grid; 10,000
+Goals: lab and 100-vertex regions at least 100x faster than the grid; 10,000
 vertices under 1 s; time(10,000)/time(1,000) under 15.
 
 Run: ``python benchmarks/bench_complete.py`` (about a minute).

@@ -1,10 +1,10 @@
-"""Benchmark: building an Environment from a large map (issue: 283k vertices under 1 s).
+"""Benchmark: building an Environment from a large map (goal: 283k vertices under 1 s).
 
 Prints, for maps of about 94k and 283k obstacle vertices (visplan.testing.scattered_scene:
 convex obstacles scattered over a room that grows with their number, overlapping ones merged),
 three repetitions of ``visplan.Environment(boundary, obstacles)`` (validation of every polygon,
-the merge of touching and overlapping obstacles), and beside it in the same process the floor
-the issue names: one vectorised validity check and one union of all the obstacles
+the merge of touching and overlapping obstacles), and beside it in the same process the floor:
+one vectorised validity check and one union of all the obstacles
 (``shapely.is_valid`` and ``shapely.union_all`` over the prebuilt polygons, no validation of the
 input lists), with the ratio. Free space is computed on first use, so it is timed separately.
 

@@ -20,7 +20,7 @@ def sees_completely(env: Environment, hull: Polygon, points: np.ndarray) -> np.n
 
     ``True`` iff ``conv({p} u hull)`` is covered by the boundary, shares no interior point with
     any obstacle, and ``p`` is not inside ``hull`` itself (a placement region never contains the
-    target, DESIGN.md).
+    target).
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     kv = np.asarray(hull.exterior.coords, dtype=float)[:-1]

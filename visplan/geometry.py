@@ -5,7 +5,8 @@ passes through :func:`as_polygon`, :func:`as_point` or :func:`as_pose`, which ei
 clean shapely object or raise :class:`~visplan.errors.SceneError` naming the object and the
 reason. No raw shapely/GEOS exception escapes them.
 
-Frames and units: world frame, metres, radians (DESIGN.md).
+Frames and units: world frame (x right, y up, angles counter-clockwise from +x), metres,
+radians.
 """
 
 from __future__ import annotations

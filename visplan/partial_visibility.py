@@ -12,7 +12,7 @@ set of placements that see part of the target wherever it is in the goal; see
 :mod:`visplan.swept_partial` for the certified inner and the outer bound that bracket it.
 
 Units: metres and radians, world frame; a target with a goal is in its body frame (reference
-point at the origin) and the goal is the world region of the reference point (DESIGN.md).
+point at the origin) and the goal is the world region of the reference point.
 """
 
 from __future__ import annotations
@@ -36,6 +36,12 @@ __all__ = [
     "partial_visibility_details",
     "visibility_triangles",
 ]
+
+#: Kept for code that imported the check from here; it lives in :mod:`visplan.environment`.
+check_environment = as_environment
+#: Re-exported: :func:`visplan.stationary_partial.check_aim_uncertainty` and
+#: :func:`visplan.stationary_partial.stationary_details` were importable from here.
+_REEXPORTED = (check_aim_uncertainty, stationary_details)
 
 
 def partial_visibility_details(

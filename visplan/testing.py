@@ -18,9 +18,9 @@ from visplan.environment import Environment
 __all__ = [
     "assert_geometries_close",
     "random_environment",
-    "scattered_scene",
     "random_polygon",
     "random_target",
+    "scattered_scene",
 ]
 
 

@@ -93,8 +93,10 @@ def shrink(region: Any, position_uncertainty: float) -> Region:
         raise SceneError(f"region: expected a Polygon or MultiPolygon, got {type(region).__name__}")
     if not region.is_empty and not shapely.is_valid(region):
         reason = str(shapely.is_valid_reason(region))[:80]
-        raise SceneError(f"region: not a valid polygon ({reason}); a bow-tie or a ring that "
-                         "crosses itself has no inside to shrink")
+        raise SceneError(
+            f"region: not a valid polygon ({reason}); a bow-tie or a ring that "
+            "crosses itself has no inside to shrink"
+        )
     if eps == 0.0 or region.is_empty:
         return as_region(region)
     try:
