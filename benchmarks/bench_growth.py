@@ -10,9 +10,10 @@ per-environment indices are part of the time, the environment's own construction
 * EDR, discrete (5.1, exact): a 0.3 m square robot footprint with its reference point at the
   centre (goal) or 0.3 m north of it (failure).
 
-Prints the median of three runs (one run from 30,000 vertices on, to keep the benchmark within
-a few minutes) and the growth exponent between 1,000 and 10,000 and between 10,000 and 100,000
-vertices, then draws the curves on log-log axes with lines of slope 1 for reference.
+Prints the median of three runs, wall and CPU time (one run from 30,000 vertices on, to keep
+the benchmark within a few minutes), and the growth exponent between 1,000 and 10,000 and
+between 10,000 and 100,000 vertices, then draws the CPU times on log-log axes with lines of
+slope 1 for reference.
 
 Run: ``python benchmarks/bench_growth.py [--out docs/img/growth.png]`` (a few minutes).
 """
@@ -39,15 +40,17 @@ SIZES = (100, 300, 1000, 3000, 10_000, 30_000, 100_000)
 SQUARE = Polygon([[-0.15, -0.15], [0.15, -0.15], [0.15, 0.15], [-0.15, 0.15]])
 
 
-def cold(boundary, obstacles, fn, repeat: int) -> float:  # type: ignore[no-untyped-def]
-    times = []
+def cold(boundary, obstacles, fn, repeat: int) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """Median wall time and median CPU time of this process [s] of ``fn`` on fresh maps."""
+    wall, cpu = [], []
     for _ in range(repeat):
         env = visplan.Environment(boundary, obstacles)
         _ = env.free_space
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn(env)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return statistics.median(wall), statistics.median(cpu)
 
 
 def main() -> None:
@@ -57,7 +60,9 @@ def main() -> None:
     )
     args = parser.parse_args()
     rows: dict[str, list[tuple[int, float]]] = {"complete": [], "partial": [], "EDR (discrete)": []}
-    print(f"{'vertices':>9} {'complete [s]':>13} {'partial [s]':>12} {'EDR [s]':>9}")
+    print("wall time [s] (CPU time of this process [s]); the plot shows CPU time, which the")
+    print("other processes on a shared machine disturb less than the wall clock")
+    print(f"{'vertices':>9} {'complete':>17} {'partial':>17} {'EDR':>17}")
     for n in SIZES:
         boundary, obstacles, target = scattered_scene(n, seed=n)
         c = target.centroid
@@ -73,8 +78,9 @@ def main() -> None:
             rep,
         )
         for key, t in zip(rows, (t_c, t_p, t_e), strict=True):
-            rows[key].append((n_v, t))
-        print(f"{n_v:9d} {t_c:13.4f} {t_p:12.4f} {t_e:9.4f}", flush=True)
+            rows[key].append((n_v, t[1]))
+        cells = " ".join(f"{w:8.3f} ({c:6.3f})" for w, c in (t_c, t_p, t_e))
+        print(f"{n_v:9d} {cells}", flush=True)
 
     def exponent(series: list[tuple[int, float]], a: int, b: int) -> float:
         (na, ta), (nb, tb) = series[a], series[b]
@@ -83,7 +89,7 @@ def main() -> None:
     i1k, i10k, i100k = SIZES.index(1000), SIZES.index(10_000), SIZES.index(100_000)
     for key, series in rows.items():
         print(
-            f"growth exponent {key}: 1k -> 10k {exponent(series, i1k, i10k):.2f}, "
+            f"growth exponent (CPU) {key}: 1k -> 10k {exponent(series, i1k, i10k):.2f}, "
             f"10k -> 100k {exponent(series, i10k, i100k):.2f}"
         )
 
@@ -97,7 +103,7 @@ def main() -> None:
         n0, t0 = rows[key][0]
         ax.loglog([x0, x1], [t0 * x0 / n0, t0 * x1 / n0], ":", color="0.6", lw=0.8)
     ax.set_xlabel("obstacle vertices")
-    ax.set_ylabel("time [s] (fresh environment)")
+    ax.set_ylabel("CPU time [s] (fresh environment)")
     ax.set_title("Exact regions: time against map size (dotted: slope 1)")
     ax.grid(True, which="both", lw=0.3)
     ax.legend()

@@ -5,8 +5,8 @@ Prints, in one run (three repetitions of each timed figure, the median and the r
 * the exact stationary region for the lab's doorway, and for random maps of about 1,000, 3,000
   and 10,000 vertices (visplan.testing.scattered_scene), each on a freshly built environment
   (so the per-environment index is part of the time), with the complete visibility region of
-  the same target in the same map beside it (the peer, far ahead of every other method) and the ratio; the growth
-  exponent ``log(t(10k) / t(1k)) / log(10)``;
+  the same target in the same map beside it (the peer, far ahead of every other method) and
+  the ratio; the growth exponent ``log(t(10k) / t(1k)) / log(10)``;
 * a baseline a user would otherwise write, on the lab: a 5 cm grid where each free point casts
   rays to 64 samples of the target's boundary and sees it if one ray is unobstructed (numpy,
   vectorised over rays and edges); its agreement with the exact region; the speed ratio;

@@ -351,8 +351,8 @@ def test_region_command_partial_model(tmp_path) -> None:  # type: ignore[no-unty
 def test_sight_line_through_a_pinch_point() -> None:
     """Two obstacles touching at one corner: a segment through that point meets no interior.
 
-    By the definition (paper 3.2.1: a sight line meets no obstacle interior) such a sight line counts, so the region reaches
-    through the pinch; the point-light oracle, which needs some length of boundary lit, cannot
+    By the definition (paper 3.2.1: a sight line meets no obstacle interior) such a sight line
+    counts, so the region reaches through the pinch; the point-light oracle, which needs some length of boundary lit, cannot
     see a zero-width gap, so this case is checked against the segment itself.
     """
     env = visplan.Environment(box(0, 0, 10, 10), [box(4, 3, 6, 5), box(2, 5, 4, 8)])
