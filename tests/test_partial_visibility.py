@@ -352,8 +352,9 @@ def test_sight_line_through_a_pinch_point() -> None:
     """Two obstacles touching at one corner: a segment through that point meets no interior.
 
     By the definition (paper 3.2.1: a sight line meets no obstacle interior) such a sight line
-    counts, so the region reaches through the pinch; the point-light oracle, which needs some length of boundary lit, cannot
-    see a zero-width gap, so this case is checked against the segment itself.
+    counts, so the region reaches through the pinch; the point-light oracle, which needs some
+    length of boundary lit, cannot see a zero-width gap, so this case is checked against the
+    segment itself.
     """
     env = visplan.Environment(box(0, 0, 10, 10), [box(4, 3, 6, 5), box(2, 5, 4, 8)])
     assert len(env.obstacles) == 2  # touching at (4, 5) only: not merged
