@@ -3,7 +3,7 @@
 A *sweep* at an apex ``v`` over an arc of directions ``[lo, hi]`` splits the arc at its *events*
 (the directions of segment endpoints seen from ``v``) into pieces; between two consecutive
 events the first segment a ray from ``v`` hits cannot change, because segments do not cross.
-:func:`sweep` runs every sweep of one phase of
+:meth:`SweepContext.sweep` runs every sweep of one phase of
 :func:`visplan.visibility_graph.sweep_visibility_triangles` together, as array operations:
 
 * events come from the segments near each apex: an STRtree query of the sector of directions,
@@ -33,12 +33,15 @@ import shapely
 
 __all__ = [
     "Pieces",
+    "SweepContext",
+    "clip_arcs",
     "free_arcs",
     "half_plane",
     "intersect_arcs",
+    "merge",
     "pass_through_arcs",
     "points_on",
-    "sweep",
+    "runs",
     "wedge",
 ]
 
@@ -481,13 +484,11 @@ class SweepContext:
             if len(un) == 0:
                 break
             start = np.r_[True, (p_iv[un[1:]] != p_iv[un[:-1]]) | (b0[un[1:]] != b1[un[:-1]])]
-            grp = np.cumsum(start) - 1
             first = un[start]
             last = un[np.r_[start[1:], True]]
             iv_job = iv_job[p_iv[first]]
             iv_r = np.minimum(iv_r[p_iv[first]] * 4.0, self.reach)
             iv_lo, iv_hi = b0[first], b1[last]
-            del grp
         out = Pieces(
             np.concatenate([p.job for p in done]),
             np.concatenate([p.b0 for p in done]),
@@ -496,11 +497,6 @@ class SweepContext:
         )
         order = np.lexsort((out.b0, out.job))
         return out.take(order)
-
-
-def sweep(ctx: SweepContext, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Pieces:
-    """:meth:`SweepContext.sweep` without extra breakpoints."""
-    return ctx.sweep(apex, lo, hi)
 
 
 def merge(p: Pieces) -> Pieces:

@@ -477,7 +477,6 @@ def _forward_and_backward(
     out.add(v_f, fwd, run, KIND_FORWARD)
     # One backward sweep per forward run, over the opposite directions; the forward
     # breakpoints stay as sides (they are rays).
-    n_runs = int(run.max()) + 1
     first = np.r_[0, np.flatnonzero(run[1:] != run[:-1]) + 1]
     last = _run_ends(fwd, run)
     v_r = v_f[first]
@@ -513,7 +512,6 @@ def _forward_and_backward(
         front = points_on(vv, side[ok], out.seg[fwd.hit[kf[ok]]])
         behind = points_on(vv, side[ok] + math.pi, out.seg[hit_b[ok]])
         out.rays.append(np.stack([behind, front], axis=1))
-    del n_runs
 
 
 def _pass_through(
@@ -528,7 +526,6 @@ def _pass_through(
     # The directions from each vertex towards the target: the angular span of its vertices
     # (measured from the direction of the hull's centroid), or everything from on the hull.
     v = idx.ab[vert, 0]
-    hull_xy = np.asarray(tgt.hull.exterior.coords, dtype=float)[:-1]
     centroid = np.asarray(tgt.hull.centroid.coords[0])
     ref = np.arctan2(centroid[1] - v[:, 1], centroid[0] - v[:, 0])
     rel = tgt.tc[None, :, :] - v[:, None, :]
@@ -538,7 +535,6 @@ def _pass_through(
     on_hull = shapely.distance(tgt.hull, shapely.points(v)) <= idx.tol
     s0 = np.where(on_hull, -math.pi, s0)
     s1 = np.where(on_hull, math.pi, s1)
-    del hull_xy
     row, lo, hi = clip_arcs(vert, a_lo, a_hi, s0, s1)
     _forward_and_backward(ctx, out, v[row], lo, hi, seen)
 
