@@ -374,8 +374,10 @@ def edr_placements(
     goal, failure
         World regions of the reference point [m]: polygons, or points (the discrete case).
     resolution
-        The largest cell side for polygonal regions [m]; None: a third of the target's median
-        edge length (capped so that a region has at most a few hundred cells).
+        The largest cell side for polygonal regions [m], a finite number > 0 that gives at most
+        :data:`visplan.cells.MAX_CELLS` cells over each region (refused before any work
+        otherwise); None: a third of the target's median edge length (capped so that a region
+        has at most a few hundred cells).
     angle_tolerance
         Edges whose outward normals differ by at most this much have "the same orientation"
         [rad] (the sensor's normal tolerance, paper 5).

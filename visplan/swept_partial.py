@@ -26,6 +26,12 @@ part is a polygon inside the disc that the target covers at every orientation, t
 is the goal grown by the target's radius (circumscribed for the inner bound, inscribed for the
 outer), and the outer bound samples orientations too.
 
+Work limits: a resolution is a finite cell size > 0 m; the grid it gives over the goal, and the
+cells split from it, may have at most :data:`visplan.cells.MAX_CELLS` cells (estimated from the
+goal's extent before anything is computed; a ``SceneError`` says the limit and the coarsest
+resolution that fits). The many regions are intersected by :func:`visplan.overlay.meet`, whose
+intermediate results never hold the vertices of all of them at once.
+
 Units: metres, world frame; the target in its body frame.
 """
 
@@ -223,8 +229,9 @@ def partial_visibility_bounds_details(
     goal
         The world region of the reference point [m]; the orientation is fixed as given.
     resolution
-        The largest cell side [m]; None picks one that fits in the target's largest inscribed
-        disc (and gives at most a few hundred cells).
+        The largest cell side [m], a finite number > 0 that gives at most
+        :data:`visplan.cells.MAX_CELLS` cells over the goal; None picks one that fits in the
+        target's largest inscribed disc (and gives at most a few hundred cells).
     aim_uncertainty
         Applied to the inner bound's stationary regions [rad] (paper 4; keeps it certified).
     rotating
