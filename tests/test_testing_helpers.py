@@ -28,3 +28,17 @@ def test_random_environments_are_valid_and_seeded(room: str) -> None:
         assert env.free_space.equals(again.free_space)
         target = random_target(np.random.default_rng(seed), env)
         assert target is None or env.free_space.covers(target)
+
+
+@pytest.mark.parametrize("n", [100, 2000])
+def test_scattered_scenes_are_valid_seeded_and_keep_the_target_clear(n: int) -> None:
+    from visplan import Environment
+    from visplan.testing import scattered_scene
+
+    boundary, obstacles, target = scattered_scene(n, seed=3)
+    env = Environment(boundary, obstacles)
+    assert 0.6 * n < env.n_vertices < 1.2 * n
+    assert env.free_space.covers(target)
+    assert env.obstacle_union.distance(target) > 0.1
+    again = scattered_scene(n, seed=3)
+    assert again[1] == obstacles and again[0] == boundary
