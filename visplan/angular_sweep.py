@@ -395,6 +395,73 @@ class SweepContext:
             step *= 2.0  # the few rays still going are far from everything: longer stretches
         return best, best_t
 
+    def _angular_hits(
+        self,
+        apex: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        group: np.ndarray,
+        theta: np.ndarray,
+        r: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_hits` for few segments: each ray against the segments whose angular span,
+        seen from its interval's apex, contains the ray's direction.
+
+        ``apex``, ``lo``, ``hi`` and ``r`` are per interval; ``group`` gives each ray's interval
+        (rays sorted by interval, then angle) and ``theta`` its direction. A segment not
+        through the apex spans less than pi; a ray can only meet it inside that span, so these
+        candidates are a superset of the segments hit (the span is widened by a hair).
+        """
+        k = len(theta)
+        n_iv = len(apex)
+        a = self.seg[:, 0]
+        b = self.seg[:, 1]
+        ang_a = np.arctan2(a[None, :, 1] - apex[:, None, 1], a[None, :, 0] - apex[:, None, 0])
+        ang_b = np.arctan2(b[None, :, 1] - apex[:, None, 1], b[None, :, 0] - apex[:, None, 0])
+        width = np.mod(ang_b - ang_a, TWO_PI)
+        flip = width > math.pi
+        start = np.where(flip, ang_b, ang_a)
+        width = np.where(flip, TWO_PI - width, width)
+        eps = 1e-9
+        # Spans in each interval's frame: relative to its lo, widened by eps.
+        rel0 = np.mod(start - lo[:, None] - eps, TWO_PI)
+        rel1 = rel0 + width + 2.0 * eps
+        # Rays in the same frame, keyed so that one searchsorted serves every interval.
+        span = 4.0 * math.pi
+        key = group * span + np.mod(theta - lo[group], TWO_PI)
+        iv = np.repeat(np.arange(n_iv), len(a))
+        seg_id = np.tile(np.arange(len(a)), n_iv)
+        r0, r1 = rel0.ravel(), rel1.ravel()
+        first = np.searchsorted(key, iv * span + r0, side="left")
+        last = np.searchsorted(key, iv * span + np.minimum(r1, TWO_PI), side="right")
+        # A span past 2 pi wraps round to the start of the interval's frame.
+        wrap = r1 > TWO_PI
+        first_w = np.searchsorted(key, iv[wrap] * span, side="left")
+        last_w = np.searchsorted(key, iv[wrap] * span + (r1[wrap] - TWO_PI), side="right")
+        starts = np.concatenate([first, first_w])
+        counts = np.concatenate([last - first, last_w - first_w])
+        segs = np.concatenate([seg_id, seg_id[wrap]])
+        keep = counts > 0
+        starts, counts, segs = starts[keep], counts[keep], segs[keep]
+        total = int(counts.sum())
+        best = np.full(k, -1, dtype=np.int64)
+        best_t = np.full(k, np.inf)
+        if total == 0:
+            return best, best_t
+        offs = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+        ray = np.repeat(starts, counts) + offs
+        sj = np.repeat(segs, counts)
+        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        t, s, den = _ray_params(apex[group[ray]], d[ray], self.seg[sj])
+        ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
+        ok &= t <= r[group[ray]]
+        ray, sj, t = ray[ok], sj[ok], t[ok]
+        first_hit = _first_per_group(ray, t, k)
+        has = first_hit >= 0
+        best[has] = sj[first_hit[has]]
+        best_t[has] = t[first_hit[has]]
+        return best, best_t
+
     def _dense_hits(
         self, apex: np.ndarray, d: np.ndarray, r: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -474,7 +541,10 @@ class SweepContext:
             b0 = iv_lo[p_iv] + rel[k]
             b1 = iv_lo[p_iv] + rel[k + 1]
             mid = 0.5 * (b0 + b1)
-            hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
+            if self.dense:
+                hit, t_mid = self._angular_hits(v, iv_lo, iv_hi, p_iv, mid, iv_r)
+            else:
+                hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
             final = iv_r[p_iv] >= self.reach
             near = np.maximum(self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit))
             settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
