@@ -119,11 +119,12 @@ from visplan.edr_overlap import (
 )
 from visplan.environment import Environment, as_environment
 from visplan.geometry import Region, as_polygon, as_region
-from visplan.overlay import budget, meet, opened, union_polygons
+from visplan.overlay import SIMPLIFY, budget, meet, opened, union_polygons
 
 __all__ = [
     "ANGLE_TOLERANCE",
     "POINT_SIZE",
+    "SIMPLIFY",
     "EDRPlacements",
     "confusable_placements",
     "edr_placements",
