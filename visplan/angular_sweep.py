@@ -1,0 +1,589 @@
+"""Angular sweeps at many apexes at once: free arcs, events and first hits (paper 3.2.1).
+
+A *sweep* at an apex ``v`` over an arc of directions ``[lo, hi]`` splits the arc at its *events*
+(the directions of segment endpoints seen from ``v``) into pieces; between two consecutive
+events the first segment a ray from ``v`` hits cannot change, because segments do not cross.
+:meth:`SweepContext.sweep` runs every sweep of one phase of
+:func:`visplan.visibility_graph.sweep_visibility_triangles` together, as array operations:
+
+* events come from the segments near each apex: an STRtree query of the sector of directions,
+  truncated at a radius ``r``;
+* the first hit of each piece is found by casting its middle ray, of length ``r``, against the
+  STRtree of the environment's edges and against the target's edges;
+* a piece is *settled* when the segment ``s`` its middle ray hits first is nearer than ``r`` at
+  both ends of the piece: the distance from ``v`` to ``s`` along a ray is ``h / cos(angle)``
+  over the piece, largest at its ends, so every ray of the piece meets ``s`` within ``r``; any
+  segment hit before ``s`` anywhere in the piece would then meet the truncated sector, be a
+  candidate and put an event inside the piece. The unsettled pieces are swept again with four
+  times the radius, until the radius covers the room.
+
+Far apexes that are walled in near them (most of them in a cluttered room) are thus settled by
+the few edges around them, which keeps the work close to linear in the number of vertices.
+
+Frames and units: world frame, metres, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+__all__ = [
+    "Pieces",
+    "SweepContext",
+    "clip_arcs",
+    "free_arcs",
+    "half_plane",
+    "intersect_arcs",
+    "merge",
+    "pass_through_arcs",
+    "points_on",
+    "runs",
+    "wedge",
+]
+
+TWO_PI = 2.0 * math.pi
+ANGLE_EPS = 1e-12
+#: Sweeps over at most this many segments test every ray against every segment.
+_DENSE = 400
+#: Rays times segments tested in one array operation at most (memory).
+_BLOCK = 1 << 20
+
+
+# -- arcs of directions -----------------------------------------------------------------------
+
+
+def _in_arcs(theta: np.ndarray, arcs: list[tuple[float, float]]) -> np.ndarray:
+    """Whether each angle lies strictly inside one of the arcs ``(lo, hi)`` [rad]."""
+    out = np.zeros(theta.shape, dtype=bool)
+    for lo, hi in arcs:
+        rel = np.mod(theta - lo, TWO_PI)
+        out |= rel < hi - lo
+    return out
+
+
+def _arcs_from_mask(cuts: np.ndarray, keep: np.ndarray) -> list[tuple[float, float]]:
+    """Merge the circular pieces ``[cuts[i], cuts[i+1]]`` (last wraps) kept by ``keep``."""
+    k = len(cuts)
+    if k == 0:
+        return []
+    if keep.all():
+        return [(float(cuts[0]), float(cuts[0]) + TWO_PI)]
+    ends = np.append(cuts[1:], cuts[0] + TWO_PI)
+    arcs: list[tuple[float, float]] = []
+    # Start the scan just after a dropped piece so that runs never wrap inside the loop.
+    start = int(np.flatnonzero(~keep)[0]) + 1
+    cur: list[float] | None = None
+    for step in range(k):
+        i = (start + step) % k
+        lo = float(cuts[i]) + (TWO_PI if i < start else 0.0)
+        hi = float(ends[i]) + (TWO_PI if i < start else 0.0)
+        if keep[i]:
+            if cur is None:
+                cur = [lo, hi]
+            else:
+                cur[1] = hi
+        elif cur is not None:
+            arcs.append((cur[0], cur[1]))
+            cur = None
+    if cur is not None:
+        arcs.append((cur[0], cur[1]))
+    return [(math.remainder(lo, TWO_PI), math.remainder(lo, TWO_PI) + hi - lo) for lo, hi in arcs]
+
+
+def _cuts(angles: list[float]) -> np.ndarray:
+    if not angles:
+        return np.array([0.0])
+    return np.unique(np.mod(np.asarray(angles, dtype=float), TWO_PI))
+
+
+def _mids(cuts: np.ndarray) -> np.ndarray:
+    ends = np.append(cuts[1:], cuts[0] + TWO_PI)
+    return 0.5 * (cuts + ends)
+
+
+def free_arcs(blocked: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The complement of a union of open arcs, as closed arcs."""
+    if not blocked:
+        return [(-math.pi, math.pi)]
+    cuts = _cuts([a for arc in blocked for a in arc])
+    keep = ~_in_arcs(_mids(cuts), blocked)
+    return _arcs_from_mask(cuts, keep)
+
+
+def pass_through_arcs(free: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Directions ``theta`` with both ``theta`` and ``theta + pi`` free."""
+    if not free:
+        return []
+    cuts = _cuts([a + s for arc in free for a in arc for s in (0.0, math.pi)])
+    mids = _mids(cuts)
+    keep = _in_arcs(mids, free) & _in_arcs(mids + math.pi, free)
+    return _arcs_from_mask(cuts, keep)
+
+
+def intersect_arcs(
+    a: list[tuple[float, float]], b: list[tuple[float, float]]
+) -> list[tuple[float, float]]:
+    """The common directions of two unions of arcs."""
+    if not a or not b:
+        return []
+    cuts = _cuts([x for arc in (*a, *b) for x in arc])
+    mids = _mids(cuts)
+    return _arcs_from_mask(cuts, _in_arcs(mids, a) & _in_arcs(mids, b))
+
+
+def wedge(v: np.ndarray, incoming: np.ndarray, outgoing: np.ndarray) -> tuple[float, float]:
+    """The material wedge at a ring vertex ``v`` (material on the left of both edges)."""
+    lo = math.atan2(*(outgoing[1] - outgoing[0])[::-1])
+    back = incoming[0] - incoming[1]
+    hi = math.atan2(back[1], back[0])
+    width = (hi - lo) % TWO_PI
+    return (lo, lo + width)
+
+
+def half_plane(seg: np.ndarray) -> tuple[float, float]:
+    """The directions into the left side of a segment (its material side)."""
+    lo = math.atan2(*(seg[1] - seg[0])[::-1])
+    return (lo, lo + math.pi)
+
+
+def clip_arcs(
+    owner: np.ndarray, lo: np.ndarray, hi: np.ndarray, s0: np.ndarray, s1: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The intersections of arcs ``[lo, hi]`` with arcs ``[s0, s1]``, row by row.
+
+    Both are arcs of width at most ``2 pi``; their intersection has up to two pieces. Returns
+    ``(row, lo, hi)`` of the non-empty pieces, ``row`` indexing the inputs.
+    """
+    wa = hi - lo
+    ws = s1 - s0
+    full_a = wa >= TWO_PI - ANGLE_EPS
+    full_s = ws >= TWO_PI - ANGLE_EPS
+    rows, los, his = [], [], []
+    # Piece starting where S starts (S's start inside A).
+    d1 = np.mod(s0 - lo, TWO_PI)
+    start1 = lo + d1
+    end1 = np.minimum(lo + wa, start1 + ws)
+    ok1 = (d1 < wa) & ~full_a & ~full_s
+    # Piece starting where A starts (A's start inside S), unless both start together.
+    d2 = np.mod(lo - s0, TWO_PI)
+    end2 = np.minimum(lo + wa, lo + ws - d2)
+    ok2 = (d2 < ws) & (d1 > 0.0) & ~full_a & ~full_s
+    for ok, a0, a1 in ((ok1, start1, end1), (ok2, lo, end2)):
+        ok = ok & (a1 - a0 > ANGLE_EPS)
+        rows.append(np.flatnonzero(ok))
+        los.append(a0[ok])
+        his.append(a1[ok])
+    # A full circle meets S in S (and the other way round).
+    fa = full_a & ~full_s
+    rows.append(np.flatnonzero(fa))
+    los.append(s0[fa])
+    his.append(s1[fa])
+    fs = full_s
+    rows.append(np.flatnonzero(fs))
+    los.append(lo[fs])
+    his.append(hi[fs])
+    row = np.concatenate(rows)
+    out_lo = np.concatenate(los)
+    out_hi = np.concatenate(his)
+    order = np.lexsort((out_lo, owner[row]))
+    return row[order], out_lo[order], out_hi[order]
+
+
+# -- batched sweeps -----------------------------------------------------------------------------
+
+
+@dataclass
+class Pieces:
+    """Angular pieces of many sweeps, grouped by job and in angular order within each.
+
+    ``hit`` indexes the sweep's segments (the environment's edges, then the target's), or is
+    -1 when the middle ray meets nothing.
+    """
+
+    job: np.ndarray
+    b0: np.ndarray
+    b1: np.ndarray
+    hit: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.job)
+
+    def take(self, keep: np.ndarray) -> Pieces:
+        return Pieces(self.job[keep], self.b0[keep], self.b1[keep], self.hit[keep])
+
+
+def points_on(v: np.ndarray, angles: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Where the rays from ``v`` (one row each, or one apex) at ``angles`` meet the lines of
+    ``seg`` (one edge each) [m], clamped to the edges."""
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    a = seg[:, 0]
+    e = seg[:, 1] - a
+    w = a - v
+    denom = u[:, 0] * e[:, 1] - u[:, 1] * e[:, 0]
+    num_s = w[:, 0] * u[:, 1] - w[:, 1] * u[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(np.abs(denom) > 1e-300, num_s / denom, 0.0)
+    s = np.clip(np.nan_to_num(s), 0.0, 1.0)
+    return a + s[:, None] * e
+
+
+def _ray_params(
+    v: np.ndarray, d: np.ndarray, seg: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For rays ``v + t d`` and segments ``a + s e`` row by row: ``t``, ``s`` and the
+    denominator (zero for parallel ones)."""
+    a = seg[:, 0]
+    e = seg[:, 1] - a
+    w = a - v
+    denom = d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
+        s = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / denom
+    return t, s, denom
+
+
+def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
+    """For each group ``0..n-1``, the row with the smallest value (-1 for an empty group)."""
+    out = np.full(n, -1, dtype=np.int64)
+    if len(group) == 0:
+        return out
+    order = np.lexsort((value, group))
+    g = group[order]
+    first = np.r_[True, g[1:] != g[:-1]]
+    out[g[first]] = order[first]
+    return out
+
+
+class SweepContext:
+    """What every sweep of one call shares: the environment's edges and tree, the target."""
+
+    def __init__(
+        self,
+        env_seg: np.ndarray,
+        tree: shapely.STRtree,
+        vertices: np.ndarray,
+        vertex_tree: shapely.STRtree,
+        target_seg: np.ndarray,
+        tol: float,
+        reach: float,
+        start_radius: float,
+        ray_step: float,
+    ) -> None:
+        self.env_seg = env_seg
+        self.tree = tree
+        self.vertices = vertices
+        self.vertex_tree = vertex_tree
+        self.target_seg = target_seg
+        self.seg = np.concatenate([env_seg, target_seg], axis=0)
+        # The target's edges join the environment's in one tree for the ray casts.
+        self.all_tree = shapely.STRtree(shapely.linestrings(self.seg)) if len(target_seg) else tree
+        self.n_env = len(env_seg)
+        self.tol = tol
+        self.reach = reach
+        self.start_radius = min(start_radius, reach)
+        self.ray_step = min(ray_step, reach)
+        # Few segments: every ray against every segment, as one array operation, is cheaper
+        # than any tree.
+        self.dense = len(self.seg) <= _DENSE and self.start_radius >= reach
+
+    def _candidates(
+        self, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(interval, env vertex) pairs of the vertices within ``r`` of each apex, in (a box
+        around) its sector: the only endpoints that can bound a settled piece (module notes)."""
+        width = hi - lo
+        k = 5
+        t = np.linspace(0.0, 1.0, k)
+        ang = lo[:, None] + width[:, None] * t[None, :]
+        rr = (r / math.cos(math.pi / 16.0))[:, None]
+        arc = apex[:, None, :] + rr[..., None] * np.stack([np.cos(ang), np.sin(ang)], -1)
+        x0 = np.minimum(apex[:, 0], arc[..., 0].min(axis=1))
+        x1 = np.maximum(apex[:, 0], arc[..., 0].max(axis=1))
+        y0 = np.minimum(apex[:, 1], arc[..., 1].min(axis=1))
+        y1 = np.maximum(apex[:, 1], arc[..., 1].max(axis=1))
+        wide = width > math.pi / 2
+        x0 = np.where(wide, apex[:, 0] - r, x0)
+        x1 = np.where(wide, apex[:, 0] + r, x1)
+        y0 = np.where(wide, apex[:, 1] - r, y0)
+        y1 = np.where(wide, apex[:, 1] + r, y1)
+        qi, vj = self.vertex_tree.query(shapely.box(x0, y0, x1, y1))
+        d = self.vertices[vj] - apex[qi]
+        close = np.hypot(d[:, 0], d[:, 1]) <= rr[qi, 0]
+        return qi[close], vj[close]
+
+    def _events(
+        self,
+        apex: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        r: np.ndarray,
+        extra_iv: np.ndarray,
+        extra_angle: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sorted ``(interval, angle)`` of the piece boundaries of every interval."""
+        n = len(apex)
+        if self.dense:
+            nv = len(self.vertices)
+            qi = np.repeat(np.arange(n), nv)
+            ends = np.tile(self.vertices, (n, 1))
+        else:
+            qi, vj = self._candidates(apex, lo, hi, r)
+            ends = self.vertices[vj]
+        owner = qi
+        m = len(self.target_seg)
+        if m:
+            tv = self.target_seg[:, 0]
+            ends = np.concatenate([ends, np.tile(tv, (n, 1))])
+            owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
+        rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
+        rel = np.mod(rel_ang - lo[owner], TWO_PI)
+        if len(extra_iv):
+            owner = np.concatenate([owner, extra_iv])
+            rel = np.concatenate([rel, np.mod(extra_angle - lo[extra_iv], TWO_PI)])
+        width = hi - lo
+        inside = (rel > ANGLE_EPS) & (rel < width[owner] - ANGLE_EPS)
+        owner = np.concatenate([owner[inside], np.arange(n), np.arange(n)])
+        rel = np.concatenate([rel[inside], np.zeros(n), width])
+        order = np.lexsort((rel, owner))
+        owner, rel = owner[order], rel[order]
+        keep = np.r_[True, (owner[1:] != owner[:-1]) | (rel[1:] != rel[:-1])]
+        return owner[keep], rel[keep]
+
+    def _hits(
+        self, apex: np.ndarray, theta: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """First segment met by each ray ``apex + t (cos theta, sin theta)``, ``t <= r``.
+
+        The segments are found with an STRtree a stretch of the ray at a time (the first of
+        ``ray_step``, each next one twice as long, so that a long diagonal ray never asks
+        for every edge in its bounding box); only rays that met nothing go on. The exact test
+        is the arithmetic of ``_ray_params``.
+        """
+        k = len(apex)
+        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        if self.dense:
+            return self._dense_hits(apex, d, r)
+        best_t = np.full(k, np.inf)
+        best = np.full(k, -1, dtype=np.int64)
+        step = self.ray_step
+        todo = np.arange(k)
+        t0 = np.zeros(k)
+        while len(todo):
+            t1 = np.minimum(t0[todo] + step, np.minimum(r[todo], best_t[todo]))
+            a = apex[todo] + t0[todo, None] * d[todo]
+            b = apex[todo] + t1[:, None] * d[todo]
+            qi, sj = self.all_tree.query(shapely.linestrings(np.stack([a, b], axis=1)))
+            found = np.zeros(len(todo), dtype=bool)
+            if len(qi):
+                pi = todo[qi]
+                t, s, den = _ray_params(apex[pi], d[pi], self.seg[sj])
+                ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
+                ok &= t <= np.minimum(r[pi], best_t[pi])
+                qi, sj, t = qi[ok], sj[ok], t[ok]
+                first = _first_per_group(qi, t, len(todo))
+                found = first >= 0
+                rows = todo[found]
+                best_t[rows] = t[first[found]]
+                best[rows] = sj[first[found]]
+            t0[todo] = t1
+            more = ~found & (t1 < np.minimum(r[todo], best_t[todo]))
+            todo = todo[more]
+            step *= 2.0  # the few rays still going are far from everything: longer stretches
+        return best, best_t
+
+    def _angular_hits(
+        self,
+        apex: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        group: np.ndarray,
+        theta: np.ndarray,
+        r: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_hits` for few segments: each ray against the segments whose angular span,
+        seen from its interval's apex, contains the ray's direction.
+
+        ``apex``, ``lo``, ``hi`` and ``r`` are per interval; ``group`` gives each ray's interval
+        (rays sorted by interval, then angle) and ``theta`` its direction. A segment not
+        through the apex spans less than pi; a ray can only meet it inside that span, so these
+        candidates are a superset of the segments hit (the span is widened by a hair).
+        """
+        k = len(theta)
+        n_iv = len(apex)
+        a = self.seg[:, 0]
+        b = self.seg[:, 1]
+        ang_a = np.arctan2(a[None, :, 1] - apex[:, None, 1], a[None, :, 0] - apex[:, None, 0])
+        ang_b = np.arctan2(b[None, :, 1] - apex[:, None, 1], b[None, :, 0] - apex[:, None, 0])
+        width = np.mod(ang_b - ang_a, TWO_PI)
+        flip = width > math.pi
+        start = np.where(flip, ang_b, ang_a)
+        width = np.where(flip, TWO_PI - width, width)
+        eps = 1e-9
+        # Spans in each interval's frame: relative to its lo, widened by eps.
+        rel0 = np.mod(start - lo[:, None] - eps, TWO_PI)
+        rel1 = rel0 + width + 2.0 * eps
+        # Rays in the same frame, keyed so that one searchsorted serves every interval.
+        span = 4.0 * math.pi
+        key = group * span + np.mod(theta - lo[group], TWO_PI)
+        iv = np.repeat(np.arange(n_iv), len(a))
+        seg_id = np.tile(np.arange(len(a)), n_iv)
+        r0, r1 = rel0.ravel(), rel1.ravel()
+        first = np.searchsorted(key, iv * span + r0, side="left")
+        last = np.searchsorted(key, iv * span + np.minimum(r1, TWO_PI), side="right")
+        # A span past 2 pi wraps round to the start of the interval's frame.
+        wrap = r1 > TWO_PI
+        first_w = np.searchsorted(key, iv[wrap] * span, side="left")
+        last_w = np.searchsorted(key, iv[wrap] * span + (r1[wrap] - TWO_PI), side="right")
+        starts = np.concatenate([first, first_w])
+        counts = np.concatenate([last - first, last_w - first_w])
+        segs = np.concatenate([seg_id, seg_id[wrap]])
+        keep = counts > 0
+        starts, counts, segs = starts[keep], counts[keep], segs[keep]
+        total = int(counts.sum())
+        best = np.full(k, -1, dtype=np.int64)
+        best_t = np.full(k, np.inf)
+        if total == 0:
+            return best, best_t
+        offs = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+        ray = np.repeat(starts, counts) + offs
+        sj = np.repeat(segs, counts)
+        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        t, s, den = _ray_params(apex[group[ray]], d[ray], self.seg[sj])
+        ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
+        ok &= t <= r[group[ray]]
+        ray, sj, t = ray[ok], sj[ok], t[ok]
+        first_hit = _first_per_group(ray, t, k)
+        has = first_hit >= 0
+        best[has] = sj[first_hit[has]]
+        best_t[has] = t[first_hit[has]]
+        return best, best_t
+
+    def _dense_hits(
+        self, apex: np.ndarray, d: np.ndarray, r: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`_hits` by testing every ray against every segment (few segments)."""
+        k = len(apex)
+        a = self.seg[:, 0]
+        e = self.seg[:, 1] - a
+        best = np.full(k, -1, dtype=np.int64)
+        best_t = np.full(k, np.inf)
+        rows = max(1, _BLOCK // max(len(a), 1))
+        for s0 in range(0, k, rows):
+            v = apex[s0 : s0 + rows, None, :]
+            dd = d[s0 : s0 + rows, None, :]
+            w = a[None, :, :] - v
+            denom = dd[..., 0] * e[None, :, 1] - dd[..., 1] * e[None, :, 0]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / denom
+                sp = (w[..., 0] * dd[..., 1] - w[..., 1] * dd[..., 0]) / denom
+            ok = (np.abs(denom) > 1e-300) & (t > self.tol) & (sp >= 0.0) & (sp <= 1.0)
+            ok &= t <= r[s0 : s0 + rows, None]
+            t = np.where(ok, t, np.inf)
+            j = np.argmin(t, axis=1)
+            tj = t[np.arange(len(j)), j]
+            best_t[s0 : s0 + rows] = tj
+            best[s0 : s0 + rows] = np.where(np.isfinite(tj), j, -1)
+        return best, best_t
+
+    def _reach_at(self, apex: np.ndarray, theta: np.ndarray, hit: np.ndarray) -> np.ndarray:
+        """Distance along the rays at ``theta`` to the lines of the hit segments (inf if none)."""
+        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+        t, _, den = _ray_params(apex, d, self.seg[np.maximum(hit, 0)])
+        t = np.where((np.abs(den) > 1e-300) & (hit >= 0), t, np.inf)
+        return np.where(t >= 0.0, t, np.inf)
+
+    def sweep(
+        self,
+        apex: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        extra_job: np.ndarray | None = None,
+        extra_angle: np.ndarray | None = None,
+    ) -> Pieces:
+        """The pieces and first hits of the sweeps ``[lo[j], hi[j]]`` at ``apex[j]``.
+
+        ``extra_job`` / ``extra_angle`` add breakpoints of one's own to a job (kept even where
+        the first hit does not change).
+        """
+        n_jobs = len(apex)
+        if n_jobs == 0:
+            z = np.zeros(0)
+            return Pieces(np.zeros(0, dtype=np.int64), z, z, np.zeros(0, dtype=np.int64))
+        ex_job = np.zeros(0, dtype=np.int64) if extra_job is None else np.asarray(extra_job)
+        ex_ang = np.zeros(0) if extra_angle is None else np.asarray(extra_angle, dtype=float)
+        # Intervals still to sweep: (job, lo, hi, radius).
+        iv_job = np.arange(n_jobs)
+        iv_lo = np.asarray(lo, dtype=float)
+        iv_hi = np.asarray(hi, dtype=float)
+        iv_r = np.full(n_jobs, self.start_radius)
+        done: list[Pieces] = []
+        while len(iv_job):
+            v = apex[iv_job]
+            # Extra breakpoints of each interval's job.
+            if len(ex_job):
+                order = np.argsort(iv_job, kind="stable")
+                pos = np.searchsorted(iv_job[order], ex_job, side="left")
+                cnt = np.searchsorted(iv_job[order], ex_job, side="right") - pos
+                rep = np.repeat(np.arange(len(ex_job)), cnt)
+                offs = np.arange(len(rep)) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+                e_iv = order[pos[rep] + offs]
+                e_ang = ex_ang[rep]
+            else:
+                e_iv, e_ang = np.zeros(0, dtype=np.int64), np.zeros(0)
+            owner, rel = self._events(v, iv_lo, iv_hi, iv_r, e_iv, e_ang)
+            same = owner[1:] == owner[:-1]
+            k = np.flatnonzero(same)
+            p_iv = owner[k]
+            b0 = iv_lo[p_iv] + rel[k]
+            b1 = iv_lo[p_iv] + rel[k + 1]
+            mid = 0.5 * (b0 + b1)
+            if self.dense:
+                hit, t_mid = self._angular_hits(v, iv_lo, iv_hi, p_iv, mid, iv_r)
+            else:
+                hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
+            final = iv_r[p_iv] >= self.reach
+            near = np.maximum(self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit))
+            settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
+            done.append(Pieces(iv_job[p_iv[settled]], b0[settled], b1[settled], hit[settled]))
+            # Unsettled pieces, joined where contiguous, are swept again farther out.
+            un = np.flatnonzero(~settled)
+            if len(un) == 0:
+                break
+            start = np.r_[True, (p_iv[un[1:]] != p_iv[un[:-1]]) | (b0[un[1:]] != b1[un[:-1]])]
+            first = un[start]
+            last = un[np.r_[start[1:], True]]
+            iv_job = iv_job[p_iv[first]]
+            iv_r = np.minimum(iv_r[p_iv[first]] * 4.0, self.reach)
+            iv_lo, iv_hi = b0[first], b1[last]
+        out = Pieces(
+            np.concatenate([p.job for p in done]),
+            np.concatenate([p.b0 for p in done]),
+            np.concatenate([p.b1 for p in done]),
+            np.concatenate([p.hit for p in done]),
+        )
+        order = np.lexsort((out.b0, out.job))
+        return out.take(order)
+
+
+def merge(p: Pieces) -> Pieces:
+    """Join consecutive pieces of a job that hit the same segment (their side is no ray)."""
+    if len(p) <= 1:
+        return p
+    start = np.r_[True, (p.job[1:] != p.job[:-1]) | (p.hit[1:] != p.hit[:-1])]
+    first = np.flatnonzero(start)
+    last = np.r_[first[1:] - 1, len(p) - 1]
+    return Pieces(p.job[first], p.b0[first], p.b1[last], p.hit[first])
+
+
+def runs(p: Pieces, good: np.ndarray) -> tuple[Pieces, np.ndarray]:
+    """The pieces where ``good`` holds, and for each the index of its maximal run of
+    consecutive good pieces of one job (numbered from 0 in order)."""
+    idx = np.flatnonzero(good)
+    if len(idx) == 0:
+        return p.take(idx), np.zeros(0, dtype=np.int64)
+    start = np.r_[True, (np.diff(idx) > 1) | (p.job[idx[1:]] != p.job[idx[:-1]])]
+    return p.take(idx), np.cumsum(start) - 1
