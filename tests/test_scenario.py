@@ -21,7 +21,15 @@ from visplan.scenario import (
     scenario_from_dict,
 )
 
-SHIPPED = ["lab_decoys", "lab_east", "lab_no_lily", "lab_people", "lab_west", "office_side_room"]
+SHIPPED = [
+    "lab_decoys",
+    "lab_east",
+    "lab_no_lily",
+    "lab_people",
+    "lab_west",
+    "office_side_room",
+    "seminar_watch",
+]
 
 MINIMAL = """\
 name: tiny

@@ -34,7 +34,7 @@ import shapely
 from shapely.geometry import GeometryCollection, LineString, Point
 
 from visplan.environment import Environment
-from visplan.errors import PlanningError
+from visplan.errors import PlanningError, SceneError
 from visplan.geometry import as_point, wrap_angle
 
 __all__ = [
@@ -111,7 +111,7 @@ class DiscChecker:
 
     def __init__(self, env: Environment, radius: float) -> None:
         if not isinstance(env, Environment):
-            raise PlanningError(f"env: expected a visplan.Environment, got {type(env).__name__}")
+            raise SceneError(f"env: expected a visplan.Environment, got {type(env).__name__}")
         self.env = env
         self.radius = _radius(radius)
         self._forbidden = GeometryCollection([env.boundary.exterior, *env.obstacles])
@@ -359,7 +359,7 @@ def plan_motion(
     """
     r = _radius(robot_radius)
     if not isinstance(env, Environment):
-        raise PlanningError(f"env: expected a visplan.Environment, got {type(env).__name__}")
+        raise SceneError(f"env: expected a visplan.Environment, got {type(env).__name__}")
     if isinstance(start, (str, bytes)) or not isinstance(start, (Sequence, np.ndarray)):
         raise PlanningError(f"start: expected [x, y], got {type(start).__name__}")
     sx, sy = _planning_point(tuple(start)[:2], "start")

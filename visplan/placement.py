@@ -42,10 +42,14 @@ from shapely.geometry import Point, Polygon
 from visplan.complete_visibility import complete_visibility, swept_hull, swept_target
 from visplan.environment import Environment
 from visplan.errors import PlanningError, SceneError
-from visplan.geometry import Region, as_polygon, as_pose, as_region, polygons_of
+from visplan.geometry import Region, arc_factor, as_polygon, as_pose, as_region, polygons_of
 from visplan.motion import DEFAULT_ITERATIONS, DiscChecker, path_length, plan_motion, poses_along
 from visplan.sensing import SensingModel, SensingRegion, sensing_region
-from visplan.uncertainty import _ARC_FACTOR, QUAD_SEGMENTS, shrink
+from visplan.uncertainty import QUAD_SEGMENTS, shrink
+
+#: Outward buffers are polygons with vertices on the arc: growing the radius by this puts every
+#: chord outside the true circle (visplan.geometry.arc_factor).
+ARC = arc_factor(QUAD_SEGMENTS)
 
 __all__ = [
     "FAILURES",
@@ -421,7 +425,7 @@ def _regions(
     # The robot must fit at the viewpoint even when it stops eps off it: its disc (wheels
     # included) stays clear by the position uncertainty too.
     clear = shrink(env.free_space, r + eps)
-    keep_out = hull.buffer(r * _ARC_FACTOR, quad_segs=QUAD_SEGMENTS)
+    keep_out = hull.buffer(r * ARC, quad_segs=QUAD_SEGMENTS)
     placement = step(
         "the robot fits, clear by the uncertainty",
         shrunk,

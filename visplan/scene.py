@@ -815,7 +815,7 @@ def resolve_data_file(path: str | Path, kind: str = "scenes") -> Path:
     Traceback (most recent call last):
     ...
     visplan.errors.SceneError: /nonexistent/office.yaml: no such scene file \
-(shipped scenes, by bare name: cornell_lab, office, warehouse)
+(shipped scenes, by bare name: cornell_lab, office, seminar, warehouse)
     """
     text = str(path)
     shown = printable(text[:300])

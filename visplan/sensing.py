@@ -44,9 +44,13 @@ from shapely.geometry import Point, Polygon
 
 from visplan.camera import CameraSpec
 from visplan.errors import PlanningError
-from visplan.geometry import Region, as_region
+from visplan.geometry import Region, arc_factor, as_region
 from visplan.recognition import TargetModel
-from visplan.uncertainty import _ARC_FACTOR, QUAD_SEGMENTS, shrink
+from visplan.uncertainty import QUAD_SEGMENTS, shrink
+
+#: Outward buffers are polygons with vertices on the arc: growing the radius by this puts every
+#: chord outside the true circle (visplan.geometry.arc_factor).
+ARC = arc_factor(QUAD_SEGMENTS)
 
 __all__ = ["SensingModel", "SensingRegion", "recognition_range", "sensing_region"]
 
@@ -111,7 +115,7 @@ class SensingRegion:
 
 
 def _circumscribed_disc(x: float, y: float, r: float) -> Polygon:
-    return Point(x, y).buffer(r * _ARC_FACTOR, quad_segs=QUAD_SEGMENTS)
+    return Point(x, y).buffer(r * ARC, quad_segs=QUAD_SEGMENTS)
 
 
 def _inscribed_disc(x: float, y: float, r: float) -> Polygon:
@@ -121,7 +125,7 @@ def _inscribed_disc(x: float, y: float, r: float) -> Polygon:
 def _grown_vertices(goal: Polygon, radius: float) -> np.ndarray:
     """Vertices of a convex polygon holding the goal's hull grown by ``radius``."""
     hull = goal.convex_hull
-    grown = hull.buffer(radius * _ARC_FACTOR, quad_segs=QUAD_SEGMENTS) if radius > 0 else hull
+    grown = hull.buffer(radius * ARC, quad_segs=QUAD_SEGMENTS) if radius > 0 else hull
     return np.asarray(grown.exterior.coords)[:-1]
 
 
@@ -242,8 +246,8 @@ def sensing_region(env: Any, goal: Polygon, sensing: SensingModel) -> SensingReg
             discs.append(_circumscribed_disc(mx - off * nx, my - off * ny, rad))
         fov_cam = box.difference(shapely.union_all(discs)) if discs else box
     # Near: at least d_near from the goal's footprint zone.
-    foot = goal.buffer(tm.footprint_radius * _ARC_FACTOR, quad_segs=QUAD_SEGMENTS)
-    near_cam = box.difference(foot.buffer(d_near * _ARC_FACTOR, quad_segs=QUAD_SEGMENTS))
+    foot = goal.buffer(tm.footprint_radius * ARC, quad_segs=QUAD_SEGMENTS)
+    near_cam = box.difference(foot.buffer(d_near * ARC, quad_segs=QUAD_SEGMENTS))
     # Far: within d_far of every vertex of the core (inscribed discs).
     if d_far <= 0:
         far_cam: Region = Polygon()

@@ -60,8 +60,9 @@ def test_region_command_refuses_a_tiny_resolution(capsys: pytest.CaptureFixture[
         ]
     )  # fmt: skip
     err = capsys.readouterr().err
+    # The command line refuses it by its documented range, before the function's work limit.
     assert code == 2
-    assert "resolution" in err and "MAX_CELLS" in err and "Traceback" not in err
+    assert "--resolution" in err and "[0.02, 10] m" in err and "Traceback" not in err
 
 
 def test_edr_with_a_tiny_resolution_is_refused(
@@ -80,7 +81,7 @@ def test_edr_with_a_tiny_resolution_is_refused(
         ]
     )  # fmt: skip
     err = capsys.readouterr().err
-    assert code == 2 and "MAX_CELLS" in err and "Traceback" not in err
+    assert code == 2 and "[0.02, 10] m" in err and "Traceback" not in err
 
 
 def test_the_cell_limit_can_be_raised(monkeypatch: pytest.MonkeyPatch) -> None:
