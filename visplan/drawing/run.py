@@ -120,9 +120,4 @@ def run_figure(
     if title:
         ax.set_title(f"{title}\n{ax.get_title()}", fontsize=9)
     side_legend(ax)
-    import matplotlib.pyplot as plt
-
-    try:
-        save_atomic(fig, path, dpi=110, bbox_inches="tight")
-    finally:
-        plt.close(fig)
+    save_atomic(fig, path, dpi=110, bbox_inches="tight")

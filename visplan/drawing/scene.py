@@ -101,18 +101,22 @@ def _span(ax: Axes) -> float:
 def new_figure(
     scene_bounds: tuple[float, float, float, float], width_in: float = 9.0
 ) -> tuple[Figure, Axes]:
-    """A figure sized to the scene's aspect ratio, drawn with the Agg backend."""
-    import matplotlib
+    """A figure sized to the scene's aspect ratio, drawn with the Agg backend.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    The figure is made without pyplot (no global figure manager to import, register and close):
+    a plain :class:`matplotlib.figure.Figure` on an Agg canvas, freed with its last reference.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     x0, y0, x1, y1 = scene_bounds
     # Sizes relative to the scene, so a room of 1e-6 m or of 100 km draws like one of 10 m;
     # the height is capped for rooms much taller than wide.
     aspect = (y1 - y0) / (x1 - x0) if x1 > x0 else 1.0
     height = min(max(3.0, width_in * aspect * 0.95 + 0.8), 4.0 * width_in)
-    fig, ax = plt.subplots(figsize=(width_in, height))
+    fig = Figure(figsize=(width_in, height))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     return fig, ax
 
 
@@ -125,14 +129,9 @@ def save_figure(fig: Figure, path: str | Path) -> None:
         An unknown ending (the message lists the allowed ones) or a file that cannot be
         written; what was at ``path`` is left as it was.
     """
-    import matplotlib.pyplot as plt
-
     from visplan import atomic
 
-    try:
-        atomic.save_figure(fig, path, dpi=110, bbox_inches="tight")
-    finally:
-        plt.close(fig)
+    atomic.save_figure(fig, path, dpi=110, bbox_inches="tight")
 
 
 def side_legend(ax: Axes, handles: list[Any] | None = None) -> None:
