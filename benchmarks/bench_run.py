@@ -36,7 +36,7 @@ def floor(name: str, seed: int, sim_s: float, frames: int) -> float:
     with World(sc.scene, seed=seed, lighting=c.lighting) as w:
         tommy = w.add_robot(TOMMY.with_camera(cam), c.tommy_start, camera_noise=c.camera)
         w.add_robot(LILY, c.lily_start or (12.0, 6.0, 3.14159))
-        steps = int(round(sim_s / w.time_step))
+        steps = round(sim_s / w.time_step)
         every = max(1, steps // max(frames, 1))
         grabbed = 0
         for i in range(steps):

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from sim.motion import Behaviour, Status
+from sim.report import annotate
 from sim.robots import Robot
 from sim.world import World
 from visplan.atomic import write_bytes
@@ -141,13 +142,7 @@ class FilmRecorder(Behaviour):
         assert self.tommy.camera is not None
         camera = self.tommy.camera.capture()
         crop, box, estimate = self.overlay()
-        cam = np.ascontiguousarray(camera).copy()
-        if crop is not None:
-            x0, y0, x1, y1 = (round(c) for c in crop)
-            cv2.rectangle(cam, (x0, y0), (x1 - 1, y1 - 1), (255, 200, 0), 1)
-        if box is not None:
-            x0, y0, x1, y1 = box
-            cv2.rectangle(cam, (x0, y0), (x1 - 1, y1 - 1), (0, 220, 0), 1)
+        cam = annotate(camera, crop, box)
         world_map = self.map.background.copy()
         s = self.map.scale
         for name, robot in (("tommy", self.tommy), ("lily", self.lily())):

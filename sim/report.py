@@ -21,7 +21,7 @@ import numpy as np
 from visplan.atomic import write_png
 from visplan.scenario import Scenario
 
-__all__ = ["FrameKeeper", "RunReport", "check_expectation", "plain", "rounded"]
+__all__ = ["FrameKeeper", "RunReport", "annotate", "check_expectation", "plain", "rounded"]
 
 
 @dataclass(frozen=True)
@@ -141,6 +141,29 @@ def check_expectation(scenario: Scenario, report: dict[str, Any]) -> list[str]:
     return out
 
 
+def annotate(
+    frame: np.ndarray,
+    crop: tuple[float, ...] | None = None,
+    box: tuple[int, int, int, int] | None = None,
+    pixel: tuple[float, float] | None = None,
+) -> np.ndarray:
+    """A copy of an RGB frame with the vision loop's crop (orange), the match's model box
+    (green) and its anchor (a red cross) drawn on it."""
+    import cv2
+
+    img = np.ascontiguousarray(frame).copy()
+    if crop is not None:
+        x0, y0, x1, y1 = (round(c) for c in crop)
+        cv2.rectangle(img, (x0, y0), (x1 - 1, y1 - 1), (255, 200, 0), 1)
+    if box is not None:
+        x0, y0, x1, y1 = box
+        cv2.rectangle(img, (x0, y0), (x1 - 1, y1 - 1), (0, 220, 0), 1)
+    if pixel is not None:
+        u, v = pixel
+        cv2.drawMarker(img, (int(u), int(v)), (255, 0, 0), cv2.MARKER_CROSS, 6, 1)
+    return img
+
+
 class FrameKeeper:
     """The last ``keep`` frames of the watch, and the files made of them.
 
@@ -170,19 +193,7 @@ class FrameKeeper:
     ) -> None:
         """Write ``frame`` (RGB) as ``name`` with the crop (orange), the match's box (green)
         and its anchor (a red cross) drawn on it."""
-        import cv2
-
-        img = np.ascontiguousarray(frame).copy()
-        if crop is not None:
-            x0, y0, x1, y1 = (round(c) for c in crop)
-            cv2.rectangle(img, (x0, y0), (x1 - 1, y1 - 1), (255, 200, 0), 1)
-        if box is not None:
-            x0, y0, x1, y1 = box
-            cv2.rectangle(img, (x0, y0), (x1 - 1, y1 - 1), (0, 220, 0), 1)
-        if pixel is not None:
-            u, v = pixel
-            cv2.drawMarker(img, (int(u), int(v)), (255, 0, 0), cv2.MARKER_CROSS, 6, 1)
-        write_png(self.out / name, img)
+        write_png(self.out / name, annotate(frame, crop, box, pixel))
         self.saved.append(name)
 
     def save_detection(self, box: tuple[int, int, int, int], pixel: tuple[float, float]) -> None:

@@ -58,7 +58,7 @@ from visplan.scene import (
     read_yaml,
     resolve_data_file,
 )
-from visplan.schema import Span, key, load_section, number
+from visplan.schema import Span, key, load_section, mapping, number
 from visplan.text import brief
 
 __all__ = [
@@ -865,19 +865,7 @@ def scenario_from_dict(data: Any, source: str = "<dict>", *, base: Path | None =
         With ``source``, the entry and the reason.
     """
     with _entry(source, "scenario"):
-        if not isinstance(data, Mapping):
-            raise SceneError(f"top level: expected a mapping, got {type(data).__name__}")
-        for k in data:
-            if not isinstance(k, str):
-                raise SceneError(f"top level: keys must be strings, got {brief(k)}")
-        unknown = sorted(set(data) - _TOP)
-        if unknown:
-            raise SceneError(
-                f"top level: unknown key {brief(unknown[0])} (allowed: {', '.join(sorted(_TOP))})"
-            )
-        missing = [k for k in ("name", "scene", "tommy", "goal") if k not in data]
-        if missing:
-            raise SceneError(f"top level: missing required key {missing[0]!r}")
+        mapping(data, "top level", _TOP, {"name", "scene", "tommy", "goal"})
     top = data
     with _entry(source, "name"):
         name = _plain_name(top["name"], "name")

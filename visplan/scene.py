@@ -472,20 +472,9 @@ def _entry(source: str, what: str) -> Iterator[None]:
 
 
 def _mapping(value: Any, what: str, allowed: set[str], required: set[str]) -> Mapping[str, Any]:
-    if not isinstance(value, Mapping):
-        raise SceneError(f"{what}: expected a mapping, got {type(value).__name__}")
-    for k in value:
-        if not isinstance(k, str):
-            raise SceneError(f"{what}: keys must be strings, got {brief(k, 40)}")
-    unknown = sorted(set(value) - allowed)
-    if unknown:
-        raise SceneError(
-            f"{what}: unknown key {brief(unknown[0], 40)} (allowed: {', '.join(sorted(allowed))})"
-        )
-    missing = sorted(required - set(value))
-    if missing:
-        raise SceneError(f"{what}: missing required key {missing[0]!r}")
-    return value
+    from visplan.schema import mapping
+
+    return mapping(value, what, allowed, required)
 
 
 def _name(value: Any, what: str, limit: int = MAX_NAME_LENGTH) -> str:

@@ -25,7 +25,7 @@ from typing import Any
 from visplan.errors import SceneError
 from visplan.text import brief
 
-__all__ = ["Span", "brief", "describe", "key", "load_section", "number"]
+__all__ = ["Span", "describe", "key", "load_section", "mapping", "number"]
 
 
 def number(
@@ -204,6 +204,25 @@ def _value(meta: Mapping[str, Any], value: Any, what: str, section_type: Any) ->
     return parse(value, what)
 
 
+def mapping(value: Any, what: str, allowed: set[str], required: set[str]) -> Mapping[str, Any]:
+    """``value`` if it is a mapping with string keys, every one of them ``allowed`` and every
+    ``required`` one present; otherwise a :class:`SceneError` naming ``what`` and the key."""
+    if not isinstance(value, Mapping):
+        raise SceneError(f"{what}: expected a mapping, got {type(value).__name__}")
+    for k in value:
+        if not isinstance(k, str):
+            raise SceneError(f"{what}: keys must be strings, got {brief(k, 40)}")
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise SceneError(
+            f"{what}: unknown key {brief(unknown[0], 40)} (allowed: {', '.join(sorted(allowed))})"
+        )
+    missing = sorted(required - set(value))
+    if missing:
+        raise SceneError(f"{what}: missing required key {missing[0]!r}")
+    return value
+
+
 def load_section(cls: Any, value: Any, what: str, *, required: tuple[str, ...] = ()) -> Any:
     """Read the mapping ``value`` into the dataclass ``cls`` by its :func:`key` fields.
 
@@ -211,21 +230,7 @@ def load_section(cls: Any, value: Any, what: str, *, required: tuple[str, ...] =
     :class:`SceneError` s naming ``what`` and the key.
     """
     fields = {f.name: f for f in dataclasses.fields(cls) if "kind" in f.metadata}
-    if value is None:
-        value = {}
-    if not isinstance(value, Mapping):
-        raise SceneError(f"{what}: expected a mapping, got {type(value).__name__}")
-    for k in value:
-        if not isinstance(k, str):
-            raise SceneError(f"{what}: keys must be strings, got {brief(k)}")
-    unknown = sorted(set(value) - set(fields))
-    if unknown:
-        raise SceneError(
-            f"{what}: unknown key {brief(unknown[0])} (allowed: {', '.join(sorted(fields))})"
-        )
-    missing = [k for k in required if k not in value]
-    if missing:
-        raise SceneError(f"{what}: missing required key {missing[0]!r}")
+    value = mapping({} if value is None else value, what, set(fields), set(required))
     kwargs = {}
     for name, f in fields.items():
         if name not in value:
