@@ -1,47 +1,64 @@
-"""Sweeps: many scenario runs, in worker processes on one machine or as tasks on a Ray cluster.
+"""Sweeps: many scenario runs, in warm worker processes on one machine or on a Ray cluster.
 
 The paper's experiment (section 6.5) was repeated from several starts and reports what
 *typically* happened ("the recognition component typically took 2-4 seconds"); a sweep does
 that for the simulator: one run of :func:`sim.runner.run_scenario` per (scenario, seed) pair,
-each in ``out/<scenario name>/seed-<n>/`` (``report.json``, ``map.png``, frames, as the runner
-writes them), and a summary of all of them (``summary.json``, ``summary.csv``,
-``summary.png``).
+each into ``OUT/<scenario name>/seed-<n>/`` (the folder rule of ``visplan run``), and a summary
+of all of them. The pieces:
 
-Runs execute in separate worker processes (``concurrent.futures.ProcessPoolExecutor`` with the
-``spawn`` context, so each worker imports the simulator afresh and builds its own PyBullet
-clients) or as Ray tasks (``backend="ray"``). What comes back from a worker is the run's JSON
-report (a plain dict), never a live object. A run that fails is recorded with its reason by the
-runner itself; a worker process that dies (a segfault in a native library, ``os._exit``) breaks
-the pool, and every run that had not finished is then re-run alone in a fresh single-worker
-pool, so that the run that crashed is known exactly and reported as an ``error`` run with the
-reason ``worker process crashed``; the sweep goes on. Each run's outcome depends only on its
-scenario and seed, so the same spec gives the same per-run outcomes whatever the worker count.
+- :mod:`sim.sweep_work`: what a worker does with a run (it never sees a path of the driver's:
+  it runs into a temporary folder of its own and sends the files back as bytes);
+- :mod:`sim.sweep_local` and :mod:`sim.sweep_ray`: warm workers as local processes or Ray
+  actors (results come home through Ray's object store in chunks: no shared file system);
+- :mod:`sim.sweep_folder`: the output folder (refuse, ``resume`` or ``overwrite`` an earlier
+  sweep; every name checked to stay inside; atomic writes);
+- :mod:`sim.sweep_summary`: the rows, appended to ``summary.jsonl`` as runs finish, and
+  ``summary.json``, ``.csv``, ``.png`` written at the end.
 
-With Ray on a multi-node cluster, each run's files are written on the node that ran it, under
-the same path (use a shared file system, or read the summary, which the driver writes from the
-returned reports). Scenario files given by path must exist at the same path on every node;
-shipped scenarios (``lab_west``) resolve anywhere.
+The driver (:func:`run_sweep`) streams the runs: it holds no list of them and no report, so its
+memory stays flat however many runs there are. A run whose worker dies (a crashed process, a
+lost Ray node) is retried elsewhere, at most ``retries`` more times, and its row says so
+(``attempts``, ``retried``). SIGINT or SIGTERM stops the sweep at once: the workers are killed,
+the runs in flight are recorded as ``interrupted``, and the summary of what was done is written
+(``--resume`` completes it later). Each run's report depends only on its scenario and seed, so
+the same spec gives the same reports whatever the backend and the number of workers.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-import math
-import multiprocessing
+import contextlib
+import os
+import re
+import signal
+import sys
+import threading
 import time
-from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
+from collections import deque
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from visplan.errors import SceneError, VisplanError
-from visplan.scenario import OUTCOMES, load_scenario
+from sim.sweep_events import Done, Event, Failed, Lost
+from sim.sweep_folder import SweepFolder
+from sim.sweep_ray import import_ray
+from sim.sweep_summary import (
+    SUMMARY_FIELDS,
+    Journal,
+    Tally,
+    read_rows,
+    summary_row,
+    write_summary,
+)
+from sim.sweep_summary import format_table as _format_counts
+from sim.sweep_work import Runner, ScenarioSource, Task, crash_report, read_source
+from visplan.atomic import OutputError, inside
+from visplan.errors import SceneError
+from visplan.scenario import load_scenario
 
 __all__ = [
     "BACKENDS",
+    "MAX_SEEDS",
     "SUMMARY_FIELDS",
     "SweepResult",
     "SweepSpec",
@@ -53,30 +70,28 @@ __all__ = [
 #: Where runs can execute.
 BACKENDS = ("local", "ray")
 
-#: The columns of ``summary.csv`` (and the keys of each row of ``summary.json``).
-SUMMARY_FIELDS = (
-    "scenario",
-    "seed",
-    "outcome",
-    "expected_met",
-    "detection_latency",
-    "recognition_s",
-    "false_matches",
-    "planner",
-    "path_length",
-    "wall_s",
-    "sim_s",
-    "reason",
-)
-
-#: The most seeds one range may expand to (a typo such as ``0-99999999`` is an error).
+#: The most seeds one ``--seeds`` text may expand to (a typo such as ``0-99999999`` is an error).
 MAX_SEEDS = 100_000
 
-_RAY_MISSING = "the ray backend needs Ray: pip install 'visplan[ray]'"
+#: How often [s] the driver looks up from waiting (for a signal); no result depends on it.
+_POLL_S = 0.2
+
+_SEED = re.compile(r"[0-9]+", re.ASCII)
+
+
+def _seed_part(text: str, part: str, whole: str) -> int:
+    digits = text.strip()
+    if not _SEED.fullmatch(digits):
+        raise SceneError(
+            f"--seeds: {part!r} is not an integer >= 0 (ASCII digits) or a range a-b (in {whole!r})"
+        )
+    return int(digits)
 
 
 def parse_seeds(text: str) -> tuple[int, ...]:
     """Seeds from ``"0-9"`` (inclusive), ``"0,3,5"`` or a mix (``"0-3,7"``), in the given order.
+
+    Only ASCII digits are seeds (``"٣"`` is refused, though Python's ``int`` reads it).
 
     Raises
     ------
@@ -93,31 +108,25 @@ def parse_seeds(text: str) -> tuple[int, ...]:
     """
     if not isinstance(text, str) or not text.strip():
         raise SceneError(
-            f"--seeds: expected a range such as 0-9 or a list such as 0,3,5, got {text!r}"
+            f"--seeds: expected a range such as 0-9 or a list such as 0,3,5, got {text!r:.40}"
         )
+    if len(text) > 10_000:
+        raise SceneError(f"--seeds: {len(text)} characters; write ranges (0-999) instead")
     seeds: list[int] = []
-    for part in text.split(","):
-        part = part.strip()
-        lo, sep, hi = part.partition("-")
-        try:
-            a = int(lo)
-            b = int(hi) if sep else a
-        except ValueError:
-            raise SceneError(
-                f"--seeds: {part!r} is not an integer >= 0 or a range a-b (in {text!r})"
-            ) from None
-        if a < 0 or b < 0 or not lo.strip().isdigit() or (sep and not hi.strip().isdigit()):
-            raise SceneError(f"--seeds: {part!r}: seeds are integers >= 0 (in {text!r})")
-        if b < a:
-            raise SceneError(f"--seeds: {part!r}: the range ends before it starts (in {text!r})")
-        if len(seeds) + b - a + 1 > MAX_SEEDS:
-            raise SceneError(f"--seeds: {text!r} gives more than {MAX_SEEDS} seeds")
-        seeds.extend(range(a, b + 1))
     seen: set[int] = set()
-    for s in seeds:
-        if s in seen:
-            raise SceneError(f"--seeds: seed {s} is given twice (in {text!r})")
-        seen.add(s)
+    for part in text.split(","):
+        lo, sep, hi = part.partition("-")
+        a = _seed_part(lo, part.strip(), text)
+        b = _seed_part(hi, part.strip(), text) if sep else a
+        if b < a:
+            raise SceneError(f"--seeds: {part.strip()!r}: the range ends before it starts")
+        if len(seeds) + b - a + 1 > MAX_SEEDS:
+            raise SceneError(f"--seeds: {text!r:.60} gives more than {MAX_SEEDS} seeds")
+        for s in range(a, b + 1):
+            if s in seen:
+                raise SceneError(f"--seeds: seed {s} is given twice (in {text!r:.60})")
+            seen.add(s)
+            seeds.append(s)
     return tuple(seeds)
 
 
@@ -133,21 +142,35 @@ class SweepSpec:
         Each scenario runs once per seed (integers >= 0).
     out : Path
         The output folder: ``out/<scenario name>/seed-<n>/`` per run and the summary files.
-    workers : int
-        Worker processes (local) or concurrent Ray tasks' CPUs on a local Ray instance (>= 1).
+    workers : int or None
+        Warm worker processes (local) or Ray actors; None: one per CPU (of this machine, or of
+        the Ray cluster).
     backend : str
-        ``"local"`` (a process pool) or ``"ray"``.
+        ``"local"`` (worker processes) or ``"ray"``.
     ray_address : str or None
-        A Ray cluster's address (``"ray://head:10001"``, ``"auto"``); None: a local Ray instance
-        with ``workers`` CPUs. Only with ``backend="ray"``.
+        A Ray cluster's address (``"127.0.0.1:6379"``, ``"ray://head:10001"``, ``"auto"``);
+        None: a local Ray instance with ``workers`` CPUs. Only with ``backend="ray"``.
+    resume : bool
+        Complete the earlier sweep in ``out``: keep each run whose report exists and whose
+        scenario and scene files and visplan version are unchanged; run the rest.
+    overwrite : bool
+        Remove the earlier sweep in ``out`` (its run folders and summary) first.
+    retries : int
+        How many more times a run whose worker or node died is tried (0-10).
+    pictures : bool
+        Bring ``map.png`` and the frames home too (else only ``report.json``).
     """
 
     scenarios: tuple[str, ...]
     seeds: tuple[int, ...]
     out: Path
-    workers: int = 1
+    workers: int | None = 1
     backend: str = "local"
     ray_address: str | None = None
+    resume: bool = False
+    overwrite: bool = False
+    retries: int = 2
+    pictures: bool = True
 
     def __post_init__(self) -> None:
         scenarios = self.scenarios
@@ -169,13 +192,13 @@ class SweepSpec:
         if not seeds:
             raise SceneError("SweepSpec.seeds: give at least one seed")
         if len(set(seeds)) < len(seeds):
-            raise SceneError(f"SweepSpec.seeds: a seed is given twice in {seeds}")
+            raise SceneError("SweepSpec.seeds: a seed is given twice")
         object.__setattr__(self, "seeds", seeds)
         if not isinstance(self.out, (str, Path)):
             raise SceneError(f"SweepSpec.out: expected a folder path, got {self.out!r}")
         object.__setattr__(self, "out", Path(self.out))
         w = self.workers
-        if isinstance(w, bool) or not isinstance(w, int) or w < 1:
+        if w is not None and (isinstance(w, bool) or not isinstance(w, int) or w < 1):
             raise SceneError(f"SweepSpec.workers: expected an integer >= 1, got {w!r}")
         if self.backend not in BACKENDS:
             raise SceneError(
@@ -188,236 +211,265 @@ class SweepSpec:
                 raise SceneError(
                     f"SweepSpec.ray_address: expected an address, got {self.ray_address!r}"
                 )
+        if self.resume and self.overwrite:
+            raise SceneError("SweepSpec: resume and overwrite exclude each other")
+        r = self.retries
+        if isinstance(r, bool) or not isinstance(r, int) or not 0 <= r <= 10:
+            raise SceneError(f"SweepSpec.retries: expected an integer in 0-10, got {r!r}")
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain values (for ``summary.json`` and ``sweep.json``)."""
+        return {
+            "scenarios": list(self.scenarios),
+            "seeds": list(self.seeds),
+            "workers": self.workers,
+            "backend": self.backend,
+            "ray_address": self.ray_address,
+            "retries": self.retries,
+            "pictures": self.pictures,
+        }
 
 
 @dataclass(frozen=True)
 class SweepResult:
-    """What a sweep did.
+    """What a sweep did (no report is held: read them under ``spec.out``).
 
     Attributes
     ----------
     spec : SweepSpec
-    reports : tuple of dict
-        Each run's report (``report.json``'s content), in spec order: scenarios as given, then
-        seeds as given.
-    rows : tuple of dict
-        One summary row per run (keys :data:`SUMMARY_FIELDS`), in the same order.
+    runs_planned : int
+        Scenarios times seeds.
+    counts : dict
+        ``{scenario name: {outcome: n, ..., "met": n}}`` over the runs done (outcomes
+        :data:`sim.sweep_summary.ALL_OUTCOMES`).
+    medians : dict
+        Median detection latency [s] per scenario name (scenarios with a detection).
     wall_s : float
         The sweep's wall time [s].
     files : dict
-        ``summary_json``, ``summary_csv``, ``summary_png``: paths of the files written.
+        ``summary_json``, ``summary_csv``, ``summary_png``, ``journal``: paths written.
+    interrupted : str or None
+        The signal that stopped the sweep (``"SIGINT"``, ``"SIGTERM"``), or None.
+    summary_error : str or None
+        Why the summary files could not be written (the per-run files and the journal stay).
+    retried, kept : int
+        Runs retried after a lost worker; runs kept from an earlier sweep (``resume``).
     """
 
     spec: SweepSpec
-    reports: tuple[dict[str, Any], ...]
-    rows: tuple[dict[str, Any], ...]
+    runs_planned: int
+    counts: dict[str, dict[str, int]]
+    medians: dict[str, float]
     wall_s: float
     files: dict[str, str] = field(default_factory=dict)
+    interrupted: str | None = None
+    summary_error: str | None = None
+    retried: int = 0
+    kept: int = 0
+
+    @property
+    def runs_done(self) -> int:
+        """Runs with a row in the summary (interrupted ones included)."""
+        return sum(c.get(o, 0) for c in self.counts.values() for o in c if o != "met")
 
     @property
     def all_met(self) -> bool:
-        """Every run met its scenario's expectation."""
-        return all(bool(r["expected_met"]) for r in self.rows)
+        """Every planned run ran and met its scenario's expectation."""
+        met = sum(c["met"] for c in self.counts.values())
+        return self.interrupted is None and met == self.runs_done == self.runs_planned
 
-    def counts(self) -> dict[str, dict[str, int]]:
-        """Outcome counts per scenario name: ``{scenario: {outcome: n, ..., "met": n}}``."""
-        out: dict[str, dict[str, int]] = {}
-        for r in self.rows:
-            c = out.setdefault(r["scenario"], {**{o: 0 for o in OUTCOMES}, "met": 0})
-            c[r["outcome"]] = c.get(r["outcome"], 0) + 1
-            c["met"] += int(bool(r["expected_met"]))
-        return out
+    def iter_rows(self) -> Iterator[dict[str, Any]]:
+        """Every run's summary row in sweep order, read back from ``summary.jsonl`` one at a
+        time."""
+        names = list(self.counts)
+        yield from read_rows(Path(self.files["journal"]), names, self.spec.seeds)
 
-
-# -- one run (executed in a worker) ------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class _Task:
-    """One run, as sent to a worker: plain values only (picklable, and fine for Ray)."""
-
-    scenario: str  # a shipped name, or an absolute path
-    name: str  # the scenario's name: the run folder's parent
-    seed: int
-    out_dir: str
+    def rows(self) -> list[dict[str, Any]]:
+        """:meth:`iter_rows` as a list (for small sweeps)."""
+        return list(self.iter_rows())
 
 
-def _run_task(task: _Task) -> dict[str, Any]:
-    """Load the scenario and run it; returns the JSON report (a plain dict)."""
-    from sim.runner import run_scenario
-
-    scenario = load_scenario(task.scenario)
-    return run_scenario(scenario, task.out_dir, seed=task.seed).to_dict()
+def format_table(result: SweepResult) -> str:
+    """A plain-text table of outcomes per scenario (what ``visplan sweep`` prints)."""
+    return _format_counts(result.counts, result.medians)
 
 
-def _crash_report(task: _Task, reason: str) -> dict[str, Any]:
-    """The report of a run whose worker died (written beside where the run's would be)."""
-    report: dict[str, Any] = {
-        "scenario": task.name,
-        "seed": task.seed,
-        "outcome": "error",
-        "reason": reason,
-        "expectation": {"met": False, "failures": [f"the run did not finish: {reason}"]},
-        "placement": None,
-        "motion": {"planner": None, "path": [], "length": None},
-        "detection": {"time": None, "latency": None, "false_matches": None},
-        "events": [],
-        "timing": {"wall_s": None, "sim_s": None, "real_time_factor": None},
-        "truth": {},
-        "files": {"report": "report.json"},
-    }
-    try:
-        folder = Path(task.out_dir)
-        folder.mkdir(parents=True, exist_ok=True)
-        (folder / "report.json").write_text(json.dumps(report, indent=2), encoding="utf-8")
-    except OSError:
-        pass  # the summary still has the run
-    return report
+# -- the driver --------------------------------------------------------------------------------
 
 
-# -- backends ----------------------------------------------------------------------------------
+class _Stop:
+    """SIGINT and SIGTERM set a flag the driver checks between waits (main thread only)."""
 
-Runner = Callable[[_Task], dict[str, Any]]
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._old: dict[int, Any] = {}
 
+    def _handler(self, signum: int, frame: Any) -> None:
+        self.signum = signum
 
-def _pool(workers: int) -> ProcessPoolExecutor:
-    # spawn: no inherited PyBullet client or OpenGL state from the parent; each worker
-    # connects its own.
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+    def __enter__(self) -> _Stop:
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                self._old[s] = signal.signal(s, self._handler)
+        return self
 
+    def __exit__(self, *exc: object) -> None:
+        for s, old in self._old.items():
+            signal.signal(s, old)
 
-def _run_local(tasks: Sequence[_Task], workers: int, runner: Runner) -> list[dict[str, Any]]:
-    results: dict[int, dict[str, Any]] = {}
-    suspects: list[int] = []
-    with _pool(min(workers, len(tasks))) as ex:
-        futures: list[Future[dict[str, Any]]] = [ex.submit(runner, t) for t in tasks]
-        for i, f in enumerate(futures):
-            try:
-                results[i] = f.result()
-            except BrokenProcessPool:
-                suspects.append(i)
-            except Exception as exc:  # the task itself raised (runner faults are caught inside)
-                results[i] = _crash_report(tasks[i], f"{type(exc).__name__}: {exc}")
-    # A dead worker takes the pool down with every unfinished run: re-run those one at a time,
-    # each alone in a fresh pool, so that only the run that really crashes is an error.
-    for i in suspects:
-        with _pool(1) as ex:
-            try:
-                results[i] = ex.submit(runner, tasks[i]).result()
-            except BrokenProcessPool:
-                results[i] = _crash_report(tasks[i], "worker process crashed")
-            except Exception as exc:
-                results[i] = _crash_report(tasks[i], f"{type(exc).__name__}: {exc}")
-    return [results[i] for i in range(len(tasks))]
+    @property
+    def name(self) -> str | None:
+        return None if self.signum is None else signal.Signals(self.signum).name
 
 
-def _import_ray() -> Any:
-    try:
-        import ray
-    except ImportError:
-        raise VisplanError(_RAY_MISSING) from None
-    return ray
+class _Progress:
+    """Runs done, outcomes so far and time left, on a terminal only (tqdm)."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        stream = sys.stderr
+        self.bar: Any = None
+        if enabled and hasattr(stream, "isatty") and stream.isatty():
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, unit="run", file=stream, dynamic_ncols=True)
+
+    def update(self, tally: Tally) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix(tally.outcomes(), refresh=False)
+            self.bar.update(1)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
 
 
-def _run_ray(tasks: Sequence[_Task], spec: SweepSpec, runner: Runner) -> list[dict[str, Any]]:
-    ray = _import_ray()
-    started = False
-    if not ray.is_initialized():
-        try:
-            if spec.ray_address is not None:
-                ray.init(address=spec.ray_address)
-            else:
-                ray.init(num_cpus=spec.workers, include_dashboard=False)
-        except Exception as exc:  # a wrong address, an unreachable head
-            where = spec.ray_address or "a local instance"
-            raise VisplanError(f"ray: cannot connect to {where}: {exc}") from None
-        started = True
-    try:
-        # max_retries=0: a crashed worker is an error run, not silently re-run.
-        errors = getattr(ray, "exceptions", None)
-        crash_names = ("WorkerCrashedError", "NodeDiedError", "LocalRayletDiedError")
-        crashes = tuple(c for n in crash_names if (c := getattr(errors, n, None)) is not None)
-        remote = ray.remote(num_cpus=1, max_retries=0)(runner)
-        refs = [remote.remote(t) for t in tasks]
-        out: list[dict[str, Any]] = []
-        for t, ref in zip(tasks, refs, strict=True):
-            try:
-                out.append(ray.get(ref))
-            except Exception as exc:  # the task raised (RayTaskError) or its worker died
-                if crashes and isinstance(exc, crashes):
-                    reason = "worker process crashed"
-                else:
-                    lines = str(exc).strip().splitlines()
-                    reason = f"{type(exc).__name__}: {lines[0] if lines else ''}"
-                out.append(_crash_report(t, reason))
-        return out
-    finally:
-        if started:
-            ray.shutdown()
-
-
-# -- the sweep ---------------------------------------------------------------------------------
-
-
-def _tasks(spec: SweepSpec) -> list[_Task]:
-    """The runs in spec order; loads every scenario once here so bad input fails up front."""
+def _sources(spec: SweepSpec) -> list[ScenarioSource]:
+    """Every scenario loaded once here, so bad input fails before any work."""
     names: dict[str, str] = {}
-    tasks = []
+    out = []
     for given in spec.scenarios:
         scenario = load_scenario(given)  # SceneError: unknown or malformed
+        try:
+            inside(spec.out, scenario.name)
+        except OutputError as exc:
+            raise SceneError(f"{given}: name: {exc}") from None
         if scenario.name in names:
             raise SceneError(
                 f"{given}: its scenario name {scenario.name!r} is also that of "
                 f"{names[scenario.name]} (the run folders would clash)"
             )
         names[scenario.name] = given
-        p = Path(given)
-        ref = str(p.resolve()) if p.is_file() else given
-        for seed in spec.seeds:
-            out_dir = spec.out / scenario.name / f"seed-{seed}"
-            tasks.append(_Task(ref, scenario.name, seed, str(out_dir.resolve())))
-    return tasks
+        out.append(read_source(given, scenario.name))
+    return out
 
 
-def _row(report: dict[str, Any]) -> dict[str, Any]:
-    detection = report.get("detection") or {}
-    motion = report.get("motion") or {}
-    timing = report.get("timing") or {}
-    return {
-        "scenario": report["scenario"],
-        "seed": report["seed"],
-        "outcome": report["outcome"],
-        "expected_met": bool((report.get("expectation") or {}).get("met")),
-        "detection_latency": detection.get("latency"),
-        "recognition_s": detection.get("recognition_s"),
-        "false_matches": detection.get("false_matches"),
-        "planner": motion.get("planner"),
-        "path_length": motion.get("length"),
-        "wall_s": timing.get("wall_s"),
-        "sim_s": timing.get("sim_s"),
-        "reason": report.get("reason", ""),
-    }
+def _backend(spec: SweepSpec, folder: SweepFolder, runner: Runner | None) -> Any:
+    if spec.backend == "ray":
+        from sim.sweep_ray import RayBackend
+
+        return RayBackend(spec.workers, spec.ray_address, runner, pictures=spec.pictures)
+    from sim.sweep_local import LocalBackend
+
+    workers = spec.workers or max(1, os.cpu_count() or 1)
+    runs = len(spec.scenarios) * len(spec.seeds)
+    return LocalBackend(min(workers, runs), folder.staging, runner, pictures=spec.pictures)
 
 
-def run_sweep(spec: SweepSpec, *, _runner: Runner = _run_task) -> SweepResult:
+class _Driver:
+    """One sweep's bookkeeping: the runs to do, the journal, the counts."""
+
+    def __init__(self, spec: SweepSpec, folder: SweepFolder, sources: list[ScenarioSource]):
+        self.spec = spec
+        self.folder = folder
+        self.sources = {s.sha256: s for s in sources}
+        self.order = sources
+        self.tally = Tally()
+        self.journal = Journal(folder.journal)
+        self.progress: _Progress | None = None
+        self.backend_name = spec.backend
+
+    def tasks(self) -> Iterator[Task]:
+        """The runs still to do, in sweep order; kept runs (``resume``) are recorded here."""
+        index = 0
+        for source in self.order:
+            for seed in self.spec.seeds:
+                kept = self.folder.kept_row(source.name, seed, source.sha256)
+                if kept is not None:
+                    kept["kept"] = True
+                    self._record(kept)
+                else:
+                    yield Task(index, source.sha256, source.name, seed)
+                index += 1
+
+    def _record(self, row: dict[str, Any]) -> None:
+        self.journal.append(row)
+        self.tally.add(row)
+        if self.progress is not None:
+            self.progress.update(self.tally)
+
+    def finish(self, task: Task, report: dict[str, Any], files: Any, node: str) -> None:
+        """Write a run's files and provenance under OUT and add its row."""
+        row = summary_row(report, retries=task.retries)
+        source = self.sources[task.key]
+        provenance = {
+            "scenario": task.name,
+            "seed": task.seed,
+            "scenario_file": source.given,
+            "scenario_sha256": source.sha256,
+            "version": self.folder.version,
+            "attempts": task.attempt,
+            "retried": list(task.retries),
+            "backend": self.backend_name,
+            "node": node,
+            "row": row,
+        }
+        try:
+            self.folder.write_run(task.name, task.seed, files, provenance)
+        except OutputError as exc:  # e.g. a full disk: the row says so, the sweep goes on
+            row = {**row, "outcome": "error", "expected_met": False}
+            row["reason"] = f"its files could not be written: {exc}"
+        self._record(row)
+
+    def stub(self, task: Task, outcome: str, reason: str) -> None:
+        """A run that did not finish: its stub report and row."""
+        report = crash_report(task, outcome, reason)
+        data = (("report.json", _json_bytes(report)),)
+        self.finish(task, report, data, "-")
+
+
+def _json_bytes(doc: dict[str, Any]) -> bytes:
+    import json
+
+    return json.dumps(doc, indent=1).encode("utf-8")
+
+
+def run_sweep(
+    spec: SweepSpec, *, progress: bool = True, _runner: Runner | None = None
+) -> SweepResult:
     """Run every (scenario, seed) of ``spec`` and write the summary (paper section 6.5).
 
     Parameters
     ----------
     spec : SweepSpec
+    progress : bool
+        Show a progress bar (runs done, outcomes so far, time left) when standard error is a
+        terminal.
 
     Returns
     -------
     SweepResult
-        Every run's report and summary row, in spec order. A run that fails (``error``,
-        ``unreachable``, ``not_detected``) or whose worker crashes is recorded; the sweep goes
-        on.
+        Counts of the runs done. A run that fails (``error``, ``unreachable``,
+        ``not_detected``) or whose worker crashes is recorded; the sweep goes on. After SIGINT
+        or SIGTERM, ``interrupted`` names the signal and the summary covers what was done.
 
     Raises
     ------
     SceneError
-        An unknown or malformed scenario, two scenarios of the same name, an output folder that
-        cannot be created.
+        An unknown or malformed scenario, a scenario name that is not a plain folder name, two
+        scenarios of the same name.
+    OutputError
+        The output folder cannot be created, or holds an earlier sweep (without ``resume`` or
+        ``overwrite``) or other files.
     VisplanError
         ``backend="ray"`` without Ray installed (``pip install 'visplan[ray]'``), or a Ray
         cluster that cannot be reached.
@@ -425,135 +477,114 @@ def run_sweep(spec: SweepSpec, *, _runner: Runner = _run_task) -> SweepResult:
     if not isinstance(spec, SweepSpec):
         raise SceneError(f"run_sweep: expected a SweepSpec, got {type(spec).__name__}")
     if spec.backend == "ray":
-        _import_ray()  # fail before any work
-    tasks = _tasks(spec)
-    try:
-        spec.out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise SceneError(f"run_sweep: cannot create {spec.out}: {exc}") from None
+        import_ray()  # fail before any work
+    sources = _sources(spec)
+    mode = "resume" if spec.resume else "overwrite" if spec.overwrite else "new"
+    folder = SweepFolder(spec.out, mode)
+    names = [s.name for s in sources]
+    folder.write_manifest(spec.as_dict(), names, "running")
+    planned = len(sources) * len(spec.seeds)
     t0 = time.perf_counter()
-    if spec.backend == "ray":
-        reports = _run_ray(tasks, spec, _runner)
-    else:
-        reports = _run_local(tasks, spec.workers, _runner)
+    driver = _Driver(spec, folder, sources)
+    stop = _Stop()
+    backend = None
+    clean = False
+    try:
+        backend = _backend(spec, folder, _runner)
+        with stop:  # after Ray's init, which sets its own SIGTERM handler
+            driver.progress = _Progress(planned, progress)
+            _drive(driver, backend, stop)
+        clean = stop.signum is None
+    finally:
+        if backend is not None:
+            if not clean:
+                for task in backend.busy():
+                    why = stop.name or "an error in the driver"
+                    driver.stub(task, "interrupted", f"the sweep was stopped ({why})")
+            backend.close(kill=not clean)
+        if driver.progress is not None:
+            driver.progress.close()
+        driver.journal.close()
+        folder.finish()
     wall = time.perf_counter() - t0
-    rows = tuple(_row(r) for r in reports)
-    result = SweepResult(spec, tuple(reports), rows, wall)
-    files = _write_summary(result)
-    return SweepResult(spec, result.reports, rows, wall, files)
-
-
-# -- summary files -----------------------------------------------------------------------------
-
-
-def _write_summary(result: SweepResult) -> dict[str, str]:
-    out = result.spec.out
-    spec = result.spec
-    summary = {
-        "spec": {
-            "scenarios": list(spec.scenarios),
-            "seeds": list(spec.seeds),
-            "workers": spec.workers,
-            "backend": spec.backend,
-            "ray_address": spec.ray_address,
-        },
-        "wall_s": round(result.wall_s, 3),
-        "all_met": result.all_met,
-        "counts": result.counts(),
-        "runs": list(result.rows),
+    header = {
+        "spec": spec.as_dict(),
+        "version": folder.version,
+        "wall_s": round(wall, 3),
+        "runs_planned": planned,
+        "interrupted": stop.name,
     }
-    paths = {
-        "summary_json": out / "summary.json",
-        "summary_csv": out / "summary.csv",
-        "summary_png": out / "summary.png",
-    }
-    paths["summary_json"].write_text(json.dumps(summary, indent=2), encoding="utf-8")
-    with paths["summary_csv"].open("w", newline="", encoding="utf-8") as fh:
-        writer = csv.DictWriter(fh, fieldnames=SUMMARY_FIELDS)
-        writer.writeheader()
-        for row in result.rows:
-            writer.writerow({k: "" if row[k] is None else row[k] for k in SUMMARY_FIELDS})
-    _draw_summary(result, paths["summary_png"])
-    return {k: str(v) for k, v in paths.items()}
+    files = {"journal": str(folder.journal)}
+    summary_error = None
+    try:
+        files.update(write_summary(spec.out, folder.journal, header, names, spec.seeds))
+    except (OutputError, OSError) as exc:
+        summary_error = str(exc)
+    with contextlib.suppress(OutputError):
+        folder.write_manifest(spec.as_dict(), names, "interrupted" if stop.signum else "done")
+    counts = {n: driver.tally.counts[n] for n in names if n in driver.tally.counts}
+    return SweepResult(
+        spec,
+        planned,
+        counts,
+        _medians(folder.journal, names, spec.seeds),
+        wall,
+        files,
+        stop.name,
+        summary_error,
+        driver.tally.retried,
+        driver.tally.kept,
+    )
 
 
-def _draw_summary(result: SweepResult, path: Path) -> None:
-    """Outcome counts per scenario (stacked bars) and the detection latencies [s]."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.ticker import MaxNLocator
-
-    counts = result.counts()
-    names = list(counts)
-    colours = {
-        "detected": "#2a9d8f",
-        "not_detected": "#e9c46a",
-        "unreachable": "#f4a261",
-        "error": "#e76f51",
-    }
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
-    bottom = [0] * len(names)
-    for outcome in OUTCOMES:
-        heights = [counts[n].get(outcome, 0) for n in names]
-        ax1.bar(names, heights, bottom=bottom, label=outcome, color=colours.get(outcome))
-        bottom = [b + h for b, h in zip(bottom, heights, strict=True)]
-    ax1.set_ylabel("runs")
-    ax1.set_ylim(0, 1.3 * max([*bottom, 1]))  # room for the legend
-    ax1.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
-    ax1.set_title("outcomes per scenario")
-    ax1.legend(fontsize=8)
-    ax1.tick_params(axis="x", labelrotation=20)
-    latencies = {
-        n: [
-            r["detection_latency"]
-            for r in result.rows
-            if r["scenario"] == n
-            and isinstance(r["detection_latency"], (int, float))
-            and math.isfinite(r["detection_latency"])
-        ]
-        for n in names
-    }
-    shown = {n: v for n, v in latencies.items() if v}
-    if shown:
-        ax2.hist(list(shown.values()), bins=12, label=list(shown), stacked=True)
-        ax2.legend(fontsize=8)
-    else:
-        ax2.text(0.5, 0.5, "no detections", ha="center", va="center", transform=ax2.transAxes)
-    ax2.set_xlabel("detection latency [s] (after LILY is in the doorway)")
-    ax2.set_ylabel("runs")
-    ax2.set_title("latency distribution")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+def _medians(journal: Path, names: list[str], seeds: tuple[int, ...]) -> dict[str, float]:
+    values: dict[str, list[float]] = {}
+    for row in read_rows(journal, names, seeds):
+        lat = row.get("detection_latency")
+        if isinstance(lat, (int, float)):
+            values.setdefault(row["scenario"], []).append(float(lat))
+    out = {}
+    for name, v in values.items():
+        v.sort()
+        mid = len(v) // 2
+        out[name] = v[mid] if len(v) % 2 else 0.5 * (v[mid - 1] + v[mid])
+    return out
 
 
-def format_table(result: SweepResult) -> str:
-    """A plain-text table of outcomes per scenario (what ``visplan sweep`` prints)."""
-    counts = result.counts()
-    width = max([len("scenario")] + [len(n) for n in counts])
-    head = f"{'scenario':<{width}}  runs  " + "  ".join(f"{o:>12}" for o in OUTCOMES)
-    head += "   met  median latency [s]"
-    lines = [head]
-    for name, c in counts.items():
-        lat = sorted(
-            r["detection_latency"]
-            for r in result.rows
-            if r["scenario"] == name and isinstance(r["detection_latency"], (int, float))
-        )
-        med = f"{_median(lat):.2f}" if lat else "-"
-        runs = sum(c[o] for o in OUTCOMES)
-        lines.append(
-            f"{name:<{width}}  {runs:>4}  "
-            + "  ".join(f"{c[o]:>12}" for o in OUTCOMES)
-            + f"  {c['met']:>4}  {med:>18}"
-        )
-    return "\n".join(lines)
+def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
+    """Keep every worker busy until the runs are done or a signal arrives."""
+    todo = driver.tasks()
+    retry: deque[Task] = deque()
+    exhausted = False
+    while stop.signum is None:
+        while backend.free() > 0 and stop.signum is None:
+            task = retry.popleft() if retry else None
+            if task is None and not exhausted:
+                task = next(todo, None)
+                exhausted = task is None
+            if task is None:
+                break
+            backend.submit(task, driver.sources[task.key])
+        if exhausted and not retry and not backend.busy():
+            return
+        if not backend.alive():  # every worker (node) is gone: the rest cannot run
+            for task in [*retry, *todo]:
+                driver.stub(task, "error", "no worker is left to run it")
+            return
+        for event in backend.wait(_POLL_S):
+            _handle(driver, event, retry)
 
 
-def _median(values: Sequence[float]) -> float:
-    n = len(values)
-    mid = n // 2
-    return float(values[mid]) if n % 2 else 0.5 * (values[mid - 1] + values[mid])
+def _handle(driver: _Driver, event: Event, retry: deque[Task]) -> None:
+    task = event.task
+    if isinstance(event, Done):
+        driver.finish(task, event.report, event.files, event.node)
+    elif isinstance(event, Failed):
+        driver.stub(task, "error", event.reason)
+    elif isinstance(event, Lost):
+        if task.attempt <= driver.spec.retries:
+            retry.append(task.retried(event.reason))
+        else:
+            driver.stub(
+                task, "error", f"worker process crashed ({task.attempt} attempts; {event.reason})"
+            )
