@@ -1,61 +1,194 @@
 """Benchmark of sweeps (``visplan sweep``; :func:`sim.sweep.run_sweep`).
 
-Prints, measured in this process on this machine: runs per minute of a sweep of N runs
-(``lab_east`` and ``lab_west``, seeds 0..N/2-1) with 1 worker process (the baseline) and with 2
-worker processes, and the ratio (2 workers / 1 worker). Both include the start of the worker
-processes (spawn: each imports the simulator) and the summary files. The per-run outcomes of the
-two sweeps are compared too (they must be the same: a sweep is deterministic).
+Prints, measured on this machine:
 
-The machine's cores may be shared with other work, which lowers the ratio below the ideal 2.
+1. runs per minute of a sweep of N runs (``lab_east`` and ``lab_west``, seeds 0..N/2-1) with 1
+   worker (the baseline) and 2 workers, on local processes and on a local two-node Ray cluster
+   (``tests/ray_cluster.py``: two ``ray start`` processes of one CPU each, on loopback), and the
+   ratio 2 workers / 1 worker for each. Every figure includes the workers' start (each imports
+   the simulator, builds its scenarios and calibrates LILY's model once) and the summary files;
+   the reports of all four sweeps are compared (a sweep is deterministic: they must be equal);
+2. the driver's memory over a sweep of M runs (default 1,000) of a short scenario made in the
+   temporary folder (LILY never comes, 0.5 s of watching: about half a second a run): its
+   resident set size sampled from ``/proc`` while it runs, at each quarter of the runs, and its
+   peak (``ru_maxrss``); flat means the last quarter's figure is that of the first.
 
-Run: ``python benchmarks/bench_sweep.py [N]`` (N = 8 by default; about a minute).
+How busy the machine was is printed first (load average and the share of CPU time other
+processes used over two seconds): the 2-worker figures need two idle cores.
+
+Run: ``python benchmarks/bench_sweep.py [N] [M]`` (N = 16, M = 1000; about ten minutes idle),
+``--no-ray`` to skip the cluster.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import resource
+import shutil
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
-from sim.sweep import SweepResult, SweepSpec, run_sweep
+import yaml
+
+from sim.sweep import SweepSpec, run_sweep
 
 SCENARIOS = ("lab_east", "lab_west")
+TESTS = Path(__file__).resolve().parent.parent / "tests"
 
 
-def _sweep(n_runs: int, workers: int, out: Path) -> tuple[SweepResult, float]:
+def _cpu_busy(seconds: float = 2.0) -> float:
+    """Share of all CPU time spent busy over ``seconds`` (from /proc/stat)."""
+
+    def sample() -> tuple[int, int]:
+        fields = [int(x) for x in Path("/proc/stat").read_text().split("\n")[0].split()[1:]]
+        idle = fields[3] + fields[4]
+        return sum(fields), idle
+
+    t0, i0 = sample()
+    time.sleep(seconds)
+    t1, i1 = sample()
+    return 1.0 - (i1 - i0) / max(1, t1 - t0)
+
+
+def _reports(out: Path) -> list[Any]:
+    got = []
+    for path in sorted(out.glob("*/seed-*/report.json")):
+        report = json.loads(path.read_text())
+        report.pop("timing", None)
+        got.append(report)
+    return got
+
+
+def _local(n_runs: int, workers: int, out: Path) -> float:
     seeds = tuple(range(max(1, n_runs // len(SCENARIOS))))
     t0 = time.perf_counter()
-    result = run_sweep(SweepSpec(SCENARIOS, seeds, out, workers=workers))
-    return result, time.perf_counter() - t0
+    result = run_sweep(SweepSpec(SCENARIOS, seeds, out, workers=workers), progress=False)
+    assert result.all_met, result.counts
+    return time.perf_counter() - t0
 
 
-def _mean_run(result: SweepResult) -> float:
-    return sum(r["wall_s"] or 0.0 for r in result.rows) / len(result.rows)
+def _ray(n_runs: int, workers: int, out: Path, address: str, env: dict[str, str]) -> float:
+    seeds = f"0-{max(1, n_runs // len(SCENARIOS)) - 1}"
+    argv = [sys.executable, "-m", "visplan.cli", "sweep", *SCENARIOS, "--seeds", seeds]
+    argv += ["--workers", str(workers), "--ray-address", address, "-o", str(out), "--quiet"]
+    t0 = time.perf_counter()
+    done = subprocess.run(argv, env=env, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    if done.returncode != 0:
+        raise RuntimeError(f"ray sweep failed ({done.returncode}): {done.stderr[-2000:]}")
+    return wall
 
 
-def main(n_runs: int = 8) -> None:
-    load = os.getloadavg()[0]
-    print(f"{os.cpu_count()} CPUs, load average {load:.2f} before the benchmark")
-    with tempfile.TemporaryDirectory() as tmp:
-        base, base_s = _sweep(n_runs, 1, Path(tmp) / "w1")
-        two, two_s = _sweep(n_runs, 2, Path(tmp) / "w2")
-    n = len(base.rows)
-    same = [{k: v for k, v in r.items() if k != "wall_s"} for r in base.rows] == [
-        {k: v for k, v in r.items() if k != "wall_s"} for r in two.rows
-    ]
-    print(f"sweep of {n} runs ({', '.join(SCENARIOS)})")
-    print(f"  1 worker  (baseline): {base_s:6.1f} s  {60.0 * n / base_s:6.1f} runs/min")
-    print(f"  2 workers           : {two_s:6.1f} s  {60.0 * n / two_s:6.1f} runs/min")
-    print(f"  ratio 2 workers / 1 worker: {base_s / two_s:.2f}x")
-    # A run's own wall time grows when the workers share busy cores (other processes).
-    print(
-        f"  mean wall time of a run inside the sweep: {_mean_run(base):.2f} s (1 worker), "
-        f"{_mean_run(two):.2f} s (2 workers)"
+def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> None:
+    n = len(SCENARIOS) * max(1, n_runs // len(SCENARIOS))
+    print(f"\nthroughput: sweeps of {n} runs ({', '.join(SCENARIOS)}), workers kept warm")
+    walls: dict[str, float] = {}
+    walls["local 1"] = _local(n, 1, tmp / "l1")
+    walls["local 2"] = _local(n, 2, tmp / "l2")
+    same = _reports(tmp / "l1") == _reports(tmp / "l2")
+    if with_ray:
+        sys.path.insert(0, str(TESTS))
+        from ray_cluster import LocalRayCluster
+
+        root = Path(tempfile.mkdtemp(prefix="vsr-"))  # Ray's socket paths: <= 107 bytes
+        cluster = LocalRayCluster(root, nodes=2, cpus=1)
+        try:
+            t0 = time.perf_counter()
+            cluster.start()
+            print(f"  (two-node Ray cluster started in {time.perf_counter() - t0:.1f} s)")
+            env = cluster.env()
+            walls["ray 1"] = _ray(n, 1, tmp / "r1", cluster.address, env)
+            walls["ray 2"] = _ray(n, 2, tmp / "r2", cluster.address, env)
+        finally:
+            cluster.stop()
+            shutil.rmtree(root, ignore_errors=True)
+        same = same and _reports(tmp / "r1") == _reports(tmp / "r2") == _reports(tmp / "l1")
+    for label, wall in walls.items():
+        print(f"  {label} worker(s): {wall:6.1f} s  {60.0 * n / wall:6.1f} runs/min")
+    print(f"  ratio local, 2 workers / 1 worker: {walls['local 1'] / walls['local 2']:.2f}x")
+    if with_ray:
+        print(f"  ratio ray,   2 workers / 1 worker: {walls['ray 1'] / walls['ray 2']:.2f}x")
+    print(f"  same reports (timing aside) in every sweep: {same}")
+
+
+_DRIVER = """
+import resource, sys, json
+from sim.sweep import SweepSpec, run_sweep
+spec = SweepSpec((sys.argv[1],), tuple(range(int(sys.argv[2]))), sys.argv[3], workers=2)
+result = run_sweep(spec, progress=False)
+print(json.dumps({"peak_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                  "done": result.runs_done, "met": result.all_met}))
+"""
+
+
+def _rss_kib(pid: int) -> int | None:
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def _memory(m_runs: int, tmp: Path) -> None:
+    data = yaml.safe_load((TESTS.parent / "scenarios" / "lab_no_lily.yaml").read_text())
+    data["name"] = "short"
+    data["limits"]["watch_s"] = 0.5
+    scenario = tmp / "short.yaml"
+    scenario.write_text(yaml.safe_dump(data))
+    out = tmp / "memory"
+    print(f"\ndriver memory: a sweep of {m_runs} runs of a short scenario, 2 local workers")
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(
+        [sys.executable, "-c", _DRIVER, str(scenario), str(m_runs), str(out)],
+        stdout=subprocess.PIPE,
+        text=True,
     )
-    print(f"  same per-run outcomes: {same}; all as expected: {base.all_met and two.all_met}")
+    journal = out / "summary.jsonl"
+    marks = {round(m_runs * q) for q in (0.1, 0.25, 0.5, 0.75, 1.0)}
+    seen: dict[int, int] = {}
+    while proc.poll() is None:
+        rss = _rss_kib(proc.pid)
+        try:
+            with journal.open("rb") as fh:
+                done = sum(1 for _ in fh)
+        except OSError:
+            done = 0
+        for mark in sorted(marks):
+            if done >= mark and mark not in seen and rss is not None:
+                seen[mark] = rss
+        time.sleep(0.5)
+    result = json.loads(proc.stdout.read().strip().splitlines()[-1]) if proc.stdout else {}
+    wall = time.perf_counter() - t0
+    for mark in sorted(seen):
+        print(f"  driver RSS after {mark:5d} runs: {seen[mark] / 1024:6.1f} MiB")
+    print(f"  driver peak RSS (ru_maxrss): {result.get('peak_kib', 0) / 1024:.1f} MiB")
+    print(f"  {result.get('done')} runs in {wall:.0f} s ({60 * m_runs / wall:.0f} runs/min)")
+    print(f"  all as expected: {result.get('met')}")
+
+
+def main(argv: list[str]) -> None:
+    with_ray = "--no-ray" not in argv
+    args = [a for a in argv if not a.startswith("--")]
+    n_runs = int(args[0]) if args else 16
+    m_runs = int(args[1]) if len(args) > 1 else 1000
+    load = os.getloadavg()
+    busy = _cpu_busy()
+    print(f"{os.cpu_count()} CPUs; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; ")
+    print(f"CPU busy over 2 s before the benchmark: {100 * busy:.0f} % (other processes)")
+    with tempfile.TemporaryDirectory() as tmp:
+        _throughput(n_runs, Path(tmp), with_ray)
+        _memory(m_runs, Path(tmp))
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"\nthis process's peak RSS: {peak:.0f} MiB")
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":  # the guard matters: spawned workers import this module
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 8)
+    main(sys.argv[1:])

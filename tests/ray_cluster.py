@@ -138,7 +138,7 @@ class LocalRayCluster:
         self.procs.append(proc)
         self.node_dirs.append(node_dir)
 
-    def start(self, timeout: float = 120.0) -> LocalRayCluster:
+    def start(self, timeout: float = 300.0) -> LocalRayCluster:
         """Start the head, wait for it, start the workers, wait until every node is alive."""
         self._start_node(0)
         self._wait(1, timeout)
@@ -154,17 +154,25 @@ class LocalRayCluster:
             f"ray.init(address={self.address!r}, log_to_driver=False)\n"
             "print(sum(1 for n in ray.nodes() if n['Alive']))\n"
         )
-        out = subprocess.run(
-            [sys.executable, "-c", code],
-            env=self.env(),
-            capture_output=True,
-            timeout=120,
-            check=False,
-        )
+        try:
+            out = subprocess.run(
+                [sys.executable, "-c", code],
+                env=self.env(),
+                capture_output=True,
+                timeout=90,
+                check=False,
+            )
+        except subprocess.TimeoutExpired:  # the head is still starting: ask again
+            return 0
         try:
             return int(out.stdout.decode().strip().splitlines()[-1])
         except (ValueError, IndexError):
             return 0
+
+    def _gcs_up(self) -> bool:
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            s.settimeout(1.0)
+            return s.connect_ex((_HOST, self.port)) == 0
 
     def _wait(self, n: int, timeout: float) -> None:
         deadline = time.monotonic() + timeout
@@ -173,7 +181,8 @@ class LocalRayCluster:
                 if p is not None and p.poll() is not None:
                     log = (self.node_dirs[i] / "ray-start.log").read_text(errors="replace")
                     raise RuntimeError(f"ray node {i} exited ({p.returncode}):\n{log[-3000:]}")
-            if self.alive_nodes() >= n:
+            # ray.init against a head whose GCS is not listening yet retries for minutes
+            if self._gcs_up() and self.alive_nodes() >= n:
                 return
             time.sleep(0.5)
         raise RuntimeError(f"the local Ray cluster did not reach {n} nodes in {timeout} s")
