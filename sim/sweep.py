@@ -307,10 +307,15 @@ class _Stop:
     def _handler(self, signum: int, frame: Any) -> None:
         self.signum = signum
 
-    def __enter__(self) -> _Stop:
+    def install(self) -> None:
+        """(Re)install the handlers: Ray's ``init`` sets a SIGTERM handler of its own."""
         if threading.current_thread() is threading.main_thread():
             for s in (signal.SIGINT, signal.SIGTERM):
-                self._old[s] = signal.signal(s, self._handler)
+                old = signal.signal(s, self._handler)
+                self._old.setdefault(s, old)
+
+    def __enter__(self) -> _Stop:
+        self.install()
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -486,42 +491,24 @@ def run_sweep(
     planned = len(sources) * len(spec.seeds)
     t0 = time.perf_counter()
     driver = _Driver(spec, folder, sources)
-    stop = _Stop()
-    backend = None
-    clean = False
-    try:
-        backend = _backend(spec, folder, _runner)
-        with stop:  # after Ray's init, which sets its own SIGTERM handler
-            driver.progress = _Progress(planned, progress)
-            _drive(driver, backend, stop)
-        clean = stop.signum is None
-    finally:
-        if backend is not None:
-            if not clean:
-                for task in backend.busy():
-                    why = stop.name or "an error in the driver"
-                    driver.stub(task, "interrupted", f"the sweep was stopped ({why})")
-            backend.close(kill=not clean)
-        if driver.progress is not None:
-            driver.progress.close()
-        driver.journal.close()
-        folder.finish()
-    wall = time.perf_counter() - t0
-    header = {
-        "spec": spec.as_dict(),
-        "version": folder.version,
-        "wall_s": round(wall, 3),
-        "runs_planned": planned,
-        "interrupted": stop.name,
-    }
-    files = {"journal": str(folder.journal)}
-    summary_error = None
-    try:
-        files.update(write_summary(spec.out, folder.journal, header, names, spec.seeds))
-    except (OutputError, OSError) as exc:
-        summary_error = str(exc)
-    with contextlib.suppress(OutputError):
-        folder.write_manifest(spec.as_dict(), names, "interrupted" if stop.signum else "done")
+    with _Stop() as stop:  # kept until the summary is written: a second Ctrl-C changes nothing
+        _execute(spec, folder, driver, stop, _runner, progress, planned)
+        wall = time.perf_counter() - t0
+        header = {
+            "spec": spec.as_dict(),
+            "version": folder.version,
+            "wall_s": round(wall, 3),
+            "runs_planned": planned,
+            "interrupted": stop.name,
+        }
+        files = {"journal": str(folder.journal)}
+        summary_error = None
+        try:
+            files.update(write_summary(spec.out, folder.journal, header, names, spec.seeds))
+        except (OutputError, OSError) as exc:
+            summary_error = str(exc)
+        with contextlib.suppress(OutputError):
+            folder.write_manifest(spec.as_dict(), names, "interrupted" if stop.signum else "done")
     counts = {n: driver.tally.counts[n] for n in names if n in driver.tally.counts}
     return SweepResult(
         spec,
@@ -535,6 +522,38 @@ def run_sweep(
         driver.tally.retried,
         driver.tally.kept,
     )
+
+
+def _execute(
+    spec: SweepSpec,
+    folder: SweepFolder,
+    driver: _Driver,
+    stop: _Stop,
+    runner: Runner | None,
+    progress: bool,
+    planned: int,
+) -> None:
+    """Start the workers, drive the runs, and stop the workers (killed after a signal or an
+    error in the driver, when the runs in flight are recorded as interrupted)."""
+    backend = None
+    clean = False
+    try:
+        backend = _backend(spec, folder, runner)
+        stop.install()  # again: Ray's init sets a SIGTERM handler of its own
+        driver.progress = _Progress(planned, progress)
+        _drive(driver, backend, stop)
+        clean = stop.signum is None
+    finally:
+        if backend is not None:
+            if not clean:
+                why = stop.name or "an error in the driver"
+                for task in backend.busy():
+                    driver.stub(task, "interrupted", f"the sweep was stopped ({why})")
+            backend.close(kill=not clean)
+        if driver.progress is not None:
+            driver.progress.close()
+        driver.journal.close()
+        folder.finish()
 
 
 def _medians(journal: Path, names: list[str], seeds: tuple[int, ...]) -> dict[str, float]:

@@ -52,6 +52,13 @@ def _children(pid: int) -> list[int]:
     return kids
 
 
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
 def _running(pid: int) -> bool:
     try:
         stat = Path(f"/proc/{pid}/stat").read_text()
@@ -77,13 +84,19 @@ def test_a_signal_stops_the_sweep_and_resume_completes_it(tmp_path: Path, sig: i
     while len(_rows(out)) < 2 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert proc.poll() is None, proc.communicate()
-    workers = _children(proc.pid)
-    assert len(workers) >= 2  # the two warm workers (and the resource tracker)
+    children = _children(proc.pid)
+    workers = [pid for pid in children if "resource_tracker" not in _cmdline(pid)]
+    assert len(workers) == 2  # the two warm workers (beside multiprocessing's resource tracker)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 128 + sig, err
     assert "Traceback" not in err
-    assert not [pid for pid in workers if _running(pid)]
+    assert not [pid for pid in workers if _running(pid)]  # killed before the driver ended
+    # multiprocessing's resource tracker ends by itself once the driver's end of its pipe closes
+    deadline = time.monotonic() + 60
+    while [pid for pid in children if _running(pid)] and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not [pid for pid in children if _running(pid)]
     summary = json.loads((out / "summary.json").read_text())
     assert summary["interrupted"] == signal.Signals(sig).name
     rows = summary["runs"]
