@@ -17,7 +17,7 @@ How busy the machine was is printed first (load average and the share of CPU tim
 processes used over two seconds): the 2-worker figures need two idle cores.
 
 Run: ``python benchmarks/bench_sweep.py [N] [M]`` (N = 16, M = 1000; about ten minutes idle),
-``--no-ray`` to skip the cluster.
+``--no-ray`` to skip the cluster, ``--no-memory`` to skip the memory sweep.
 """
 
 from __future__ import annotations
@@ -184,7 +184,8 @@ def main(argv: list[str]) -> None:
     print(f"CPU busy over 2 s before the benchmark: {100 * busy:.0f} % (other processes)")
     with tempfile.TemporaryDirectory() as tmp:
         _throughput(n_runs, Path(tmp), with_ray)
-        _memory(m_runs, Path(tmp))
+        if "--no-memory" not in argv:
+            _memory(m_runs, Path(tmp))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\nthis process's peak RSS: {peak:.0f} MiB")
     print(f"load average after: {os.getloadavg()[0]:.2f}")

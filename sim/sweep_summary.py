@@ -261,7 +261,7 @@ def _draw(counts: dict[str, dict[str, int]], latencies: dict[str, list[float]], 
         ax1.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax1.set_title("outcomes per scenario")
-        ax1.legend(fontsize=8)
+        ax1.legend(fontsize=8, loc="upper center", ncol=3)  # above the bars (ylim 1.3x)
         ax1.tick_params(axis="x", labelrotation=20)
         shown = {n: latencies[n] for n in names if latencies.get(n)}
         if shown:
