@@ -95,7 +95,9 @@ def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> None:
         sys.path.insert(0, str(TESTS))
         from ray_cluster import LocalRayCluster
 
-        root = Path(tempfile.mkdtemp(prefix="vsr-"))  # Ray's socket paths: <= 107 bytes
+        root = Path(
+            tempfile.mkdtemp(prefix="vsr-", dir="/tmp" if os.path.isdir("/tmp") else None)
+        )  # Ray's socket paths: <= 107 bytes
         cluster = LocalRayCluster(root, nodes=2, cpus=1)
         try:
             t0 = time.perf_counter()

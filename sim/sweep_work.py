@@ -26,6 +26,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from visplan.errors import SceneError
 from visplan.scene import read_yaml, resolve_data_file
 
@@ -42,6 +44,7 @@ __all__ = [
 
 #: The file name the scene gets in a worker's folder (the scenario's ``scene:`` is pointed there).
 _SCENE_COPY = "scene.yaml"
+_SCENARIO_COPY = "scenario.yaml"
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,9 @@ class ScenarioSource:
     sha256 : str
         Hex digest of the scenario file's bytes followed by its scene file's bytes: a changed
         scenario or scene gives another digest (``--resume`` re-runs it).
-    data : dict
-        The scenario file's YAML, with ``scene:`` pointing at the shipped copy.
+    text : str
+        The scenario file's YAML (as parsed, dumped again) with ``scene:`` pointing at the
+        shipped copy of the scene.
     scene_bytes : bytes
         The scene file's content.
     """
@@ -69,7 +73,7 @@ class ScenarioSource:
     name: str
     source: str
     sha256: str
-    data: dict[str, Any]
+    text: str
     scene_bytes: bytes
 
 
@@ -104,8 +108,10 @@ def read_source(given: str, name: str) -> ScenarioSource:
             f"{given}: scene: cannot read {scene_file}: {exc.strerror or exc}"
         ) from None
     digest = hashlib.sha256(raw + b"\0" + scene_bytes).hexdigest()
-    shipped = {**data, "scene": _SCENE_COPY}
-    return ScenarioSource(given, name, given, digest, shipped, scene_bytes)
+    # Parsed by visplan's strict reader above (and validated by load_scenario before this is
+    # called), so dumping it again is safe; comments do not travel, the digest covers them.
+    text = yaml.safe_dump({**data, "scene": _SCENE_COPY}, sort_keys=False)
+    return ScenarioSource(given, name, given, digest, text, scene_bytes)
 
 
 @dataclass(frozen=True)
@@ -181,12 +187,13 @@ class WorkerState:
         """The :class:`Scenario` of ``source``, built on first use (the scene written once)."""
         got = self._scenarios.get(source.sha256)
         if got is None:
-            from visplan.scenario import scenario_from_dict
+            from visplan.scenario import load_scenario
 
             folder = Path(tempfile.mkdtemp(prefix="scenario-", dir=staging))
             try:
                 (folder / _SCENE_COPY).write_bytes(source.scene_bytes)
-                got = scenario_from_dict(source.data, source.source, base=folder)
+                (folder / _SCENARIO_COPY).write_text(source.text, encoding="utf-8")
+                got = load_scenario(folder / _SCENARIO_COPY)
             finally:
                 shutil.rmtree(folder, ignore_errors=True)
             self._scenarios[source.sha256] = got

@@ -14,6 +14,7 @@ runs exactly the runs that were not finished.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import signal
 import subprocess
@@ -33,8 +34,9 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture
 def cluster() -> Iterator[LocalRayCluster]:
-    # A short root: Ray's socket paths under --temp-dir must stay within 107 bytes.
-    root = Path(tempfile.mkdtemp(prefix="vsr-"))
+    # A short root (not TMPDIR, which may be long): Ray's socket paths under --temp-dir must
+    # stay within 107 bytes.
+    root = Path(tempfile.mkdtemp(prefix="vsr-", dir="/tmp" if os.path.isdir("/tmp") else None))
     c = LocalRayCluster(root, nodes=2, cpus=1)
     try:
         c.start()
