@@ -269,7 +269,7 @@ def _draw(counts: dict[str, dict[str, int]], latencies: dict[str, list[float]], 
             ax2.legend(fontsize=8)
         else:
             ax2.text(0.5, 0.5, "no detections", ha="center", va="center", transform=ax2.transAxes)
-        ax2.set_xlabel("detection latency [s] (after LILY is in the doorway)")
+        ax2.set_xlabel("detection latency [s] (the reports' detection.latency)")
         ax2.set_ylabel("runs")
         ax2.set_title("latency distribution")
         fig.tight_layout()

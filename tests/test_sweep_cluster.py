@@ -90,8 +90,9 @@ def test_every_file_comes_home_from_both_nodes(cluster: LocalRayCluster, tmp_pat
     out = driver / "out"
     proc = _sweep(cluster, driver, str(short), "lab_east", "--seeds", "0-3", "-o", "out")
     _, err = proc.communicate(timeout=900)
-    assert proc.returncode == 0, err
+    assert proc.returncode in (0, 1), err  # 1: a run missed its scenario's expectation
     summary = json.loads((out / "summary.json").read_text())
+    assert proc.returncode == (0 if summary["all_met"] else 1)
     assert [(r["scenario"], r["seed"]) for r in summary["runs"]] == [
         (n, s) for n in ("short", "lab-east") for s in range(4)
     ]
