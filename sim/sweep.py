@@ -559,7 +559,7 @@ def _execute(
 def _medians(journal: Path, names: list[str], seeds: tuple[int, ...]) -> dict[str, float]:
     values: dict[str, list[float]] = {}
     for row in read_rows(journal, names, seeds):
-        lat = row.get("detection_latency")
+        lat = row.get("latency")
         if isinstance(lat, (int, float)):
             values.setdefault(row["scenario"], []).append(float(lat))
     out = {}

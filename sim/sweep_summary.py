@@ -45,8 +45,7 @@ SUMMARY_FIELDS = (
     "seed",
     "outcome",
     "expected_met",
-    "detection_latency",
-    "recognition_s",
+    "latency",
     "false_matches",
     "planner",
     "path_length",
@@ -82,8 +81,7 @@ def summary_row(
         "seed": report["seed"],
         "outcome": report["outcome"],
         "expected_met": met,
-        "detection_latency": detection.get("latency"),
-        "recognition_s": detection.get("recognition_s"),
+        "latency": detection.get("latency"),
         "false_matches": detection.get("false_matches"),
         "planner": motion.get("planner"),
         "path_length": motion.get("length"),
@@ -206,7 +204,7 @@ def write_summary(
         tally.add(row)
         writer.writerow({k: "" if row.get(k) is None else row.get(k) for k in SUMMARY_FIELDS})
         rows_json.append(json.dumps(row))
-        lat = row.get("detection_latency")
+        lat = row.get("latency")
         if isinstance(lat, (int, float)) and math.isfinite(lat):
             latencies.setdefault(row["scenario"], []).append(float(lat))
     doc = {
