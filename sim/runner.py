@@ -586,8 +586,15 @@ class _Run:
             for t, kind in script.events:
                 if kind == "in-doorway":
                     near = [p for p in rec.poses if abs(p[0] - t) <= 0.05]
-                    if near and self.region.distance(Point(near[0][1], near[0][2])) <= LILY.radius:
-                        rest = float(t)
+                    if near:
+                        x, y = near[0][1], near[0][2]
+                        self.truth["lily_rest_pose"] = [rounded(near[0][1]), rounded(near[0][2])]
+                        # Wholly inside: her footprint in the goal, where the rule must see her.
+                        self.truth["lily_rest_wholly_in_goal"] = bool(
+                            self.region.buffer(-LILY.radius).covers(Point(x, y))
+                        )
+                        if self.region.distance(Point(x, y)) <= LILY.radius:
+                            rest = float(t)
                     break
         return reach, inside, rest
 

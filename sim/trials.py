@@ -147,10 +147,14 @@ def scenario_for(condition: Condition) -> Scenario:
             ),
         )
         if condition.arrival == "before":
-            # People must not stand where LILY stops (she would take it for TOMMY's bump):
-            # with LILY in place first, they walk past outside the door only.
+            # People do not make way: with LILY in place first they come once she stands
+            # there, and only into the door's frame behind her (walking into her would push
+            # her off her place, or be taken by her for TOMMY's bump).
             people = tuple(
-                dataclasses.replace(p, kind="through-door", inside=0.0, outside=1.6) for p in people
+                dataclasses.replace(
+                    p, kind="through-door", inside=0.0, outside=1.6, start_time=Span(12.0, 30.0)
+                )
+                for p in people
             )
     elif condition.distractors == "decoys":
         decoys = _decoys(base)
@@ -200,8 +204,12 @@ def _judge(condition: Condition, seed: int, doc: dict[str, Any]) -> Trial:
     detected = doc.get("outcome") == "detected"
     false_match = bool(det.get("false_matches", 0)) or (detected and not at.get("lily_in_goal"))
     in_position = truth.get("lily_in_position") is not None
+    wholly = bool(truth.get("lily_rest_wholly_in_goal"))
     watch_end = det.get("watch_start")
-    missed = (not detected) and in_position and watch_end is not None
+    # A miss: she came to rest wholly inside the goal, where the rule promises to see her.
+    # Resting only partly in it (pushed off her place), she may be refused: it is counted
+    # apart, as not in position.
+    missed = (not detected) and in_position and wholly and watch_end is not None
     latency = det.get("latency")
     if detected and latency is None and truth.get("lily_reached_goal") is not None:
         latency = 0.0  # recognized in the goal before she came to rest there
@@ -215,7 +223,7 @@ def _judge(condition: Condition, seed: int, doc: dict[str, Any]) -> Trial:
         detected=detected and not false_match,
         missed=missed,
         latency=latency,
-        in_position=in_position or (detected and latency is not None),
+        in_position=(in_position and wholly) or (detected and latency is not None),
         reason=str(doc.get("reason", "")),
         wall_s=float(doc.get("timing", {}).get("wall_s", 0.0)),
     )
