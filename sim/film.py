@@ -176,8 +176,11 @@ class FilmRecorder(Behaviour):
         text = f"t = {now:6.1f} s   {self.stage()}"
         cv2.putText(bar, text, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
         frame = np.concatenate([bar, panel], axis=0)
-        # Kept as a 256-colour image: a few hundred frames stay a few tens of MB.
-        return Image.fromarray(frame).quantize(colors=256, method=Image.Quantize.MEDIANCUT)
+        # Kept as a 128-colour image without dithering: a few hundred frames stay a few tens of
+        # MB in memory, and flat areas stay flat (a GIF's compression works on runs).
+        return Image.fromarray(frame).quantize(
+            colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE
+        )
 
     def write(self, path: str | Path) -> int:
         """Save the film as an animated GIF at ``path`` (atomically); the number of frames."""
@@ -192,6 +195,7 @@ class FilmRecorder(Behaviour):
             append_images=rest,
             duration=round(1000 * self.period / 2.0),  # twice real time
             loop=0,
+            optimize=True,
         )
         write_bytes(path, buf.getvalue())
         return len(self.frames)

@@ -162,3 +162,27 @@ def test_json_output(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     assert doc["placement"]["x"] == pytest.approx(x, abs=5e-4)
     assert doc["placement"]["y"] == pytest.approx(y, abs=5e-4)
     assert doc["motion"]["planner"] == "one-step" and len(doc["motion"]["path"]) == 2
+
+
+def test_plan_with_a_camera_keeps_the_viewpoint_in_recognition_range(tmp_path) -> None:
+    import json
+    import math
+
+    out = tmp_path / "plan.json"
+    code = main(
+        ["plan", "cornell_lab", "--start-pose", "tommy-east", "--goal", "doorway",
+         "--camera", "320x240", "-o", str(out)]
+    )  # fmt: skip
+    assert code == 0
+    doc = json.loads(out.read_text())
+    assert doc["sensing_satisfied"] is True
+    near, far = doc["recognition_range"]
+    assert 0 < near < far
+    p = doc["placement"]
+    # Independent check: every corner of the goal's core lies within the far distance.
+    core = [(10.42, 5.87), (10.58, 5.87), (10.58, 6.13), (10.42, 6.13)]
+    assert max(math.dist((p["x"], p["y"]), c) for c in core) <= far + 1e-6
+    names = [c["name"] for c in doc["constraints"]]
+    assert "field of view" in names and "near enough to recognize" in names
+    assert main(["plan", "cornell_lab", "--start-pose", "tommy-east", "--goal", "doorway",
+                 "--camera", "320by240", "-o", str(out)]) == 2  # fmt: skip

@@ -95,6 +95,20 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--no-ompl", action="store_true", help="only the paper's one-step search, no planner"
     )
+    p.add_argument(
+        "--camera",
+        metavar="WxH",
+        default=None,
+        help="also keep the goal in the field of view of a camera of WxH pixels (60 deg wide, "
+        "0.48 m up, TOMMY's) and within its range for recognizing a target of --target-size "
+        "in it (visplan.sensing); default: the paper's rule, complete visibility only",
+    )
+    p.add_argument(
+        "--target-size",
+        metavar="R,H",
+        default="0.17,0.56",
+        help="the recognized target's footprint radius and height [m] (LILY's), with --camera",
+    )
     p.add_argument("--verbose", action="store_true", help="let OMPL log")
     p.add_argument(
         "-o",
@@ -107,6 +121,31 @@ def register(sub: Any) -> None:
     p.set_defaults(func=run)
 
 
+def _sensing(camera: str, size: str, eps: float) -> Any:
+    """The sensing model of ``--camera WxH`` and ``--target-size R,H`` (a synthetic outline of
+    an upright cylinder: the calibrated picture needs the simulator)."""
+    import math
+
+    from visplan.camera import CameraSpec
+    from visplan.errors import SceneError
+    from visplan.recognition import TargetModel
+    from visplan.sensing import SensingModel
+
+    try:
+        w, h = (int(v) for v in camera.lower().split("x"))
+        r, height = (float(v) for v in size.split(","))
+    except ValueError:
+        raise SceneError(
+            f"--camera {camera!r:.40} / --target-size {size!r:.40}: expected WxH and R,H"
+        ) from None
+    if not (16 <= w <= 1280 and 16 <= h <= 960):
+        raise SceneError(f"--camera: {w}x{h} is not within 16x16 to 1280x960 pixels")
+    if not (0.01 <= r <= 5.0 and 0.05 <= height <= 5.0):
+        raise SceneError(f"--target-size: {r:g},{height:g} m is out of range")
+    cam = CameraSpec(w, h, math.radians(60.0), forward=0.11, mount_height=0.48)
+    return SensingModel(cam, TargetModel.cylinder(r, height, cam), position_uncertainty=eps)
+
+
 def run(args: argparse.Namespace) -> int:
     """Plan, write the picture or JSON, print the plan; 0 when reachable, 1 when not."""
     from visplan.commands.outputs import attempt, check_output, finish, write_json
@@ -117,6 +156,7 @@ def run(args: argparse.Namespace) -> int:
     check_output(args.output, _OUTPUTS)
     scene = load_scene(args.scene)
     start = parse_pose(args.start) if args.start is not None else scene.pose(args.start_pose)
+    sensing = _sensing(args.camera, args.target_size, args.shrink) if args.camera else None
     plan = plan_viewpoint(
         scene.environment,
         scene.region(args.goal),
@@ -128,6 +168,7 @@ def run(args: argparse.Namespace) -> int:
         time_limit=args.time_limit,
         use_ompl=not args.no_ompl,
         verbose=args.verbose,
+        sensing=sensing,
     )
 
     def write() -> None:

@@ -61,6 +61,18 @@ def draw_plan(ax: Axes, scene: Scene, plan: ViewingPlan, *, labels: bool = True)
         zorder=2,
         label=f"shrunk by {plan.position_uncertainty:g} m",
     )
+    if plan.recognition_range is not None and plan.sensing_region is not None:
+        near, far = plan.recognition_range
+        region = plan.sensing_region.intersection(scene.environment.boundary)
+        if not region.is_empty:
+            outline(ax, region, color="#6a3d9a", linewidth=1.0, linestyle=":", zorder=9)
+            ax.plot(
+                [],
+                [],
+                ":",
+                color="#6a3d9a",
+                label=f"recognition range ({near:.1f}-{far:.1f} m, in view)",
+            )
     outline(ax, plan.placement_region, color=_SHRUNK, linewidth=0.9, linestyle="--", zorder=6)
     ax.plot(
         [],

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from visplan.atomic import save_figure as save_atomic
 from visplan.drawing.plan import draw_plan
-from visplan.drawing.scene import draw_pose, draw_scene, new_figure, outline, side_legend
+from visplan.drawing.scene import draw_pose, draw_scene, new_figure, side_legend
 
 if TYPE_CHECKING:
     from visplan.placement import ViewingPlan
@@ -87,19 +87,6 @@ def run_figure(
             label="LILY (true path)",
         )
         ax.plot([lily_track[0][0]], [lily_track[0][1]], "s", color=_LILY, markersize=5, zorder=11)
-    if plan is not None and plan.recognition_range is not None and goal is not None:
-        near, far = plan.recognition_range
-        region = plan.sensing_region
-        if region is not None and not region.is_empty:
-            region = region.intersection(scene.environment.boundary)  # where TOMMY can be
-            outline(ax, region, color="#6a3d9a", linewidth=1.0, linestyle=":", zorder=9)
-            ax.plot(
-                [],
-                [],
-                ":",
-                color="#6a3d9a",
-                label=f"recognition range ({near:.1f}-{far:.1f} m, in view)",
-            )
     if lily_estimate is not None:
         ax.plot(
             [lily_estimate[0]],
