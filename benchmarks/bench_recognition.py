@@ -63,42 +63,74 @@ def print_table(title: str, trials: list[Trial]) -> None:
 
 
 def picture(ours: list[Trial], paper: list[Trial], path: Path) -> None:
+    """Outcomes by each factor, ours beside the paper's rule, and our latency."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [3, 1.3]})
-    ax = axes[0]
-    groups = []
-    for factor in FACTORS:
-        for name, trials in (("footprint", ours), ("paper", paper)):
-            for r in tabulate(trials, by=factor)[:-1]:
-                groups.append((f"{r['condition']}\n{name}", r))
-    x = range(len(groups))
-    runs = [max(1, g[1]["runs"]) for g in groups]
-    det = [g[1]["detections"] / n for g, n in zip(groups, runs, strict=True)]
-    false = [g[1]["false_matches"] / n for g, n in zip(groups, runs, strict=True)]
-    miss = [g[1]["misses"] / n for g, n in zip(groups, runs, strict=True)]
-    ax.bar(x, det, color="#31a354", label="LILY detected in the goal")
-    ax.bar(x, false, bottom=det, color="#e31a1c", label="false match")
-    ax.bar(
-        x,
-        miss,
-        bottom=[a + b for a, b in zip(det, false, strict=True)],
-        color="#fdae6b",
-        label="missed",
+    fig, axes = plt.subplots(
+        1, len(FACTORS) + 1, figsize=(13, 3.6), gridspec_kw={"width_ratios": [4, 2, 3, 3, 3]}
     )
-    ax.set_xticks(list(x), [g[0] for g in groups], rotation=90, fontsize=6)
-    ax.set_ylabel("fraction of runs")
-    ax.set_title("Outcome by condition: footprint rule (ours) and the paper's rule", fontsize=9)
-    ax.legend(fontsize=7, loc="lower right")
-    ax2 = axes[1]
+    from matplotlib.patches import Patch
+
+    colours = {"detections": "#31a354", "false_matches": "#e31a1c", "misses": "#fdae6b"}
+    for ax, factor in zip(axes[:-1], FACTORS, strict=True):
+        ours_rows = {r["condition"]: r for r in tabulate(ours, by=factor)[:-1]}
+        paper_rows = {r["condition"]: r for r in tabulate(paper, by=factor)[:-1]}
+        ticks = []
+        for i, name in enumerate(ours_rows):
+            for j, rows in enumerate((ours_rows, paper_rows)):
+                r = rows.get(name)
+                if r is None:
+                    continue
+                n = max(1, r["runs"])
+                bottom = 0.0
+                for field, colour in colours.items():
+                    h = r[field] / n
+                    ax.bar(
+                        i * 2.5 + j,
+                        h,
+                        bottom=bottom,
+                        color=colour,
+                        width=0.9,
+                        hatch="//" if j else None,
+                        edgecolor="white",
+                        linewidth=0,
+                    )
+                    bottom += h
+            ticks.append((i * 2.5 + 0.5, name))
+        ax.set_xticks([x for x, _ in ticks], [t for _, t in ticks], fontsize=7)
+        ax.set_ylim(0, 1.0)
+        ax.set_title(f"by {factor}", fontsize=9)
+        if ax is axes[0]:
+            ax.set_ylabel("fraction of runs")
+    axes[0].legend(
+        handles=[
+            Patch(color=colours["detections"], label="LILY seen in the goal"),
+            Patch(color=colours["false_matches"], label="false match"),
+            Patch(color=colours["misses"], label="missed"),
+            Patch(
+                facecolor="#bbbbbb",
+                hatch="//",
+                edgecolor="white",
+                label="right bar: the paper's rule",
+            ),
+        ],
+        fontsize=6,
+        loc="lower left",
+    )
+    ax2 = axes[-1]
     lat = [t.latency for t in ours if t.detected and t.latency is not None]
     ax2.hist(lat, bins=20, color="#3182bd")
-    ax2.set_xlabel("latency after LILY is in position and watched [s]")
+    ax2.set_xlabel("latency after LILY is in position [s]", fontsize=8)
     ax2.set_ylabel("runs")
-    ax2.set_title(f"footprint rule, {len(lat)} detections", fontsize=9)
+    ax2.set_title(f"ours: {len(lat)} detections", fontsize=9)
+    fig.suptitle(
+        f"Recognition over {len(ours)} runs (footprint rule, ours) and {len(paper)} runs (the "
+        "paper's rule), judged by ground truth",
+        fontsize=9,
+    )
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     plt.close(fig)
