@@ -174,12 +174,21 @@ def _ray_hit(p: Vec, d: Vec, c: Vec, e: Vec) -> Fraction | None:
 
 
 def random_swept_scene(seed: int) -> tuple[Environment, Polygon, Polygon] | None:
-    """A small room with a few obstacles, a convex target body and a box or quad goal."""
+    """A small room with a few obstacles (odd seeds) or many small columns (even seeds), a convex
+    target body and a box or quad goal."""
     rng = np.random.default_rng(seed)
-    env = random_environment(
-        rng, n_obstacles=int(rng.integers(2, 6)), vertices_per_obstacle=4, size=(8.0, 6.0)
-    )
-    body = random_polygon(rng, (0.0, 0.0), float(rng.uniform(0.15, 0.35)), int(rng.integers(3, 6)))
+    if seed % 2:
+        env = random_environment(
+            rng, n_obstacles=int(rng.integers(2, 6)), vertices_per_obstacle=4, size=(8.0, 6.0)
+        )
+        radius = float(rng.uniform(0.15, 0.35))
+    else:
+        # Many small columns and a wider target: shadows with free apices, swept along conics.
+        env = random_environment(
+            rng, n_obstacles=int(rng.integers(10, 16)), vertices_per_obstacle=4, size=(8.0, 6.0)
+        )
+        radius = float(rng.uniform(0.3, 0.5))
+    body = random_polygon(rng, (0.0, 0.0), radius, int(rng.integers(3, 6)))
     x0, y0, x1, y1 = env.bounds
     for _ in range(200):
         c = rng.uniform([x0 + 1, y0 + 1], [x1 - 1, y1 - 1])

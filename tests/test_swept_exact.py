@@ -59,13 +59,18 @@ def _goal_samples(goal: Polygon, rng: np.random.Generator, n: int = 8) -> list[n
     return [*ring, *mids, *_points_in(goal, n, rng)]
 
 
-def _band(ex: ExactSweptPartial) -> BaseGeometry:
-    """Where the conservative region may miss exact points: the band cut along its conic arcs,
-    checked to be thin (half-width ``tolerance`` about the curved boundary pieces)."""
-    length = sum(LineString(a.polyline(ex.tolerance)).length for a in ex.arcs)
-    caps = 8 * np.pi * ex.tolerance**2 * max(len(ex.arcs), 1)
-    assert ex.band.area <= 2.0 * ex.tolerance * length + caps + 1e-12
-    return ex.band
+def _near_arcs(ex: ExactSweptPartial) -> BaseGeometry:
+    """Where the conservative region may miss exact points: within ``2 * tolerance`` of the
+    candidate conic arcs. The band cut away is checked to be thin: it lies within
+    ``tolerance`` of the merged faces' boundary, and its area is at most a strip of half-width
+    ``tolerance`` along that boundary."""
+    if not ex.candidates:
+        return Polygon()
+    assert ex.band.difference(ex.merged.boundary.buffer(1.01 * ex.tolerance)).area <= 1e-12
+    strip = 2.0 * ex.tolerance * ex.merged.boundary.length
+    assert ex.band.area <= strip
+    lines = [LineString(a.polyline(ex.tolerance)) for a in ex.candidates]
+    return shapely.union_all([ex.band, *[ln.buffer(2.0 * ex.tolerance) for ln in lines]])
 
 
 def sampled_outer(env: visplan.Environment, body: Polygon, goal: Polygon) -> BaseGeometry:
@@ -103,7 +108,7 @@ def check_scene(
         assert ex.region.difference(b.outer).area <= 1e-9 * scale2, seed
         missed = b.inner.difference(ex.region)
         if ex.arcs:
-            missed = missed.difference(_band(ex))
+            missed = missed.difference(_near_arcs(ex))
         assert missed.area <= 1e-9 * scale2, (seed, missed.area)
         certain = b.inner
     placed = [affinity.translate(body, g[0], g[1]) for g in _goal_samples(goal, rng)]
@@ -178,7 +183,7 @@ def moving() -> tuple:
 def test_moving_shadow_nests_between_bounds_at_three_resolutions(moving: tuple) -> None:
     env, goal, ex = moving
     assert len(ex.arcs) >= 2
-    band = _band(ex)
+    band = _near_arcs(ex)
     for r in (0.4, 0.2, 0.1):
         b = visplan.partial_visibility_bounds_details(env, PENTAGON, goal, resolution=r)
         assert ex.region.difference(b.outer).area < 1e-9
@@ -194,7 +199,7 @@ def test_moving_shadow_points_against_the_oracle(moving: tuple) -> None:
 
 
 def test_arcs_are_conics_on_the_boundary_and_the_region_stays_inside(moving: tuple) -> None:
-    env, _goal, ex = moving
+    env, goal, ex = moving
     for arc in ex.arcs:
         t = np.linspace(arc.t0, arc.t1, 401)[1:-1]
         pts = arc.point(t)
@@ -212,8 +217,16 @@ def test_arcs_are_conics_on_the_boundary_and_the_region_stays_inside(moving: tup
         line = LineString(arc.polyline(ex.tolerance))
         dense = np.linspace(arc.t0, arc.t1, 4001)
         assert max(line.distance(Point(q)) for q in arc.point(dense)) <= ex.tolerance
-        # Conservative: no point of an exact boundary arc lies inside the returned region.
-        assert not any(ex.region.contains(Point(q)) for q in pts)
+        # The exact description is the boundary: every point of a reported arc lies within the
+        # chord tolerance of the merged faces' boundary.
+        dist = shapely.distance(ex.merged.boundary, shapely.points(pts))
+        assert dist.max() <= ex.tolerance
+    # Conservative: the region's points next to the arcs pass the exact per-placement test.
+    rng = np.random.default_rng(11)
+    lines = shapely.union_all([LineString(a.polyline(ex.tolerance)) for a in ex.arcs])
+    for p in _points_in(ex.region.intersection(lines.buffer(3 * ex.tolerance)), 40, rng):
+        hidden = hidden_placements(env, PENTAGON, goal, p)
+        assert hidden.buffer(-1e-7 * env.scale).is_empty, (tuple(p), hidden.area)
 
 
 def test_no_obstacles_gives_free_space_minus_the_sweep() -> None:

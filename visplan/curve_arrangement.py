@@ -7,16 +7,15 @@ The exact regions of :mod:`visplan.swept_exact` (conic arcs) and :mod:`visplan.a
 1. every curve on which membership can change is listed (a superset of the region's boundary),
    each curve as a polyline that stays within ``tolerance`` of it;
 2. the curves cut a frame (a polygon known to contain the region) into faces;
-3. each face is labelled by an exact membership test at its *pole*, the centre of its largest
-   inscribed disc. A face whose inscribed radius exceeds ``tolerance`` has its pole farther than
-   ``tolerance`` from every polyline, hence on the same side of every true curve as the face,
-   so the label holds for the whole face up to the thin lenses between curves and chords;
-   thinner faces are labelled outside;
+3. each face is labelled by an exact membership test at one point, the centre of the largest
+   disc inscribed in the face away from the curves: a point farther than ``tolerance`` from
+   every curved polyline lies on the same side of every true curve as its face, so the label
+   holds for the whole face up to the thin lenses between curves and chords; a face that lies
+   wholly within ``tolerance`` of curves is labelled outside;
 4. the inside faces are merged and every piece of the merged boundary that runs along a curve's
    polyline is cut away with a band of half-width ``tolerance``, which covers the lens between
    the polyline and the true curve. What is left lies inside the exact region (conservative),
-   and misses only points within ``2 * tolerance`` of a curved boundary piece or in faces thinner
-   than ``tolerance``.
+   and misses only points within ``2 * tolerance`` of a curve.
 
 Units: metres, world frame.
 """
@@ -31,7 +30,7 @@ import shapely
 from shapely.geometry import LineString, MultiLineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from visplan.geometry import Region, as_region
+from visplan.geometry import Region, as_region, polygons_of
 
 __all__ = ["Arrangement", "boundary_on", "inner_region", "label_faces"]
 
@@ -99,14 +98,37 @@ class Arrangement:
 
 
 def label_faces(
-    arr: Arrangement, inside: Callable[[np.ndarray], bool], tolerance: float
+    arr: Arrangement, inside: Callable[[np.ndarray], bool], tolerance: float, scale: float
 ) -> np.ndarray:
-    """Each face's label from the exact test ``inside(pole)``; faces thinner than ``tolerance``
-    are labelled outside (conservative, see the module docstring)."""
+    """Each face's label from the exact test ``inside(pole)`` (see the module docstring).
+
+    A point of the face farther than ``tolerance`` from every curved polyline is on the same
+    side of every true curve as the face, so its label holds for the face: the pole, or when
+    the pole is nearer a curve, the pole of what is left of the face away from the curves. A
+    face that lies wholly within ``tolerance`` of curves, or is thinner than ``1e-7 * scale``
+    [m] (where the test could not be trusted), is labelled outside, conservatively.
+    """
     out = np.zeros(len(arr.faces), dtype=bool)
-    for k in range(len(arr.faces)):
-        if arr.radii[k] > tolerance:
-            out[k] = bool(inside(arr.poles[k]))
+    if len(arr.faces) == 0:
+        return out
+    points = arr.poles.copy()
+    ok = arr.radii > 1e-7 * scale
+    if not arr.curved.is_empty:
+        near = shapely.distance(arr.curved, shapely.points(points)) <= tolerance
+        if near.any():
+            # Another point of the face, away from the curves, decides it just as well.
+            keep_out = arr.curved.buffer(tolerance)
+            for k in np.flatnonzero(near):
+                rest = as_region(arr.faces[k].difference(keep_out))
+                best = max(polygons_of(rest), key=lambda p: p.area, default=None)
+                if best is None:
+                    ok[k] = False
+                    continue
+                circle = shapely.maximum_inscribed_circle(best, tolerance / 8.0)
+                points[k] = shapely.get_coordinates(shapely.get_point(circle, 0))[0]
+                ok[k] = circle.length > 1e-7 * scale
+    for k in np.flatnonzero(ok):
+        out[k] = bool(inside(points[k]))
     return out
 
 
@@ -122,7 +144,7 @@ def inner_region(
     merged : Polygon or MultiPolygon
         The inside faces merged, before the band is cut away [m].
     band : Polygon or MultiPolygon
-        What was cut away: within ``tolerance`` of the curved boundary pieces [m].
+        What was cut away: the curved boundary pieces grown by ``tolerance`` [m].
     """
     kept = arr.faces[labels]
     if len(kept) == 0:
@@ -133,7 +155,8 @@ def inner_region(
     scale = max(1.0, float(np.ptp(np.asarray(merged.bounds).reshape(2, 2), axis=0).max()))
     near = arr.curved.buffer(1e-9 * scale)
     along = merged.boundary.intersection(near)
-    pieces = [g for g in shapely.get_parts(along) if g.length > 0.0]
+    # A piece shorter than this is where a straight boundary crosses a curve, not a lens.
+    pieces = [g for g in shapely.get_parts(shapely.line_merge(along)) if g.length > 1e-7 * scale]
     if not pieces:
         return merged, merged, Polygon()
     band = as_region(shapely.union_all([shapely.buffer(g, tolerance) for g in pieces]))

@@ -29,8 +29,8 @@ These rays and conic arcs, cut to the t-ranges where both rays are tangent at bo
 stationary partial visibility regions of the target at the goal's vertices and edge midpoints,
 which contain ``P(G)``) into faces; each face is labelled by the exact test at one deep point
 (:mod:`visplan.curve_arrangement`). The conic arcs are approximated from inside: the returned
-polygon lies in ``P(G)`` and misses only points within ``2 * tolerance`` of a conic boundary arc
-(or in faces thinner than ``tolerance``). The arcs on the boundary are returned with their
+polygon lies in ``P(G)`` and misses only points within ``2 * tolerance`` of a candidate conic
+arc. The arcs on the boundary are returned with their
 conic coefficients.
 
 Complexity: ``O(k m^2 n^2)`` candidate arcs before pruning, for a goal of ``k`` edges, a target of
@@ -49,13 +49,13 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely import affinity
-from shapely.geometry import Point, Polygon
+from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from visplan.curve_arrangement import Arrangement, boundary_on, inner_region, label_faces
 from visplan.environment import Environment
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_region
+from visplan.geometry import Region, as_polygon, as_region, polygons_of
 from visplan.partial_visibility import check_environment, partial_visibility
 from visplan.point_visibility import pass_through_vertices, visibility_polygon
 from visplan.swept_partial import minkowski_sum
@@ -158,6 +158,8 @@ class ExactSweptPartial:
         The swept area ``A (+) G`` [m].
     band : Polygon or MultiPolygon
         What was cut from ``merged`` along conic boundary arcs: within ``tolerance`` of them [m].
+    candidates : tuple of ConicArc
+        Every candidate conic arc that meets the frame (the arrangement's curves).
     n_faces, n_candidate_arcs, n_rays : int
         Size of the arrangement: faces, candidate conic arcs and rays that met the frame.
     """
@@ -169,6 +171,7 @@ class ExactSweptPartial:
     frame: Region = field(default_factory=Polygon)
     swept: Region = field(default_factory=Polygon)
     band: Region = field(default_factory=Polygon)
+    candidates: tuple[ConicArc, ...] = ()
     n_faces: int = 0
     n_candidate_arcs: int = 0
     n_rays: int = 0
@@ -216,8 +219,16 @@ def _ring(p: Polygon) -> np.ndarray:
 
 
 def _hidden(env: Environment, a: Polygon, g: Polygon, p: np.ndarray) -> Region:
-    reach = minkowski_sum(visibility_polygon(env, p), affinity.scale(a, -1.0, -1.0, origin=(0, 0)))
-    return as_region(g.difference(reach))
+    # Only the part of V(p) inside the swept area's box can meet A + g for g in G; a star-shaped
+    # polygon cut by a convex box falls into simple pieces, each summed on its own.
+    x0, y0, x1, y1 = minkowski_sum(a, g).bounds
+    pad = 1e-6 * env.scale
+    seen = visibility_polygon(env, p).intersection(box(x0 - pad, y0 - pad, x1 + pad, y1 + pad))
+    flipped = affinity.scale(a, -1.0, -1.0, origin=(0, 0))
+    reach = [minkowski_sum(part, flipped) for part in polygons_of(seen)]
+    if not reach:
+        return g
+    return as_region(g.difference(shapely.union_all(reach)))
 
 
 def _sees_throughout(env: Environment, a: Polygon, g: Polygon, p: np.ndarray) -> bool:
@@ -573,7 +584,7 @@ def swept_partial_visibility_details(
     conics = _conics(env, a, g, pv)
     polylines, kept = _meeting(conics, frame, tol)
     arr = Arrangement.build(frame, rays, polylines, tol)
-    labels = label_faces(arr, lambda p: _sees_throughout(env, a, g, p), tol)
+    labels = label_faces(arr, lambda p: _sees_throughout(env, a, g, p), tol, env.scale)
     region, merged, band = inner_region(arr, labels, tol)
     on_boundary = tuple(
         piece
@@ -582,7 +593,17 @@ def swept_partial_visibility_details(
         for piece in _boundary_pieces(arc, merged, tol, env.scale)
     )
     return ExactSweptPartial(
-        region, merged, tol, on_boundary, frame, swept, band, len(arr.faces), len(kept), len(rays)
+        region,
+        merged,
+        tol,
+        on_boundary,
+        frame,
+        swept,
+        band,
+        tuple(kept),
+        len(arr.faces),
+        len(kept),
+        len(rays),
     )
 
 
@@ -617,13 +638,31 @@ def _meeting(
 
 
 def _boundary_pieces(arc: ConicArc, merged: Region, tol: float, scale: float) -> list[ConicArc]:
-    """The sub-arcs of ``arc`` along which its chords lie on ``merged``'s boundary."""
+    """The sub-arcs of ``arc`` whose chords run along ``merged``'s boundary.
+
+    Inclusive on purpose (every chord that carries a piece of the cut band is reported); a
+    run's first and last chords are trimmed to the part that is on the boundary.
+    """
     ts, pts = arc.samples(tol)
-    mids = shapely.points(0.5 * (pts[1:] + pts[:-1]))
-    on = shapely.distance(merged.boundary, mids) <= 1e-8 * scale
+    chords = shapely.linestrings(np.stack([pts[:-1], pts[1:]], axis=1))
+    along = shapely.intersection(merged.boundary, shapely.buffer(chords, 1e-9 * scale))
+    on = shapely.length(along) > 1e-8 * scale
     steps = np.diff(np.concatenate([[0], on.astype(int), [0]]))
-    first, last = np.flatnonzero(steps == 1), np.flatnonzero(steps == -1)
-    return [arc.between(float(ts[i]), float(ts[j])) for i, j in zip(first, last, strict=True)]
+    first, last = np.flatnonzero(steps == 1), np.flatnonzero(steps == -1) - 1
+
+    def fractions(k: int) -> tuple[float, float]:
+        """Where the boundary piece along chord ``k`` starts and ends, as fractions of it."""
+        xy = shapely.get_coordinates(along[k])
+        d = pts[k + 1] - pts[k]
+        f = ((xy - pts[k]) @ d) / max(float(d @ d), 1e-300)
+        return float(np.clip(f.min(), 0.0, 1.0)), float(np.clip(f.max(), 0.0, 1.0))
+
+    out = []
+    for i, j in zip(first, last, strict=True):
+        t0 = ts[i] + fractions(i)[0] * (ts[i + 1] - ts[i])
+        t1 = ts[j] + fractions(j)[1] * (ts[j + 1] - ts[j])
+        out.append(arc.between(float(t0), float(t1)))
+    return out
 
 
 def swept_partial_visibility(
