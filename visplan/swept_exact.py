@@ -659,8 +659,8 @@ def _boundary_pieces(arc: ConicArc, merged: Region, tol: float, scale: float) ->
 
     out = []
     for i, j in zip(first, last, strict=True):
-        t0 = ts[i] + fractions(i)[0] * (ts[i + 1] - ts[i])
-        t1 = ts[j] + fractions(j)[1] * (ts[j + 1] - ts[j])
+        t0 = ts[i] + fractions(int(i))[0] * (ts[i + 1] - ts[i])
+        t1 = ts[j] + fractions(int(j))[1] * (ts[j + 1] - ts[j])
         out.append(arc.between(float(t0), float(t1)))
     return out
 
