@@ -228,7 +228,35 @@ def _hidden(env: Environment, a: Polygon, g: Polygon, p: np.ndarray) -> Region:
     reach = [minkowski_sum(part, flipped) for part in polygons_of(seen)]
     if not reach:
         return g
-    return as_region(g.difference(shapely.union_all(reach)))
+    return _difference(g, shapely.union_all(reach), env.scale)
+
+
+def _difference(g: Polygon, w: BaseGeometry, scale: float) -> Region:
+    """``g - w``, checked: GEOS's overlay has returned all of ``g`` (and an empty ``g & w``)
+    for a ``w`` that covers ``g`` but for a sliver hole near ``g``'s corner. So each part of
+    the answer is checked with a point-in-polygon test (no overlay) at one inner point; when a
+    part's point is covered by ``w`` the overlay failed, and ``w`` is snapped to a fine grid,
+    then stripped of its sliver holes, and the difference taken again. If no try passes, the
+    largest answer is kept (the placement is labelled outside: conservative)."""
+    tries = [w, shapely.set_precision(w, 1e-10 * scale)]
+    tries.append(
+        shapely.union_all(
+            [shapely.difference(Polygon(p.exterior), _big_holes(p, scale)) for p in polygons_of(w)]
+        )
+    )
+    answers = []
+    for cand in tries:
+        d = as_region(g.difference(cand))
+        inner = [part.representative_point() for part in polygons_of(d)]
+        if not any(cand.covers(pt) and cand.boundary.distance(pt) > 1e-9 * scale for pt in inner):
+            return d
+        answers.append(d)
+    return max(answers, key=lambda r: r.area)
+
+
+def _big_holes(p: Polygon, scale: float) -> BaseGeometry:
+    holes = [Polygon(h) for h in p.interiors]
+    return shapely.union_all([h for h in holes if h.area > 1e-12 * scale * scale])
 
 
 def _sees_throughout(env: Environment, a: Polygon, g: Polygon, p: np.ndarray) -> bool:
