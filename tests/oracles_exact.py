@@ -201,3 +201,41 @@ def random_swept_scene(seed: int) -> tuple[Environment, Polygon, Polygon] | None
         if env.free_space.contains(swept):
             return env, body, Polygon(goal.exterior.coords)
     return None
+
+
+# -- sampled-angle oracle for aim cones ----------------------------------------------------------
+
+
+def sampled_first_hits(
+    env: Environment, target: Polygon, p: tuple[float, float], step: float
+) -> np.ndarray:
+    """For rays from ``p`` at angles ``0, step, 2 step, ...``: whether each first meets the target.
+
+    Written with shapely overlays (ray segments cut by the walls, obstacles and the target, the
+    nearest piece by distance), not with the product's ray casting.
+    """
+    import shapely
+
+    n = round(2 * np.pi / step)
+    ang = np.arange(n) * (2 * np.pi / n)
+    reach = 3.0 * env.scale
+    ends = np.column_stack([p[0] + reach * np.cos(ang), p[1] + reach * np.sin(ang)])
+    rays = shapely.linestrings(np.stack([np.tile(p, (n, 1)), ends], axis=1))
+    walls = shapely.union_all([env.boundary.exterior, *[o.boundary for o in env.obstacles]])
+    origin = Point(p)
+    d_env = shapely.distance(origin, shapely.intersection(rays, walls))
+    d_tgt = shapely.distance(origin, shapely.intersection(rays, target.boundary))
+    d_env = np.where(np.isnan(d_env), np.inf, d_env)
+    d_tgt = np.where(np.isnan(d_tgt), np.inf, d_tgt)
+    return d_tgt < d_env
+
+
+def widest_gap_between_misses(hits: np.ndarray, step: float) -> float:
+    """The widest angle [rad] between two consecutive sampled directions that miss the target
+    (cyclic); ``2 pi`` when none misses. Every cone narrower than this fits between misses;
+    none wider than it can avoid all of them."""
+    miss = np.flatnonzero(~hits)
+    if len(miss) == 0:
+        return 2 * np.pi
+    gaps = np.diff(np.concatenate([miss, [miss[0] + len(hits)]]))
+    return float(gaps.max() * step)

@@ -146,80 +146,117 @@ def _tolerance(value: Any, env: Environment) -> float:
     return tol
 
 
-def _vertices(env: Environment, target: Polygon, frame: Region) -> np.ndarray:
-    """Target vertices and the obstacle corners that can end a run: corners from which a sight
-    line can graze towards the target and that some placement of the frame has in front of the
-    target (the corner lies in the hull of the placement and the target)."""
+def _vertices(env: Environment, target: Polygon, frame: Region) -> tuple[np.ndarray, np.ndarray]:
+    """Target vertices and the obstacle corners that can end a run, with each one's cone.
+
+    An obstacle corner ``w`` ends a run seen from ``p`` only if it lies in front of the target,
+    in the hull of ``p`` and the target: ``p`` is in the cone at ``w`` spanned by the directions
+    ``w - a`` (``a`` a target vertex). Returns the vertices, shape (V, 2), and each one's cone
+    as ``(start, width)`` [rad], shape (V, 2); target vertices get the whole circle.
+    """
     tv = np.asarray(target.exterior.coords, dtype=float)[:-1]
+    whole = np.tile([0.0, 2.0 * math.pi], (len(tv), 1))
     w, _, _ = pass_through_vertices(env)
     if len(w) == 0 or frame.is_empty:
-        return tv
-    reach = 2.0 * env.scale
+        return tv, whole
+    hull = target.convex_hull
+    d = w[:, None, :] - tv[None, :, :]
+    ang = np.arctan2(d[..., 1], d[..., 0])
+    cones = []
     keep = []
-    for v in w:
-        # Placements from which v is in front of the target: v + cone(v - A), clipped.
-        d = v - tv
-        norm = np.hypot(d[:, 0], d[:, 1])
-        far = v + d / norm[:, None] * reach
+    reach = 2.0 * env.scale
+    for k, v in enumerate(w):
+        if hull.covers(Point(v)):
+            cones.append((0.0, 2.0 * math.pi))
+            keep.append(True)
+            continue
+        a = np.sort(ang[k] % (2 * math.pi))
+        gaps = np.diff(np.concatenate([a, [a[0] + 2 * math.pi]]))
+        j = int(np.argmax(gaps))  # the cone is the complement of the widest gap
+        start = a[(j + 1) % len(a)]
+        width = 2 * math.pi - gaps[j]
+        far = [v + reach * np.array([math.cos(t), math.sin(t)]) for t in (start, start + width)]
         cone = MultiPoint([tuple(v), *map(tuple, far)]).convex_hull
+        cones.append((float(start), float(width)))
         keep.append(bool(cone.intersects(frame)))
-    return np.vstack([tv, w[np.asarray(keep, dtype=bool)]])
+    mask = np.asarray(keep, dtype=bool)
+    return np.vstack([tv, w[mask]]), np.vstack([whole, np.asarray(cones)[mask]])
+
+
+def _in_cone(pts: np.ndarray, v: np.ndarray, cone: np.ndarray) -> np.ndarray:
+    """Whether each point lies in the cone ``(start, width)`` at ``v`` (closed)."""
+    if cone[1] >= 2 * math.pi - 1e-12:
+        return np.ones(len(pts), dtype=bool)
+    t = (np.arctan2(pts[:, 1] - v[1], pts[:, 0] - v[0]) - cone[0]) % (2 * math.pi)
+    return t <= cone[1] + 1e-9
+
+
+def _runs_of(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Index ranges ``[i, j]`` of the runs of True, each grown by one sample at both ends."""
+    steps = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    first, last = np.flatnonzero(steps == 1), np.flatnonzero(steps == -1) - 1
+    n = len(mask)
+    return [(max(i - 1, 0), min(j + 1, n - 1)) for i, j in zip(first, last, strict=True)]
 
 
 def _circle_arcs(
-    vs: np.ndarray, eps: float, box: tuple[float, float, float, float], tol: float
+    vs: np.ndarray,
+    cones: np.ndarray,
+    eps: float,
+    box: tuple[float, float, float, float],
+    tol: float,
 ) -> tuple[list[np.ndarray], np.ndarray]:
-    """For each pair of vertices, the arcs where the pair subtends ``2 eps`` (inscribed angle)."""
+    """For each pair of vertices, the arcs where the pair subtends ``2 eps`` (inscribed angle),
+    kept where both vertices can end a run (inside both cones) and inside the room's box."""
     alpha = 2.0 * eps
-    i, j = np.triu_indices(len(vs), k=1)
-    v1, v2 = vs[i], vs[j]
-    chord = v2 - v1
-    d = np.hypot(chord[:, 0], chord[:, 1])
-    good = d > 0.0
-    v1, v2, chord, d = v1[good], v2[good], chord[good], d[good]
-    n = np.column_stack([-chord[:, 1], chord[:, 0]]) / d[:, None]
-    r = d / (2.0 * math.sin(alpha))
-    h = d / (2.0 * math.tan(alpha))
-    mid = 0.5 * (v1 + v2)
     x0, y0, x1, y1 = box
     lines: list[np.ndarray] = []
     circles = []
-    for side in (1.0, -1.0):
-        centres = mid + side * h[:, None] * n
-        for c, rad, a, b, nn in zip(centres, r, v1, v2, n, strict=True):
-            # Sampled so that every chord stays within tol / 2 of the circle.
-            step = 2.0 * math.acos(max(-1.0, 1.0 - 0.5 * tol / rad))
+    for i, j in zip(*np.triu_indices(len(vs), k=1), strict=True):
+        a, b = vs[i], vs[j]
+        chord = b - a
+        d = math.hypot(chord[0], chord[1])
+        if d == 0.0:
+            continue
+        nn = np.array([-chord[1], chord[0]]) / d
+        rad = d / (2.0 * math.sin(alpha))
+        h = d / (2.0 * math.tan(alpha))
+        step = 2.0 * math.acos(max(-1.0, 1.0 - 0.5 * tol / rad))
+        for side in (1.0, -1.0):
+            c = 0.5 * (a + b) + side * h * nn
             a0 = math.atan2(a[1] - c[1], a[0] - c[0])
             b0 = math.atan2(b[1] - c[1], b[0] - c[0])
             # Of the two arcs from v1 to v2, the one on this side of the chord.
             ccw = (b0 - a0) % (2 * math.pi)
             probe = c + rad * np.array([math.cos(a0 + 0.5 * ccw), math.sin(a0 + 0.5 * ccw)])
             span = ccw if side * float(np.dot(probe - a, nn)) > 0 else ccw - 2 * math.pi
-            k = max(2, math.ceil(abs(span) / max(step, 1e-6)) + 1)
+            k = max(2, math.ceil(abs(span) / max(step, 1e-7)) + 1)
             t = a0 + np.linspace(0.0, span, k)
             pts = c + rad * np.column_stack([np.cos(t), np.sin(t)])
-            inside = (pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1)
-            if inside.sum() < 2:
-                continue
-            # Only the stretch inside the room's box (with one sample beyond each end).
-            idx = np.flatnonzero(inside)
-            lines.append(pts[max(idx[0] - 1, 0) : idx[-1] + 2])
-            circles.append((c[0], c[1], rad))
+            ok = (pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1)
+            ok &= _in_cone(pts, a, cones[i]) & _in_cone(pts, b, cones[j])
+            for lo, hi in _runs_of(ok):
+                if hi > lo:
+                    lines.append(pts[lo : hi + 1])
+                    circles.append((c[0], c[1], rad))
     return lines, np.asarray(circles, dtype=float).reshape(-1, 3)
 
 
-def _rays(vs: np.ndarray, reach: float) -> list[np.ndarray]:
-    """Rays extending each segment between two vertices beyond both of its ends."""
-    i, j = np.triu_indices(len(vs), k=1)
+def _rays(vs: np.ndarray, cones: np.ndarray, reach: float) -> list[np.ndarray]:
+    """Rays extending each segment between two vertices beyond both of its ends, inside both
+    vertices' cones (where a run can end at both)."""
     out = []
-    for a, b in zip(vs[i], vs[j], strict=True):
+    for i, j in zip(*np.triu_indices(len(vs), k=1), strict=True):
+        a, b = vs[i], vs[j]
         u = b - a
         n = math.hypot(u[0], u[1])
         if n == 0.0:
             continue
         u = u / n
-        out.append(np.array([b, b + reach * u]))
-        out.append(np.array([a, a - reach * u]))
+        for start, direction in ((b, u), (a, -u)):
+            probe = np.array([start + 1e-6 * reach * direction])
+            if _in_cone(probe, a, cones[i])[0] and _in_cone(probe, b, cones[j])[0]:
+                out.append(np.array([start, start + reach * direction]))
     return out
 
 
@@ -260,10 +297,10 @@ def aim_cone_details(
     frame = partial_visibility(env, poly)
     if eps == 0.0 or frame.is_empty:
         return AimCone(frame, frame, eps, tol, frame)
-    vs = _vertices(env, poly, frame)
+    vs, cones = _vertices(env, poly, frame)
     x0, y0, x1, y1 = env.bounds
-    arcs, circles = _circle_arcs(vs, eps, (x0, y0, x1, y1), tol)
-    rays = _rays(vs, 2.0 * env.scale)
+    arcs, circles = _circle_arcs(vs, cones, eps, (x0, y0, x1, y1), tol)
+    rays = _rays(vs, cones, 2.0 * env.scale)
     arcs, circles = _meeting(arcs, circles, frame)
     arr = Arrangement.build(frame, rays, arcs, tol)
 
