@@ -21,6 +21,7 @@ from fractions import Fraction
 import numpy as np
 from shapely import affinity
 from shapely.geometry import Point, Polygon, box
+from shapely.geometry.base import BaseGeometry
 
 from visplan.environment import Environment
 from visplan.geometry import polygons_of, ring_edges
@@ -239,3 +240,28 @@ def widest_gap_between_misses(hits: np.ndarray, step: float) -> float:
         return 2 * np.pi
     gaps = np.diff(np.concatenate([miss, [miss[0] + len(hits)]]))
     return float(gaps.max() * step)
+
+
+# -- EDR with unknown orientation ---------------------------------------------------------------
+
+
+def lit_boundary(env: Environment, target: Polygon, p: tuple[float, float]) -> BaseGeometry:
+    """The part of ``target``'s boundary that a point light at ``p`` lights, the target itself
+    occluding (its far side is dark): every wall, obstacle and target edge casts a shadow (the
+    target's from a copy shrunk by 1e-8 m, so that its lit near side stays; a far-side corner
+    sliver about 1e-8 m / sin(incidence) long stays lit too)."""
+    from oracles_partial import shadows_from
+
+    shrunk = target.buffer(-1e-8, join_style="mitre")
+    self_env = Environment(env.boundary, [*env.obstacles, shrunk])
+    return target.exterior.difference(shadows_from(self_env, p))
+
+
+def sees_outside(
+    env: Environment, target: Polygon, overlap: BaseGeometry, p: tuple[float, float]
+) -> tuple[bool, bool]:
+    """(sees part of the target, sees part of it outside ``overlap``) from ``p``: lit lengths
+    above 1e-5 m count (far above the shrunk copy's corner slivers)."""
+    lit = lit_boundary(env, target, p)
+    rest = lit.difference(overlap.buffer(1e-8))
+    return bool(lit.length > 1e-5), bool(rest.length > 1e-5)
