@@ -353,8 +353,8 @@ def aim_cone_region(
     >>> import visplan
     >>> env = visplan.Environment([[0, 0], [10, 0], [10, 6], [0, 6]], [])
     >>> square = [[4, 2], [6, 2], [6, 4], [4, 4]]
-    >>> region = aim_cone_region(env, square, math.radians(10))
-    >>> region.covers(Point(2, 3)), region.covers(Point(0.2, 5.8))
+    >>> region = aim_cone_region(env, square, math.radians(20))
+    >>> region.covers(Point(2, 3)), region.covers(Point(1, 3))   # 53.1 and 36.9 degrees wide
     (True, False)
     """
     return aim_cone_details(env, target, aim_uncertainty, tolerance=tolerance).region

@@ -291,8 +291,10 @@ def hidden_placements(env: Environment, body: Any, goal: Any, p: Any) -> Region:
     ...                           [[[2.5, 1.5], [3.0, 1.5], [3.0, 2.5], [2.5, 2.5]]])
     >>> body = [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
     >>> goal = [[4.5, 1.0], [5.0, 1.0], [5.0, 3.0], [4.5, 3.0]]
-    >>> round(hidden_placements(env, body, goal, (1.0, 2.0)).area, 3)
-    0.15
+    >>> round(hidden_placements(env, body, goal, (1.0, 2.0)).area, 3)   # behind the box
+    1.0
+    >>> hidden_placements(env, body, goal, (5.7, 2.0)).is_empty
+    True
     """
     env, a, g, _swept = _inputs(env, body, goal)
     pv = np.asarray([float(v) for v in p], dtype=float) if len(p) == 2 else None
@@ -727,7 +729,7 @@ def swept_partial_visibility(
     >>> body = [[-0.1, -0.1], [0.1, -0.1], [0.1, 0.1], [-0.1, 0.1]]
     >>> goal = [[4.5, 1.0], [5.0, 1.0], [5.0, 3.0], [4.5, 3.0]]
     >>> region = swept_partial_visibility(env, body, goal)
-    >>> region.covers(Point(1.0, 0.5)), region.covers(Point(1.0, 2.0))
+    >>> region.covers(Point(5.7, 2.0)), region.covers(Point(1.0, 2.0))
     (True, False)
     """
     return swept_partial_visibility_details(env, body, goal, tolerance=tolerance).region
