@@ -91,7 +91,9 @@ def bench_swept(figures: Path | None) -> None:
         )
         side = max(goal.bounds[2] - goal.bounds[0], goal.bounds[3] - goal.bounds[1])
         last = None
-        for r in (side / 2.5, side / 5, side / 10):
+        # Finer cells than these can take minutes (issue 13: bounds at 0.1 m took 58 s).
+        steps = (2.5, 5.0, 10.0) if name == "thin column" else (2.0, 3.0, 5.0)
+        for r in (side / k for k in steps):
             t0 = time.perf_counter()
             b = visplan.partial_visibility_bounds_details(env, body, goal, resolution=r)
             t_b = time.perf_counter() - t0

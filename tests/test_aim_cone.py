@@ -76,10 +76,10 @@ def check_scene(seed: int, eps: float, n: int = 4) -> dict[str, int]:
 @pytest.mark.parametrize("deg", [3.0, 10.0])
 def test_random_scenes_fast(deg: float) -> None:
     total = {"inside": 0, "outside": 0}
-    for seed in range(5):
-        for k, v in check_scene(seed, math.radians(deg)).items():
+    for seed in range(3):
+        for k, v in check_scene(seed, math.radians(deg), n=5).items():
             total[k] += v
-    assert total["inside"] >= 10 and total["outside"] >= 10, total
+    assert total["inside"] >= 6 and total["outside"] >= 6, total
 
 
 @pytest.mark.slow

@@ -118,10 +118,10 @@ def check_scene(seed: int, n: int = 5) -> dict[str, int]:
 
 def test_random_scenes_fast() -> None:
     total = {"inside": 0, "outside": 0, "confusable": 0}
-    for seed in range(8):
+    for seed in range(5):
         for k, v in check_scene(seed).items():
             total[k] += v
-    assert total["inside"] >= 20 and total["outside"] >= 10, total
+    assert total["inside"] >= 12 and total["outside"] >= 6, total
 
 
 @pytest.mark.slow

@@ -310,6 +310,10 @@ def test_bad_scenes_are_reported() -> None:
         swept_partial_visibility(env, PENTAGON, [[0, 0], [1, 1]])
     with pytest.raises(SceneError, match="p: expected a placement"):
         hidden_placements(env, PENTAGON, goal, (4.1, 2.9))
+    with pytest.raises(SceneError, match="p: expected a placement"):
+        hidden_placements(env, PENTAGON, goal, 3.0)
+    with pytest.raises(SceneError, match="p: expected a placement"):
+        sees_throughout(env, PENTAGON, goal, ("a", "b"))
 
 
 def test_region_parts_are_valid_polygons(moving: tuple) -> None:

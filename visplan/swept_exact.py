@@ -296,22 +296,30 @@ def hidden_placements(env: Environment, body: Any, goal: Any, p: Any) -> Region:
     >>> hidden_placements(env, body, goal, (5.7, 2.0)).is_empty
     True
     """
-    env, a, g, _swept = _inputs(env, body, goal)
-    pv = np.asarray([float(v) for v in p], dtype=float) if len(p) == 2 else None
-    if pv is None or not np.isfinite(pv).all() or not env.is_free(*pv):
-        raise SceneError(f"p: expected a placement (x, y) in free space, got {p!r:.60}")
+    env, a, g, _ = _inputs(env, body, goal)
+    pv = _placement(env, p)
     return _hidden(env, a, g, pv)
+
+
+def _placement(env: Environment, p: Any) -> np.ndarray:
+    try:
+        pv = np.asarray([float(v) for v in p], dtype=float)
+    except (TypeError, ValueError):
+        pv = np.zeros(0)
+    if pv.shape != (2,) or not np.isfinite(pv).all() or not env.is_free(*pv):
+        raise SceneError(f"p: expected a placement (x, y) in free space, got {p!r:.60}")
+    return pv
 
 
 def sees_throughout(env: Environment, body: Any, goal: Any, p: Any) -> bool:
     """Whether ``p`` sees part of the target wherever its reference point is in the goal.
 
     The exact per-placement test behind :func:`swept_partial_visibility` (see the module
-    docstring); ``False`` inside the swept area.
+    docstring); ``False`` inside the swept area. ``p`` must lie in free space (SceneError).
     """
     env, a, g, swept = _inputs(env, body, goal)
-    pv = np.asarray([float(v) for v in p], dtype=float)
-    if not env.is_free(*pv) or swept.covers(Point(pv)):
+    pv = _placement(env, p)
+    if swept.covers(Point(pv)):
         return False
     return _sees_throughout(env, a, g, pv)
 
