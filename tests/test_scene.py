@@ -7,6 +7,7 @@ name in the message and for the reason; from a file, the message also starts wit
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -295,11 +296,35 @@ def test_unknown_region_and_pose_names() -> None:
         scene.pose("stat")
 
 
-def test_shipped_scene_found_from_any_directory(tmp_path: Path, monkeypatch: Any) -> None:
+def test_shipped_scene_found_by_bare_name_from_any_directory(
+    tmp_path: Path, monkeypatch: Any
+) -> None:
     monkeypatch.chdir(tmp_path)
-    for name in ("scenes/cornell_lab.yaml", "cornell_lab", "lab", "office", "warehouse.yaml"):
+    for name in ("cornell_lab", "lab", "office", "warehouse.yaml"):
         assert load_scene(name).environment.free_space.area > 0
     assert {"cornell_lab", "office", "warehouse"} <= set(visplan.available_scenes())
+
+
+@pytest.mark.parametrize(
+    "path", ["scenes/cornell_lab.yaml", "/nonexistent/office.yaml", "./office.yaml"]
+)
+def test_a_path_that_does_not_exist_is_an_error(
+    tmp_path: Path, monkeypatch: Any, path: str
+) -> None:
+    """A path with a folder never falls back to the shipped file of the same name."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SceneError, match="no such scene file") as info:
+        load_scene(path)
+    assert str(info.value).startswith(path)
+
+
+def test_a_local_file_wins_over_the_shipped_one(tmp_path: Path, monkeypatch: Any) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "office.yaml").write_text(
+        "name: my-office\nboundary: [[0, 0], [3, 0], [3, 2], [0, 2]]\n"
+    )
+    assert load_scene("office.yaml").name == "my-office"
+    assert load_scene("office").name == "open-plan-office"  # the bare name: the shipped one
 
 
 # -- the Environment constructor ------------------------------------------------------------
@@ -378,3 +403,25 @@ def test_environment_rejects(boundary: Any, obstacles: Any, words: list[str]) ->
         Environment(boundary, obstacles)
     for w in words:
         assert w in str(info.value)
+
+
+def test_regions_and_poses_are_read_only_and_pickle() -> None:
+    import pickle
+
+    scene = load_scene("cornell_lab")
+    with pytest.raises(TypeError):
+        scene.regions["doorway"] = scene.region("beside-door")  # type: ignore[index]
+    with pytest.raises(TypeError):
+        scene.poses["tommy-west"] = (0.0, 0.0, 0.0)  # type: ignore[index]
+    with pytest.raises(AttributeError):
+        scene.regions.pop("doorway")  # type: ignore[attr-defined]
+    # A dict handed to the constructor is copied: changing it later changes nothing.
+    source = {"goal": scene.region("doorway")}
+    made = dataclasses.replace(scene, regions=source)
+    source["other"] = scene.region("beside-door")
+    assert set(made.regions) == {"goal"}
+    # The read-only mapping itself pickles (a MappingProxyType would not).
+    from visplan.scene import ReadOnlyMapping
+
+    restored = pickle.loads(pickle.dumps(ReadOnlyMapping(dict(scene.poses))))
+    assert isinstance(restored, ReadOnlyMapping) and restored == scene.poses
