@@ -169,10 +169,10 @@ def test_best_aim_by_hand() -> None:
 @pytest.mark.parametrize(
     ("eps", "message"),
     [
-        (-0.1, "aim_uncertainty: must be a finite angle >= 0"),
-        (float("nan"), "aim_uncertainty: must be a finite angle >= 0"),
+        (-0.1, r"aim_uncertainty: .*-0\.1"),
+        (float("nan"), r"aim_uncertainty: .*nan"),
         (2.0, "aim_uncertainty: must be below pi / 2"),
-        ("5deg", "aim_uncertainty: expected a number of radians"),
+        ("5deg", r"aim_uncertainty: expected a number"),
     ],
 )
 def test_bad_eps(eps: object, message: str) -> None:

@@ -21,6 +21,7 @@ from shapely.geometry.base import BaseGeometry
 import visplan
 from visplan.errors import SceneError
 from visplan.geometry import polygons_of
+from visplan.minkowski import minkowski_sum
 from visplan.swept_exact import (
     ExactSweptPartial,
     hidden_placements,
@@ -28,7 +29,6 @@ from visplan.swept_exact import (
     swept_partial_visibility,
     swept_partial_visibility_details,
 )
-from visplan.swept_partial import minkowski_sum
 
 _A = np.linspace(0.0, 2.0 * np.pi, 5, endpoint=False) + 0.3
 PENTAGON = Polygon(np.column_stack([0.5 * np.cos(_A), 0.5 * np.sin(_A)]))

@@ -36,15 +36,12 @@ from shapely.geometry import MultiPoint, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from visplan.curve_arrangement import Arrangement, inner_region, label_faces
-from visplan.environment import Environment
+from visplan.environment import Environment, as_environment
 from visplan.errors import SceneError
 from visplan.geometry import Region, as_polygon
-from visplan.partial_visibility import (
-    check_aim_uncertainty,
-    check_environment,
-    partial_visibility,
-)
+from visplan.partial_visibility import partial_visibility
 from visplan.point_visibility import pass_through_vertices, target_directions
+from visplan.stationary_partial import check_aim_uncertainty
 
 __all__ = [
     "AimCone",
@@ -116,7 +113,7 @@ def best_aim(env: Environment, target: Any, p: Any) -> tuple[float, float]:
     >>> round(psi, 6), round(math.degrees(2 * half), 2)
     (0.0, 36.87)
     """
-    env = check_environment(env)
+    env = as_environment(env)
     poly = env.validate_target(as_polygon(target, "target"), "target")
     pv = _placement(env, poly, p)
     d = target_directions(env, poly, pv)
@@ -288,7 +285,7 @@ def aim_cone_details(
         A malformed target, tolerance or aim uncertainty, or a target that overlaps an obstacle
         or leaves the room.
     """
-    env = check_environment(env)
+    env = as_environment(env)
     eps = check_aim_uncertainty(aim_uncertainty)
     if eps >= 0.5 * math.pi:
         raise SceneError(f"aim_uncertainty: must be below pi / 2 rad, got {eps}")

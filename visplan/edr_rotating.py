@@ -48,10 +48,10 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
-from visplan.environment import Environment
+from visplan.environment import Environment, as_environment
 from visplan.errors import SceneError
 from visplan.geometry import Region, as_point, as_polygon, as_region, polygons_of
-from visplan.partial_visibility import check_environment, partial_visibility
+from visplan.partial_visibility import partial_visibility
 from visplan.visibility_graph import sweep_visibility_triangles
 
 __all__ = ["CriticalPose", "RotatingEDR", "critical_poses", "rotating_edr_placements"]
@@ -323,7 +323,7 @@ def rotating_edr_placements(
         A malformed input, or a target that at some orientation in its range overlaps an
         obstacle or leaves the room.
     """
-    env = check_environment(env)
+    env = as_environment(env)
     a = as_polygon(body, "target")
     g = np.asarray(as_point(goal, "goal"))
     h = np.asarray(as_point(failure, "failure"))

@@ -53,12 +53,12 @@ from shapely.geometry import Point, Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from visplan.curve_arrangement import Arrangement, boundary_on, inner_region, label_faces
-from visplan.environment import Environment
+from visplan.environment import Environment, as_environment
 from visplan.errors import SceneError
 from visplan.geometry import Region, as_polygon, as_region, polygons_of
-from visplan.partial_visibility import check_environment, partial_visibility
+from visplan.minkowski import minkowski_sum
+from visplan.partial_visibility import partial_visibility
 from visplan.point_visibility import pass_through_vertices, visibility_polygon
-from visplan.swept_partial import minkowski_sum
 
 __all__ = [
     "ConicArc",
@@ -192,7 +192,7 @@ def _check_tolerance(value: Any, env: Environment) -> float:
 
 
 def _inputs(env: Any, body: Any, goal: Any) -> tuple[Environment, Polygon, Polygon, Region]:
-    env = check_environment(env)
+    env = as_environment(env)
     a = as_polygon(body, "target")
     g = as_polygon(goal, "goal")
     swept = minkowski_sum(a, g)

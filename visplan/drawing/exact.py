@@ -2,8 +2,8 @@
 aim-robust placements against the paper's aim filter (4), and EDR for a target of unknown
 orientation (7).
 
-Matplotlib is imported lazily with the Agg backend (through :mod:`visplan.drawing.scene`);
-figures are written through :func:`visplan.atomic.save_figure` (temporary file, then rename).
+Matplotlib is imported lazily (through :mod:`visplan.drawing.scene`: a plain Figure on an Agg
+canvas), and figures are written atomically by :func:`visplan.drawing.scene.save_figure`.
 """
 
 from __future__ import annotations
@@ -16,8 +16,7 @@ from shapely import affinity
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
-from visplan.atomic import save_figure as _save_atomic
-from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, side_legend
+from visplan.drawing.scene import draw_polygon, draw_scene, new_figure, save_figure, side_legend
 
 if TYPE_CHECKING:
     from matplotlib.artist import Artist
@@ -38,16 +37,6 @@ def _fill(ax: Axes, geom: BaseGeometry, label: str, **style: Any) -> Artist:
     draw_polygon(ax, geom, **style)
     keys = ("facecolor", "edgecolor", "alpha", "hatch")
     return Patch(**{k: style[k] for k in keys if k in style}, label=label)
-
-
-def save_figure(fig: Any, path: str) -> None:
-    """Save (atomically) and close a figure; the format comes from the file's ending."""
-    import matplotlib.pyplot as plt
-
-    try:
-        _save_atomic(fig, path, dpi=110, bbox_inches="tight")
-    finally:
-        plt.close(fig)
 
 
 def _line(label: str, **style: Any) -> Artist:
