@@ -188,5 +188,5 @@ def test_bad_placement_and_tolerance() -> None:
         best_aim(env, target, (c.x, c.y))
     with pytest.raises(SceneError, match="p: expected a placement"):
         best_aim(env, target, "here")
-    with pytest.raises(SceneError, match="tolerance: must be a finite length"):
+    with pytest.raises(SceneError, match="tolerance: must be a finite number"):
         aim_cone_region(env, target, 0.1, tolerance=-1.0)

@@ -284,9 +284,11 @@ def test_sees_throughout_and_hidden_placements_agree() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"tolerance": 0.0}, "tolerance: must be a finite length > 0"),
-        ({"tolerance": float("nan")}, "tolerance: must be a finite length > 0"),
-        ({"tolerance": "1mm"}, "tolerance: expected a length in metres"),
+        ({"tolerance": 0.0}, r"tolerance: must be a finite number in \[.*\] m"),
+        ({"tolerance": 1e-12}, r"tolerance: must be a finite number in \[.*\] m"),
+        ({"tolerance": 1e6}, r"tolerance: must be a finite number in \[.*\] m"),
+        ({"tolerance": float("nan")}, "tolerance: must be a finite number"),
+        ({"tolerance": "1mm"}, r"tolerance: expected a number \[m\]"),
     ],
 )
 def test_bad_tolerance(kwargs: dict, message: str) -> None:

@@ -64,6 +64,20 @@ _HOMES: dict[str, str] = {
     "partial_visibility_bounds": "swept_partial",
     "partial_visibility_bounds_details": "swept_partial",
     "shrink": "uncertainty",
+    "ConicArc": "swept_exact",
+    "ExactSweptPartial": "swept_exact",
+    "hidden_placements": "swept_exact",
+    "sees_throughout": "swept_exact",
+    "swept_partial_visibility": "swept_exact",
+    "swept_partial_visibility_details": "swept_exact",
+    "AimCone": "aim_cone",
+    "aim_cone_details": "aim_cone",
+    "aim_cone_region": "aim_cone",
+    "best_aim": "aim_cone",
+    "CriticalPose": "edr_rotating",
+    "RotatingEDR": "edr_rotating",
+    "critical_poses": "edr_rotating",
+    "rotating_edr_placements": "edr_rotating",
     "Detection": "vision",
     "EdgeModel": "vision",
     "Match": "vision",
@@ -80,17 +94,22 @@ _HOMES: dict[str, str] = {
 }
 
 __all__ = [
+    "AimCone",
     "CompleteVisibility",
+    "ConicArc",
+    "CriticalPose",
     "Detection",
     "Door",
     "EDRPlacements",
     "EdgeModel",
     "Environment",
+    "ExactSweptPartial",
     "Match",
     "Obstacle",
     "PartialBounds",
     "PartialVisibility",
     "PlanningError",
+    "RotatingEDR",
     "Scenario",
     "Scene",
     "SceneError",
@@ -98,19 +117,24 @@ __all__ = [
     "VisionError",
     "VisplanError",
     "__version__",
+    "aim_cone_details",
+    "aim_cone_region",
     "available_scenarios",
     "available_scenes",
     "bearing_of",
+    "best_aim",
     "build_model",
     "complete_visibility",
     "complete_visibility_details",
     "confusable_placements",
+    "critical_poses",
     "crop_to_expected",
     "edr_placements",
     "expected_box",
     "find_matches",
     "foreground_mask",
     "group_matches",
+    "hidden_placements",
     "intensity_edges",
     "load_scenario",
     "load_scene",
@@ -124,9 +148,13 @@ __all__ = [
     "partial_visibility_details",
     "plan_viewpoint",
     "recognizable_placements",
+    "rotating_edr_placements",
     "scale_model",
     "scene_from_dict",
+    "sees_throughout",
     "shrink",
+    "swept_partial_visibility",
+    "swept_partial_visibility_details",
     "visibility_triangles",
 ]
 
@@ -167,6 +195,7 @@ sys.modules[__name__].__class__ = _Package
 
 
 if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
+    from visplan.aim_cone import AimCone, aim_cone_details, aim_cone_region, best_aim
     from visplan.complete_visibility import (
         CompleteVisibility,
         complete_visibility,
@@ -181,6 +210,12 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
         overlap_regions,
         recognizable_placements,
     )
+    from visplan.edr_rotating import (
+        CriticalPose,
+        RotatingEDR,
+        critical_poses,
+        rotating_edr_placements,
+    )
     from visplan.environment import Environment
     from visplan.errors import PlanningError, SceneError, VisionError, VisplanError
     from visplan.partial_visibility import (
@@ -192,6 +227,14 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
     from visplan.placement import ViewingPlan, plan_viewpoint
     from visplan.scenario import Scenario, available_scenarios, load_scenario
     from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
+    from visplan.swept_exact import (
+        ConicArc,
+        ExactSweptPartial,
+        hidden_placements,
+        sees_throughout,
+        swept_partial_visibility,
+        swept_partial_visibility_details,
+    )
     from visplan.swept_partial import (
         PartialBounds,
         partial_visibility_bounds,

@@ -38,7 +38,7 @@ from shapely.geometry.base import BaseGeometry
 from visplan.curve_arrangement import Arrangement, inner_region, label_faces
 from visplan.environment import Environment, as_environment
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon
+from visplan.geometry import CHORD_TOLERANCE, Region, as_polygon, chord_tolerance
 from visplan.partial_visibility import partial_visibility
 from visplan.point_visibility import pass_through_vertices, target_directions
 from visplan.stationary_partial import check_aim_uncertainty
@@ -50,8 +50,8 @@ __all__ = [
     "best_aim",
 ]
 
-#: Default arc tolerance as a fraction of the scene size.
-DEFAULT_TOLERANCE = 1e-4
+#: Default arc tolerance as a fraction of the scene size (its bounding-box diagonal).
+DEFAULT_TOLERANCE = CHORD_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -130,17 +130,6 @@ def _placement(env: Environment, target: Polygon, p: Any) -> np.ndarray:
     if not env.is_free(*pv) or target.covers(Point(pv)):
         raise SceneError(f"p: {tuple(pv)} is not in free space outside the target")
     return pv
-
-
-def _tolerance(value: Any, env: Environment) -> float:
-    if value is None:
-        return DEFAULT_TOLERANCE * env.scale
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise SceneError(f"tolerance: expected a length in metres, got {value!r:.60}")
-    tol = float(value)
-    if not math.isfinite(tol) or tol <= 0.0:
-        raise SceneError(f"tolerance: must be a finite length > 0 m, got {tol}")
-    return tol
 
 
 def _vertices(env: Environment, target: Polygon, frame: Region) -> tuple[np.ndarray, np.ndarray]:
@@ -290,7 +279,7 @@ def aim_cone_details(
     if eps >= 0.5 * math.pi:
         raise SceneError(f"aim_uncertainty: must be below pi / 2 rad, got {eps}")
     poly = env.validate_target(as_polygon(target, "target"), "target")
-    tol = _tolerance(tolerance, env)
+    tol = chord_tolerance(tolerance, env.scale)
     frame = partial_visibility(env, poly)
     if eps == 0.0 or frame.is_empty:
         return AimCone(frame, frame, eps, tol, frame)

@@ -107,6 +107,25 @@ def real_number(
     return x
 
 
+#: The default chord tolerance of curved boundaries, as a fraction of the scene's size.
+CHORD_TOLERANCE = 1e-4
+
+#: The finest chord tolerance accepted, as a fraction of the scene's size: finer chords cost
+#: vertices without precision (double-precision coordinates carry ~1e-16 relative).
+MIN_CHORD_TOLERANCE = 1e-8
+
+
+def chord_tolerance(value: Any, scale: float) -> float:
+    """How far a polygon may stay inside a curved boundary [m]: ``value``, or the default.
+
+    ``scale`` is the scene's size [m]; None gives ``CHORD_TOLERANCE * scale``. Values below
+    ``MIN_CHORD_TOLERANCE * scale`` or above the scale are a SceneError naming ``tolerance``.
+    """
+    if value is None:
+        return CHORD_TOLERANCE * scale
+    return real_number(value, "tolerance", unit="m", low=MIN_CHORD_TOLERANCE * scale, high=scale)
+
+
 def _is_sequence(value: Any) -> bool:
     return not isinstance(value, (str, bytes, dict)) and isinstance(value, (Sequence, np.ndarray))
 

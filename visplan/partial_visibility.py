@@ -20,6 +20,7 @@ from __future__ import annotations
 from typing import Any
 
 from visplan.environment import Environment, as_environment
+from visplan.errors import SceneError
 from visplan.geometry import Region, as_polygon
 from visplan.stationary_partial import (
     PartialVisibility,
@@ -99,6 +100,9 @@ def partial_visibility(
     goal: Any = None,
     *,
     aim_uncertainty: float = 0.0,
+    exact: bool = False,
+    aim_rule: str = "paper",
+    tolerance: float | None = None,
 ) -> Region:
     """The placements from which the target is partially visible (paper 3.2 and 4).
 
@@ -113,8 +117,21 @@ def partial_visibility(
         The world region [m] that the target's reference point may occupy, the orientation
         fixed as given (paper 3.2.2-3.2.3), or None for a stationary target.
     aim_uncertainty
-        The sensor's maximum aim error [rad], >= 0. Visibility wedges narrower than this are
-        dropped (paper section 4); 0 keeps the exact region.
+        The sensor's maximum aim error [rad], >= 0; 0 keeps the exact region. What it keeps
+        depends on ``aim_rule``.
+    exact
+        With a goal: the exact region of the paper's swept sweep (3.2.2-3.2.3,
+        :func:`visplan.swept_exact.swept_partial_visibility`: conic arcs approximated from
+        inside to ``tolerance``) instead of the fast certified inner bound.
+    aim_rule
+        ``"paper"``: the paper's filter, visibility wedges whose core triangle is narrower than
+        the aim uncertainty at their vertex are dropped (section 4). ``"cone"``: section 4's
+        definition, the placements from which some aim has its whole cone
+        ``(psi - eps, psi + eps)`` on the target (:func:`visplan.aim_cone.aim_cone_region`,
+        stationary targets).
+    tolerance
+        With ``exact`` or ``aim_rule="cone"``: how far inside its curved boundary the polygon
+        returned may be [m] (default: 1e-4 of the scene's size).
 
     Returns
     -------
@@ -150,7 +167,25 @@ def partial_visibility(
     """
     env = as_environment(env)
     eps = check_aim_uncertainty(aim_uncertainty)
+    if aim_rule not in ("paper", "cone"):
+        raise SceneError(f"aim_rule: {aim_rule!r:.40} is not recognized (valid: 'paper', 'cone')")
+    if not isinstance(exact, bool):
+        raise SceneError(f"exact: expected true or false, got {type(exact).__name__}")
     if goal is None:
+        if exact:
+            raise SceneError("exact: only for a target moving through a goal (give the goal)")
+        if aim_rule == "cone" and eps > 0:
+            from visplan.aim_cone import aim_cone_region
+
+            return aim_cone_region(env, target, eps, tolerance=tolerance)
         poly = env.validate_target(as_polygon(target, "target"), "target")
         return stationary_region(env, poly, eps)
+    if aim_rule == "cone" and eps > 0:
+        raise SceneError("aim_rule: 'cone' is for a stationary target (no goal)")
+    if exact:
+        if eps > 0:
+            raise SceneError("aim_uncertainty: not available with exact=True over a goal")
+        from visplan.swept_exact import swept_partial_visibility
+
+        return swept_partial_visibility(env, target, goal, tolerance=tolerance)
     return partial_visibility_bounds_details(env, target, goal, aim_uncertainty=eps).inner

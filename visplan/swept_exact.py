@@ -42,7 +42,6 @@ Units: metres, world frame; the target in its body frame.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -55,7 +54,14 @@ from shapely.geometry.base import BaseGeometry
 from visplan.curve_arrangement import Arrangement, boundary_on, inner_region, label_faces
 from visplan.environment import Environment, as_environment
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_region, polygons_of
+from visplan.geometry import (
+    CHORD_TOLERANCE,
+    Region,
+    as_polygon,
+    as_region,
+    chord_tolerance,
+    polygons_of,
+)
 from visplan.minkowski import minkowski_sum
 from visplan.partial_visibility import partial_visibility
 from visplan.point_visibility import pass_through_vertices, visibility_polygon
@@ -70,7 +76,7 @@ __all__ = [
 ]
 
 #: Default arc tolerance as a fraction of the scene size (its bounding-box diagonal).
-DEFAULT_TOLERANCE = 1e-4
+DEFAULT_TOLERANCE = CHORD_TOLERANCE
 
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -178,17 +184,6 @@ class ExactSweptPartial:
 
 
 # -- input -----------------------------------------------------------------------------------
-
-
-def _check_tolerance(value: Any, env: Environment) -> float:
-    if value is None:
-        return DEFAULT_TOLERANCE * env.scale
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise SceneError(f"tolerance: expected a length in metres, got {value!r:.60}")
-    tol = float(value)
-    if not math.isfinite(tol) or tol <= 0.0:
-        raise SceneError(f"tolerance: must be a finite length > 0 m, got {tol}")
-    return tol
 
 
 def _inputs(env: Any, body: Any, goal: Any) -> tuple[Environment, Polygon, Polygon, Region]:
@@ -613,7 +608,7 @@ def swept_partial_visibility_details(
         the room or overlaps an obstacle.
     """
     env, a, g, swept = _inputs(env, body, goal)
-    tol = _check_tolerance(tolerance, env)
+    tol = chord_tolerance(tolerance, env.scale)
     frame = _frame(env, a, g, swept)
     if frame.is_empty:
         return ExactSweptPartial(Polygon(), Polygon(), tol, (), frame, swept, Polygon())

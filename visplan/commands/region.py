@@ -88,6 +88,27 @@ def register(sub: Any) -> None:
         "that fit in its inscribed disc, at most a few hundred)",
     )
     p.add_argument(
+        "--exact",
+        action="store_true",
+        help="partial model with --goal: the exact region of the swept sweep (conic arcs, "
+        "approximated from inside to --tolerance) instead of the fast certified inner bound",
+    )
+    p.add_argument(
+        "--aim-rule",
+        choices=("paper", "cone"),
+        default=None,
+        help="partial model with --aim-uncertainty, stationary target: 'paper' drops visibility "
+        "wedges narrower than the aim error (the paper's filter, the default); 'cone' keeps the "
+        "placements from which some aim has its whole cone on the target (section 4's definition)",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=number(1e-6, 1.0, "m"),
+        metavar="M",
+        help="with --exact or --aim-rule cone: how far inside its curved boundary the region "
+        "may be [m], in [1e-06, 1] (default: 1e-4 of the scene's size)",
+    )
+    p.add_argument(
         "-o",
         "--output",
         metavar="FILE",
@@ -125,6 +146,9 @@ def run(args: argparse.Namespace) -> int:
     for option, value in (
         ("--aim-uncertainty", args.aim_uncertainty),
         ("--resolution", args.resolution),
+        ("--aim-rule", args.aim_rule),
+        ("--tolerance", args.tolerance),
+        ("--exact", args.exact or None),
     ):
         if value is not None:
             raise SceneError(f"{option}: applies to --model partial only")

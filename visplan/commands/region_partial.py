@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -86,6 +87,8 @@ def run_partial(
     from visplan.swept_partial import partial_visibility_bounds_details
 
     rotating = bool(getattr(args, "rotating", False))
+    exact = bool(getattr(args, "exact", False))
+    aim_rule = getattr(args, "aim_rule", None) or "paper"
     if rotating and goal is None:
         raise SceneError(
             "--rotating: a rotating target needs --goal (the region its reference point may "
@@ -95,6 +98,12 @@ def run_partial(
     if output is not None:
         check_output(output, OUTPUTS)
     eps = _aim_radians(args)
+    _check_combination(args, goal, exact, aim_rule, eps, rotating)
+    if exact:
+        assert goal is not None  # _check_combination: --exact needs --goal
+        return _run_exact(args, scene, target, goal, output)
+    if aim_rule == "cone":
+        return _run_cone(args, scene, target, eps, output)
     env = scene.environment
     t0 = time.perf_counter()
     if goal is None:
@@ -163,14 +172,160 @@ def run_partial(
         summary["shrunk_area_m2"] = float(shrunk.area)
         features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
 
-    failure = None
-    if output is not None:
-        failure = attempt(
-            output,
-            lambda: _write_output(
-                output, scene, features, summary, result, bounds, goal, shrunk, rotating, aim_txt
-            ),
+    return _finish(
+        output,
+        lambda: _write_output(
+            str(output), scene, features, summary, result, bounds, goal, shrunk, rotating, aim_txt
+        ),
+        lines,
+    )
+
+
+def _check_combination(
+    args: argparse.Namespace,
+    goal: Polygon | None,
+    exact: bool,
+    aim_rule: str,
+    eps: float,
+    rotating: bool,
+) -> None:
+    """Refuse option combinations that have no meaning, naming the option and why."""
+    if exact:
+        if goal is None:
+            raise SceneError(
+                "--exact: the exact swept region is for a target moving through a goal "
+                "(give --goal); a stationary target's region is already exact"
+            )
+        for option, value in (
+            ("--rotating", rotating or None),
+            ("--aim-uncertainty", eps or None),
+            ("--resolution", getattr(args, "resolution", None)),
+        ):
+            if value is not None:
+                raise SceneError(f"{option}: not available with --exact (fixed orientation)")
+    if aim_rule == "cone":
+        if goal is not None:
+            raise SceneError("--aim-rule cone: for a stationary target (without --goal)")
+        if eps <= 0.0:
+            raise SceneError("--aim-rule cone: give --aim-uncertainty > 0 (the cone's half-width)")
+    if getattr(args, "tolerance", None) is not None and not (exact or aim_rule == "cone"):
+        raise SceneError("--tolerance: applies to --exact or --aim-rule cone only")
+
+
+def _run_exact(
+    args: argparse.Namespace, scene: Scene, target: Polygon, goal: Polygon, output: str | None
+) -> int:
+    """The exact swept region (paper 3.2.2-3.2.3): print it, write the output."""
+    from visplan.swept_exact import swept_partial_visibility_details
+
+    t0 = time.perf_counter()
+    result = swept_partial_visibility_details(
+        scene.environment, target, goal, tolerance=getattr(args, "tolerance", None)
+    )
+    elapsed = time.perf_counter() - t0
+    region = result.region
+    shrunk = _shrink(region, args)
+    lines = [
+        f"{scene.name}: exact partial visibility region over the goal {region.area:.3f} m^2, "
+        f"{n_vertices(region)} vertices, {len(polygons_of(region))} parts, "
+        f"{elapsed * 1000:.1f} ms",
+        f"  {len(result.arcs)} conic boundary arcs (chords within {result.tolerance:.2g} m, "
+        f"kept inside), {result.n_faces} faces, {result.n_rays} rays, "
+        f"{result.n_candidate_arcs} candidate arcs",
+    ]
+    summary: dict[str, Any] = {
+        "scene": scene.name,
+        "model": "partial",
+        "exact": True,
+        "area_m2": float(region.area),
+        "vertices": n_vertices(region),
+        "time_s": elapsed,
+        "tolerance_m": float(result.tolerance),
+        "conic_arcs": len(result.arcs),
+        "faces": result.n_faces,
+    }
+    features = [
+        _feature("region", region),
+        _feature("merged", result.merged),
+        _feature("swept", result.swept),
+    ]
+    if shrunk is not None:
+        lines.append(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
+        summary["shrunk_area_m2"] = float(shrunk.area)
+        features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
+
+    def write() -> None:
+        if Path(str(output)).suffix.lower() not in PICTURES:
+            _write(str(output), features, summary)
+            return
+        from visplan.drawing.exact import swept_exact_figure
+
+        title = (
+            f"{scene.name}: exact partial visibility, target translating through the goal: "
+            f"{region.area:.2f} m^2, {len(result.arcs)} conic arcs"
         )
+        swept_exact_figure(scene, str(output), title, result, goal)
+
+    return _finish(output, write, lines)
+
+
+def _run_cone(
+    args: argparse.Namespace, scene: Scene, target: Polygon, eps: float, output: str | None
+) -> int:
+    """Section 4's aim-robust region of a stationary target: print it, write the output."""
+    from visplan.aim_cone import aim_cone_details
+    from visplan.partial_visibility import partial_visibility_details
+
+    env = scene.environment
+    t0 = time.perf_counter()
+    result = aim_cone_details(env, target, eps, tolerance=getattr(args, "tolerance", None))
+    elapsed = time.perf_counter() - t0
+    paper = partial_visibility_details(env, target, aim_uncertainty=eps).region
+    region = result.region
+    shrunk = _shrink(region, args)
+    deg = math.degrees(eps)
+    lines = [
+        f"{scene.name}: aim-robust partial visibility region {region.area:.3f} m^2 (some aim's "
+        f"whole cone +-{deg:g} deg on the target), {n_vertices(region)} vertices, "
+        f"{len(polygons_of(region))} parts, {elapsed * 1000:.1f} ms",
+        f"  the paper's filter keeps {paper.area:.3f} m^2; {len(result.circles)} candidate "
+        f"circles, {result.n_faces} faces, arcs kept inside to {result.tolerance:.2g} m",
+    ]
+    summary: dict[str, Any] = {
+        "scene": scene.name,
+        "model": "partial",
+        "aim_rule": "cone",
+        "area_m2": float(region.area),
+        "paper_area_m2": float(paper.area),
+        "vertices": n_vertices(region),
+        "time_s": elapsed,
+        "aim_uncertainty_rad": eps,
+        "tolerance_m": float(result.tolerance),
+    }
+    features = [_feature("region", region), _feature("paper", paper)]
+    if shrunk is not None:
+        lines.append(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
+        summary["shrunk_area_m2"] = float(shrunk.area)
+        features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
+
+    def write() -> None:
+        if Path(str(output)).suffix.lower() not in PICTURES:
+            _write(str(output), features, summary)
+            return
+        from visplan.drawing.exact import aim_cone_figure
+
+        title = (
+            f"{scene.name}: aim-robust region (whole cone +-{deg:g} deg on the target) "
+            f"{region.area:.2f} m^2 vs the paper's filter {paper.area:.2f} m^2"
+        )
+        aim_cone_figure(scene, str(output), title, result, paper, target)
+
+    return _finish(output, write, lines)
+
+
+def _finish(output: str | None, write: Callable[[], None], lines: list[str]) -> int:
+    """Write the output (if any) before printing, then raise its failure (see ``attempt``)."""
+    failure = attempt(output, write) if output is not None else None
     for line in lines:
         print(printable(line))
     finish(output, failure)
