@@ -4,6 +4,8 @@ Run: ``python benchmarks/bench_vision.py``. On a 320x240 synthetic frame (a LILY
 random clutter and noise, as in tests/test_vision.py), with models of about 200 points (LILY at
 4 m) and larger (scaled to 2.5 m and 1.5 m), prints:
 
+- ``locate`` against ``Canny`` alone (``intensity_edges`` on the same frame, the floor every
+  edge-based matcher pays);
 - ``find_matches``: the fractional Hausdorff matcher (distance transform, thresholded, and
   correlation) on a precomputed edge map, and ``locate`` (Canny + matcher + grouping) on the
   frame;
@@ -124,7 +126,8 @@ def main() -> None:
     rng = np.random.default_rng(1)
     header = (
         f"{'distance':>8} {'points':>6} {'box':>7} {'edges':>5} {'matches':>7} "
-        f"{'find_matches':>12} {'locate':>8} {'brute force':>12} {'ratio':>7} "
+        f"{'find_matches':>12} {'locate':>8} {'Canny':>7} {'locate/Canny':>12} "
+        f"{'brute force':>12} {'ratio':>7} "
         f"{'shift+add':>9} {'ratio':>6}"
     )
     print(header)
@@ -137,6 +140,7 @@ def main() -> None:
             partial(find_matches, edges, model, fraction=FRACTION, threshold=THRESHOLD), 20
         )
         t_locate = best_of(partial(locate, img, model), 20)
+        t_canny = best_of(partial(intensity_edges, img), 20)
         w, h = model.size
         n_t = (edges.shape[1] - w + 1) * (edges.shape[0] - h + 1)
         sample = np.column_stack(
@@ -160,6 +164,7 @@ def main() -> None:
         print(
             f"{distance:>7.1f}m {model.n_points:>6} {w:>3}x{h:<3} {int(edges.sum()):>5} "
             f"{len(matches):>7} {t_match * 1e3:>10.2f}ms {t_locate * 1e3:>6.2f}ms "
+            f"{t_canny * 1e3:>5.2f}ms {t_locate / t_canny:>11.2f}x "
             f"{t_brute:>11.1f}s {t_brute / t_match:>6.0f}x {t_shift * 1e3:>7.1f}ms "
             f"{t_shift / t_match:>5.1f}x"
         )
@@ -167,7 +172,8 @@ def main() -> None:
             print(f"  MISMATCH: brute-force sample agrees={agree}, shift-and-add agrees={same}")
     print(
         f"(brute force timed on {SAMPLE} translations and extrapolated to all; "
-        "ratios = baseline time / find_matches time)"
+        "ratios = baseline time / find_matches time; Canny = intensity_edges alone on the frame, "
+        "the floor of locate)"
     )
 
 

@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -461,12 +461,15 @@ class Match:
 
     def _shifted(self, dx: int, dy: int) -> Match:
         x0, y0, x1, y1 = self.box
-        return replace(
-            self,
-            u=self.u + dx,
-            v=self.v + dy,
-            box=(x0 + dx, y0 + dy, x1 + dx, y1 + dy),
-            centre=(self.centre[0] + dx, self.centre[1] + dy),
+        # Built directly, not with dataclasses.replace: locate shifts every match it returns.
+        return Match(
+            self.u + dx,
+            self.v + dy,
+            self.fraction,
+            self.distance,
+            self.reverse,
+            (x0 + dx, y0 + dy, x1 + dx, y1 + dy),
+            (self.centre[0] + dx, self.centre[1] + dy),
         )
 
 
@@ -476,23 +479,50 @@ def _rank(match: Match) -> tuple[float, float, float, int, int]:
     return (-match.fraction, match.distance, -rev, match.v, match.u)
 
 
-def _within(edges: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
-    """Euclidean distance of every pixel to the nearest edge pixel [px] and whether it is at
-    most ``threshold``. Distances between pixels are square roots of integers, so the
-    comparison is made exactly on the rounded squared distance."""
-    dist = cv2.distanceTransform(
-        np.where(edges, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+def _limit(threshold: float) -> int:
+    """The largest squared pixel distance counted as a fit: distances between pixels are
+    square roots of integers, so comparisons are made exactly on squared distances."""
+    return math.floor(threshold * threshold + 1e-9)
+
+
+def _within(edges: np.ndarray, threshold: float) -> np.ndarray:
+    """Whether each pixel is at most ``threshold`` [px] from an edge pixel (Euclidean).
+
+    A dilation by the disc of the offsets ``dx^2 + dy^2 <= threshold^2``: exactly the pixels
+    whose distance transform is within the threshold, without computing the distances (the
+    matcher needs them only at the few translations that match, see :func:`_distances`).
+    """
+    limit = _limit(threshold)
+    r = math.isqrt(limit)
+    offsets = np.arange(-r, r + 1)
+    disc = (offsets[:, None] ** 2 + offsets[None, :] ** 2 <= limit).astype(np.uint8)
+    grown = cv2.dilate(
+        (edges != 0).astype(np.uint8), disc, borderType=cv2.BORDER_CONSTANT, borderValue=0
     )
-    limit = math.floor(threshold * threshold + 1e-9)
-    d64 = np.minimum(dist.astype(np.float64), 1e6)  # no edge at all: float32 max
-    return dist, np.rint(d64 * d64) <= limit
+    return grown != 0
 
 
-def _correlate(image: np.ndarray, template: np.ndarray) -> np.ndarray:
+def _distances(edges: np.ndarray, window: tuple[int, int, int, int], margin: int) -> np.ndarray:
+    """Exact Euclidean distance [px] to the nearest edge pixel over ``window`` ``(v0, v1, u0,
+    u1)`` of ``edges``, correct wherever it is at most ``margin`` (edges up to ``margin``
+    outside the window are included); returned as the window's ``(v1 - v0, u1 - u0)`` array."""
+    v0, v1, u0, u1 = window
+    h, w = edges.shape
+    a0, a1 = max(0, v0 - margin), min(h, v1 + margin)
+    b0, b1 = max(0, u0 - margin), min(w, u1 + margin)
+    part = edges[a0:a1, b0:b1]
+    dist = cv2.distanceTransform(
+        np.where(part, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+    )
+    return dist[v0 - a0 : v1 - a0, u0 - b0 : u1 - b0]
+
+
+def _correlate(image: np.ndarray, template: np.ndarray, *, exact: bool = True) -> np.ndarray:
     """``out[v, u] = sum over (y, x) of image[v + y, u + x] * template[y, x]`` for every
-    translation keeping the template inside the image, as integers (inputs are 0/1)."""
+    translation keeping the template inside the image (inputs are 0/1): integers, or with
+    ``exact=False`` the float sums themselves (within 0.5 of them, cheaper to threshold)."""
     out = cv2.matchTemplate(image.astype(np.float32), template.astype(np.float32), cv2.TM_CCORR)
-    return np.rint(out).astype(np.int64)
+    return np.rint(out).astype(np.int64) if exact else out
 
 
 def find_matches(
@@ -569,31 +599,47 @@ def find_matches(
         return []
     n = model.n_points
     k = max(1, math.ceil(f * n - 1e-9))
-    dist, near = _within(sub, t)
+    near = _within(sub, t)
     template = model.mask()
     # The correlation (computed by FFT for large models) is a float sum of 0/1 products:
     # rounded, it is exact, but translations one short are re-counted exactly below anyway.
-    ok = _correlate(near, template) >= k - 1
+    ok = _correlate(near, template, exact=False) >= k - 1.5
     reverse_map = None
     if rf is not None:
-        _, model_near = _within(template, t)
+        model_near = _within(template, t)
         inside = _correlate(sub, np.ones_like(template))
         close = _correlate(sub, model_near)
         reverse_map = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
         ok &= reverse_map >= rf - 1e-12
-    vs, us = np.nonzero(ok)
+    vs, us = np.divmod(np.flatnonzero(ok), ok.shape[1])  # np.nonzero is 10x slower in 2-D
     xs, ys = model.points[:, 0], model.points[:, 1]
-    out: list[Match] = []
-    ax, ay = model.anchor
+    # Exact counts at the candidate translations, then the distances (a distance transform
+    # over the matches' window only: h_K <= threshold, so edges farther out do not matter).
+    kept_v, kept_u, kept_n = [], [], []
     for start in range(0, len(vs), _CHUNK):
         cv, cu = vs[start : start + _CHUNK], us[start : start + _CHUNK]
-        rows, cols = cv[:, None] + ys[None, :], cu[:, None] + xs[None, :]
-        counts = near[rows, cols].sum(axis=1)
+        counts = near[cv[:, None] + ys[None, :], cu[:, None] + xs[None, :]].sum(axis=1)
         keep = counts >= k
-        cv, cu, counts = cv[keep], cu[keep], counts[keep]
-        if len(cv) == 0:
-            continue
-        d = dist[rows[keep], cols[keep]].astype(np.float64)
+        kept_v.append(cv[keep])
+        kept_u.append(cu[keep])
+        kept_n.append(counts[keep])
+    mv = np.concatenate(kept_v) if kept_v else np.zeros(0, np.int64)
+    if len(mv) == 0:
+        return []
+    mu, mn = np.concatenate(kept_u), np.concatenate(kept_n)
+    window = (int(mv.min()), int(mv.max()) + h, int(mu.min()), int(mu.max()) + w)
+    dist = _distances(sub, window, math.isqrt(_limit(t)) + 1)
+    out: list[Match] = []
+    ax, ay = model.anchor
+    for start in range(0, len(mv), _CHUNK):
+        cv, cu, counts = (
+            mv[start : start + _CHUNK],
+            mu[start : start + _CHUNK],
+            mn[start : start + _CHUNK],
+        )
+        rows = cv[:, None] + ys[None, :] - window[0]
+        cols = cu[:, None] + xs[None, :] - window[2]
+        d = dist[rows, cols].astype(np.float64)
         hk = np.partition(d, k - 1, axis=1)[:, k - 1]
         for i in range(len(cv)):
             v, u = int(cv[i]), int(cu[i])
