@@ -248,6 +248,29 @@ class Environment:
             raise SceneError(f"{what}: overlaps an obstacle ({inside_obstacles:.3g} m^2)")
         return poly
 
+    def validate_swept(self, swept: Any, how: str = "swept") -> None:
+        """Check the area a target sweeps through its goal: inside the boundary, off obstacles.
+
+        ``how`` says how it moved, for the message (``"swept"``, ``"rotating and translating"``).
+
+        Raises
+        ------
+        SceneError
+            Naming ``target`` and the area [m^2] outside the boundary or on an obstacle.
+        """
+        tol = self.tolerance * max(swept.length, 1.0)
+        outside = swept.difference(self.boundary).area
+        if outside > tol:
+            raise SceneError(
+                f"target: {how} through the goal it leaves the boundary ({outside:.3g} m^2 outside)"
+            )
+        if self.obstacles:
+            overlap = swept.intersection(self.obstacle_union).area
+            if overlap > tol:
+                raise SceneError(
+                    f"target: {how} through the goal it overlaps an obstacle ({overlap:.3g} m^2)"
+                )
+
     def with_obstacles(self, extra: Iterable[Any]) -> Environment:
         """A new environment with ``extra`` obstacles added to this one's."""
         return Environment(self.boundary, [*self.raw_obstacles, *extra])

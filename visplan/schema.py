@@ -37,8 +37,10 @@ def number(
     open_low: bool = False,
     integer: bool = False,
 ) -> float:
-    """The one numeric validator: a finite number (not a bool) in ``[low, high]`` (or
-    ``(low, high]`` with ``open_low``); with ``integer``, an int.
+    """The numeric validator of scene and scenario file entries: a finite number (not a bool)
+    in ``[low, high]`` (or ``(low, high]`` with ``open_low``); with ``integer``, an int. (Keyword
+    arguments of the geometry functions, which carry units, use
+    :func:`visplan.geometry.real_number`.)
 
     Raises
     ------

@@ -191,18 +191,7 @@ def _inputs(env: Any, body: Any, goal: Any) -> tuple[Environment, Polygon, Polyg
     a = as_polygon(body, "target")
     g = as_polygon(goal, "goal")
     swept = minkowski_sum(a, g)
-    tol = env.tolerance * max(swept.length, 1.0)
-    outside = swept.difference(env.boundary).area
-    if outside > tol:
-        raise SceneError(
-            f"target: swept through the goal it leaves the boundary ({outside:.3g} m^2 outside)"
-        )
-    if env.obstacles:
-        overlap = swept.intersection(env.obstacle_union).area
-        if overlap > tol:
-            raise SceneError(
-                f"target: swept through the goal it overlaps an obstacle ({overlap:.3g} m^2)"
-            )
+    env.validate_swept(swept)
     return env, a, g, swept
 
 

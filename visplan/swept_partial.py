@@ -56,7 +56,6 @@ from visplan.cells import (
     split_in_four,
 )
 from visplan.environment import Environment, as_environment
-from visplan.errors import SceneError
 from visplan.geometry import Region, as_polygon, as_region, polygons_of, regular_polygon
 from visplan.minkowski import common_part, minkowski_sum
 from visplan.overlay import meet, union_polygons
@@ -194,18 +193,7 @@ def _validate(
     motion = _motion(a, g, rotating)
     swept = motion.swept_outer
     how = "rotating and translating" if rotating else "swept"
-    tol = env.tolerance * max(swept.length, 1.0)
-    outside = swept.difference(env.boundary).area
-    if outside > tol:
-        raise SceneError(
-            f"target: {how} through the goal it leaves the boundary ({outside:.3g} m^2 outside)"
-        )
-    if env.obstacles:
-        overlap = swept.intersection(env.obstacle_union).area
-        if overlap > tol:
-            raise SceneError(
-                f"target: {how} through the goal it overlaps an obstacle ({overlap:.3g} m^2)"
-            )
+    env.validate_swept(swept, how)
     return a, g, motion
 
 

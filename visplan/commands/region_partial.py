@@ -167,10 +167,7 @@ def run_partial(
         )
         features.append(_feature("outer", bounds.outer))
         features.append(_feature("swept", bounds.swept))
-    if shrunk is not None:
-        lines.append(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
-        summary["shrunk_area_m2"] = float(shrunk.area)
-        features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
+    _report_shrunk(shrunk, args, lines, summary, features)
 
     return _finish(
         output,
@@ -179,6 +176,21 @@ def run_partial(
         ),
         lines,
     )
+
+
+def _report_shrunk(
+    shrunk: Region | None,
+    args: argparse.Namespace,
+    lines: list[str],
+    summary: dict[str, Any],
+    features: list[dict[str, Any]],
+) -> None:
+    """Add the shrunk region (``--shrink``) to the printed lines, the summary and the features."""
+    if shrunk is None:
+        return
+    lines.append(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
+    summary["shrunk_area_m2"] = float(shrunk.area)
+    features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
 
 
 def _check_combination(
@@ -249,10 +261,7 @@ def _run_exact(
         _feature("merged", result.merged),
         _feature("swept", result.swept),
     ]
-    if shrunk is not None:
-        lines.append(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
-        summary["shrunk_area_m2"] = float(shrunk.area)
-        features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
+    _report_shrunk(shrunk, args, lines, summary, features)
 
     def write() -> None:
         if Path(str(output)).suffix.lower() not in PICTURES:
@@ -303,10 +312,7 @@ def _run_cone(
         "tolerance_m": float(result.tolerance),
     }
     features = [_feature("region", region), _feature("paper", paper)]
-    if shrunk is not None:
-        lines.append(f"  shrunk by {float(args.shrink):g} m: {shrunk.area:.3f} m^2")
-        summary["shrunk_area_m2"] = float(shrunk.area)
-        features.append(_feature("shrunk", shrunk, shrink_m=float(args.shrink)))
+    _report_shrunk(shrunk, args, lines, summary, features)
 
     def write() -> None:
         if Path(str(output)).suffix.lower() not in PICTURES:
