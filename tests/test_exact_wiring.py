@@ -108,6 +108,7 @@ def test_cli_cone_picture(tmp_path, capsys):
             "--rotating",
         ),
         (["--target", "doorway", "--tolerance", "0"], "--tolerance"),
+        (["--target", "doorway", "--aim-uncertainty", "120", "--aim-rule", "cone"], "below 90 deg"),
     ],
 )
 def test_cli_errors(extra, message, capsys):

@@ -220,6 +220,11 @@ def _check_combination(
             raise SceneError("--aim-rule cone: for a stationary target (without --goal)")
         if eps <= 0.0:
             raise SceneError("--aim-rule cone: give --aim-uncertainty > 0 (the cone's half-width)")
+        if eps >= math.pi / 2:
+            raise SceneError(
+                f"--aim-uncertainty: with --aim-rule cone it must be below 90 deg (the cone "
+                f"(psi - eps, psi + eps) is narrower than a half-turn), got {math.degrees(eps):g}"
+            )
     if getattr(args, "tolerance", None) is not None and not (exact or aim_rule == "cone"):
         raise SceneError("--tolerance: applies to --exact or --aim-rule cone only")
 
