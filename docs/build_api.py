@@ -10,8 +10,10 @@ Every module of ``visplan`` and ``sim`` is listed explicitly: pdoc follows a pac
 
 from __future__ import annotations
 
+import os
 import pkgutil
 import sys
+import tempfile
 import warnings
 from pathlib import Path
 
@@ -49,9 +51,19 @@ def build(out: Path = OUT) -> list[str]:
     import pdoc.render
 
     pdoc.render.configure(docformat="numpy", footer_text="visplan", search=True)
-    with warnings.catch_warnings(record=True) as caught:
+    out = Path(out).resolve()
+    names = modules()
+    here = Path.cwd()
+    # pdoc takes a name that is also a folder in the working directory for that folder, and
+    # warns when the installed package is another copy (a checkout with a non-editable
+    # install, as in CI): document the importable packages, from a folder that holds neither.
+    with tempfile.TemporaryDirectory() as neutral, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        pdoc.pdoc(*modules(), output_directory=out)
+        os.chdir(neutral)
+        try:
+            pdoc.pdoc(*names, output_directory=out)
+        finally:
+            os.chdir(here)
     return [f"{w.category.__name__}: {w.message}" for w in caught]
 
 

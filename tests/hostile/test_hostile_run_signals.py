@@ -7,6 +7,8 @@ back from disk after the process ended.
 from __future__ import annotations
 
 import json
+import os
+import pty
 import signal
 import subprocess
 import sys
@@ -14,38 +16,83 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 pytest.importorskip("pybullet")
+
+ROOT = Path(__file__).resolve().parents[2]
 
 pytestmark = pytest.mark.slow
 
 
-def _start(out: Path) -> subprocess.Popen[bytes]:
+def _long_scenario(folder: Path) -> Path:
+    """The shipped ``lab_no_lily`` with an hour of watching: the run is surely still going when
+    the signal comes, however fast the machine (it ran 46 s of simulated time in 4 s on one)."""
+    doc = yaml.safe_load((ROOT / "scenarios" / "lab_no_lily.yaml").read_text())
+    doc["limits"] = {"watch_s": 3600.0, "sim_s": 4000.0, "wall_s": 3600.0}
+    path = folder / "long_watch.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def _start(
+    scenario: Path | str, out: Path, stderr: int = subprocess.PIPE
+) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
-        [sys.executable, "-m", "visplan.cli", "run", "lab_no_lily", "-o", str(out)],
+        [sys.executable, "-m", "visplan.cli", "run", str(scenario), "-o", str(out)],
         stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stderr=stderr,
     )
 
 
-def _wait_for_world(out: Path, proc: subprocess.Popen[bytes]) -> None:
-    """Give the run time to get into the simulation (it writes nothing before the end)."""
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        time.sleep(0.5)
-        if time.monotonic() > deadline - 110:  # about 10 s: calibrated, planned, driving
-            return
+def _start_on_a_terminal(scenario: Path, out: Path) -> tuple[subprocess.Popen[bytes], int]:
+    """Start the run with stderr on a pseudo-terminal: only then does it print its stages
+    (``... watching``), which is how the test knows the run is inside the simulation."""
+    leader, follower = pty.openpty()
+    proc = _start(scenario, out, stderr=follower)
+    os.close(follower)
+    return proc, leader
+
+
+def _read_until(leader: int, word: bytes, proc: subprocess.Popen[bytes]) -> bytes:
+    """What the run printed on its terminal up to ``word``; fails if the run ends first."""
+    seen = b""
+    while word not in seen:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the run closed the terminal: it ended
+            chunk = b""
+        if not chunk:
+            raise AssertionError(f"the run ended before {word!r}: {seen.decode()}")
+        seen += chunk
+    return seen
+
+
+def _read_rest(leader: int) -> bytes:
+    rest = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:
+            return rest
+        if not chunk:
+            return rest
+        rest += chunk
 
 
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_stops_the_run_and_writes_its_report(tmp_path, sig, code):
     out = tmp_path / "run"
-    proc = _start(out)
-    _wait_for_world(out, proc)
-    assert proc.poll() is None, proc.communicate()
-    t0 = time.monotonic()
-    proc.send_signal(sig)
-    _stdout, stderr = proc.communicate(timeout=60)
+    proc, leader = _start_on_a_terminal(_long_scenario(tmp_path), out)
+    try:
+        _read_until(leader, b"watching", proc)
+        assert proc.poll() is None
+        t0 = time.monotonic()
+        proc.send_signal(sig)
+        proc.communicate(timeout=60)
+        stderr = _read_rest(leader)
+    finally:
+        os.close(leader)
     assert time.monotonic() - t0 < 60
     assert proc.returncode == code, stderr.decode()
     assert b"Traceback" not in stderr
@@ -57,7 +104,7 @@ def test_a_signal_stops_the_run_and_writes_its_report(tmp_path, sig, code):
 
 
 def test_a_signal_during_start_up_is_not_a_traceback(tmp_path):
-    proc = _start(tmp_path / "early")
+    proc = _start("lab_no_lily", tmp_path / "early")
     time.sleep(0.3)  # still importing
     proc.send_signal(signal.SIGINT)
     _stdout, stderr = proc.communicate(timeout=60)
