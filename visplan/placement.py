@@ -4,7 +4,9 @@ The planner turns a visibility region into a sensor control strategy for a robot
 start pose:
 
 1. the complete visibility region of the goal (paper 3.1): the goal region itself as a
-   stationary target, or a target polygon translating (or rotating) through the goal;
+   stationary target, or a target polygon translating (or rotating) through the goal; a goal
+   that is not convex under the paper's hull rule or exactly, over its convex pieces
+   (``goal_pieces``, :func:`visplan.complete_visibility.complete_visibility`);
 2. shrunk for the sensor's positional uncertainty ``eps`` (paper 4, :func:`visplan.shrink`),
    and intersected with the free space eroded by the robot's radius ``r`` (again with
    :func:`visplan.shrink`, whose erosion is conservative: every point left is at least ``r``
@@ -38,8 +40,16 @@ from typing import Any
 
 import numpy as np
 from shapely.geometry import Point, Polygon
+from shapely.ops import unary_union
 
-from visplan.complete_visibility import complete_visibility, swept_hull, swept_target
+from visplan.complete_visibility import (
+    complete_visibility,
+    goal_visibility,
+    piece_hulls,
+    swept_hull,
+    swept_target,
+)
+from visplan.convex_pieces import convex_pieces
 from visplan.environment import Environment
 from visplan.errors import PlanningError, SceneError
 from visplan.geometry import Region, arc_factor, as_polygon, as_pose, as_region, polygons_of
@@ -130,7 +140,9 @@ class ViewingPlan:
         The part of ``placement_region`` in the start's connected component of free space
         (for the robot's disc) [m].
     target_hull : Polygon
-        The hull of the (swept) target [m], for drawing.
+        Where the target may be [m]: the hull of the (swept) target, or with
+        ``goal_pieces="convex"`` and a goal that is not convex the union of its pieces' hulls
+        (the robot keeps off it; drawn).
     timings : PlanTimings
     constraints : tuple of dict
         Each constraint in the order applied (complete visibility, field of view, recognition
@@ -366,6 +378,7 @@ def _regions(
     eps: float,
     target: Any,
     rotating: bool,
+    goal_pieces: str,
     sensing: SensingModel | None,
     sensing_rule: str,
     check: DiscChecker,
@@ -375,13 +388,16 @@ def _regions(
     if target is None:
         if rotating:
             raise PlanningError("rotating: only a target moving through the goal can rotate")
-        region = complete_visibility(env, goal)
-        hull = swept_hull(goal)
+        region = goal_visibility(env, goal, goal_pieces=goal_pieces)
+        hulls: tuple[Polygon, ...] = (
+            tuple(convex_pieces(goal, "goal")) if goal_pieces == "convex" else (swept_hull(goal),)
+        )
         centroid_pt = goal.centroid
     else:
-        region = complete_visibility(env, target, goal, rotating=rotating)
-        hull = swept_hull(target, goal, rotating=rotating)
+        region = complete_visibility(env, target, goal, rotating=rotating, goal_pieces=goal_pieces)
+        hulls = piece_hulls(target, goal, rotating=rotating, goal_pieces=goal_pieces)
         centroid_pt = swept_target(target, goal, rotating=rotating).centroid
+    hull = _occupied(hulls)
     centroid = (float(centroid_pt.x), float(centroid_pt.y))
     t_vis = time.perf_counter() - t0
     constraints: list[dict[str, Any]] = [
@@ -453,6 +469,15 @@ def _regions(
     )
 
 
+def _occupied(hulls: tuple[Polygon, ...]) -> Polygon:
+    """Where the target may be: the one hull, or the union of the pieces' hulls (a polygon: the
+    pieces of a connected goal overlap or share edges; its hull if rounding split it)."""
+    if len(hulls) == 1:
+        return hulls[0]
+    union = unary_union(hulls)
+    return union if isinstance(union, Polygon) else as_polygon(union.convex_hull, "target hull")
+
+
 def _candidates(reach: Region, spacing: float, start: Pose, check: DiscChecker) -> np.ndarray:
     """Phase 3's candidates: boundary points of ``reach``, nearest to the start first, where the
     disc fits."""
@@ -475,6 +500,7 @@ def plan_viewpoint(
     position_uncertainty: float,
     target: Any = None,
     rotating: bool = False,
+    goal_pieces: str = "hull",
     spacing: float = 0.1,
     seed: int = 0,
     time_limit: float = 5.0,
@@ -505,6 +531,13 @@ def plan_viewpoint(
         polygon in its body frame (reference point at the origin) translating through the goal.
     rotating
         With a target: it may also rotate (swept goal, paper 3.1.2).
+    goal_pieces
+        How a goal that is not convex is watched (the same for a convex one): ``"hull"`` (the
+        default), the paper's rule, the hull of the goal (or of the target's sweep through
+        it); ``"convex"``, exactly, over the goal's convex pieces: without a target every
+        point of the goal (:func:`visplan.complete_visibility.goal_visibility`), with one the
+        target wherever it is in the goal. The robot then only keeps off the pieces' hulls,
+        not off the goal's notches.
     spacing
         The distance between candidate points along the placement region's edges [m].
     seed
@@ -536,8 +569,8 @@ def plan_viewpoint(
     ------
     SceneError
         A malformed goal, target or start pose (NaN, wrong length), a negative or non-finite
-        ``position_uncertainty``, a goal that overlaps an obstacle, or ``env`` not an
-        Environment.
+        ``position_uncertainty``, a goal that overlaps an obstacle, an unknown ``goal_pieces``,
+        or ``env`` not an Environment.
     PlanningError
         A radius, spacing, time limit or budget out of range; a bad seed; ``rotating``
         without a target; an unknown ``sensing_rule``.
@@ -590,6 +623,7 @@ def plan_viewpoint(
         eps=position_uncertainty,
         target=target,
         rotating=rotating,
+        goal_pieces=goal_pieces,
         sensing=sensing,
         sensing_rule=sensing_rule,
         check=check,

@@ -1,8 +1,10 @@
 """``visplan region SCENE``: the placements that see a target (paper 3.1, 3.2 and 4).
 
 Complete visibility (the default model) of a named scene region or a polygon given on the
-command line: stationary, or translating (``--goal``) and optionally rotating (``--rotating``)
-through a goal region; optionally shrunk for positional uncertainty (``--shrink``). Prints the
+command line: stationary, or translating (``--goal`` or ``--goal-polygon``, of any shape) and
+optionally rotating (``--rotating``) through a goal region, a goal that is not convex under the
+paper's hull rule or exactly over its convex pieces (``--goal-pieces``); optionally shrunk for
+positional uncertainty (``--shrink``). Prints the
 area [m^2], the number of vertices and the time; writes a picture like the paper's Figures 4
 to 7, GeoJSON of the region, or a JSON summary, chosen by the output's suffix. The partial
 visibility model (``--model partial``) is :mod:`visplan.commands.region_partial`.
@@ -21,7 +23,11 @@ from visplan.errors import SceneError
 if TYPE_CHECKING:
     from shapely.geometry import Polygon
 
-__all__ = ["MAX_RESOLUTION", "MIN_RESOLUTION", "register", "run"]
+__all__ = ["GOAL_PIECES", "MAX_RESOLUTION", "MIN_RESOLUTION", "register", "run"]
+
+#: ``--goal-pieces``: :data:`visplan.complete_visibility.GOAL_PIECES` (kept here as plain
+#: strings: the parser must not import the geometry).
+GOAL_PIECES = ("hull", "convex")
 
 #: The range of ``--resolution`` [m]: the work grows as the inverse square of the cell side
 #: (0.05 m over the lab's doorway took 15 s); finer cells are for the Python API.
@@ -55,8 +61,21 @@ def register(sub: Any) -> None:
         help="the target's vertices [m]: world frame, or with --goal the body frame "
         "(reference point at the origin)",
     )
-    p.add_argument(
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument(
         "--goal", metavar="NAME", help="named region the target's reference point moves in"
+    )
+    goal.add_argument(
+        "--goal-polygon",
+        metavar='"x,y x,y ..."',
+        help="the goal's vertices [m], world frame: any simple polygon, convex or not",
+    )
+    p.add_argument(
+        "--goal-pieces",
+        choices=GOAL_PIECES,
+        help="complete model, a goal that is not convex: 'hull' (default) the paper's rule, one "
+        "hull of the whole sweep; 'convex' exactly, the target seen wherever it is in the goal "
+        "(the regions of the goal's convex pieces intersected)",
     )
     p.add_argument(
         "--rotating", action="store_true", help="with --goal: the target may take any orientation"
@@ -107,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
         check_output(args.output, OUTPUTS)
     scene = load_scene(args.scene)
     if args.target is not None:
-        if args.goal is not None:
+        if args.goal is not None or args.goal_polygon is not None:
             raise SceneError(
                 "--target: with --goal the target is a body-frame polygon "
                 "(reference point at the origin); give it with --target-polygon"
@@ -117,8 +136,16 @@ def run(args: argparse.Namespace) -> int:
     else:
         target = parse_polygon(args.target_polygon)
         label = "the given polygon"
-    goal = scene.region(args.goal) if args.goal is not None else None
+    goal: Polygon | None = None
+    if args.goal is not None:
+        goal = scene.region(args.goal)
+    elif args.goal_polygon is not None:
+        goal = parse_polygon(args.goal_polygon, "--goal-polygon")
+    if args.goal_pieces is not None and goal is None:
+        raise SceneError("--goal-pieces: needs a goal (--goal or --goal-polygon)")
     if args.model == "partial":
+        if args.goal_pieces is not None:
+            raise SceneError("--goal-pieces: applies to --model complete only")
         from visplan.commands.region_partial import run_partial
 
         return run_partial(args, scene, target, goal)
@@ -136,19 +163,27 @@ def _run_complete(
 ) -> int:
     from visplan.commands.outputs import attempt, finish, n_vertices
     from visplan.complete_visibility import complete_visibility_details
+    from visplan.convex_pieces import is_convex
     from visplan.geometry import polygons_of
     from visplan.text import printable
     from visplan.uncertainty import shrink
 
     env = scene.environment
+    rule = args.goal_pieces or "hull"
     start = time.perf_counter()
-    details = complete_visibility_details(env, target, goal, rotating=args.rotating)
+    details = complete_visibility_details(
+        env, target, goal, rotating=args.rotating, goal_pieces=rule
+    )
     elapsed = time.perf_counter() - start
     region = details.region
     motion = ""
     if goal is not None:
         how = "rotating and translating" if args.rotating else "translating"
-        motion = f" {how} through {args.goal!r}"
+        motion = f" {how} through {repr(args.goal) if args.goal else 'the given goal'}"
+        if len(details.piece_hulls) > 1:
+            motion += f" (exactly: the goal in {len(details.piece_hulls)} convex pieces)"
+        elif rule == "hull" and not is_convex(goal, "goal"):
+            motion += " (the paper's hull rule; --goal-pieces convex for the exact region)"
     shrunk = None
     elapsed_s = 0.0
     if args.shrink is not None:
@@ -196,6 +231,10 @@ def _write(args: argparse.Namespace, scene: Any, details: Any, shrunk: Any, what
         feature("region", details.region, model="complete", n_vertices=n_vertices(details.region)),
         feature("target_hull", details.hull),
     ]
+    if len(details.piece_hulls) > 1:
+        features.extend(
+            feature("piece_hull", k, piece=i) for i, k in enumerate(details.piece_hulls)
+        )
     if shrunk is not None:
         features.append(
             feature(
@@ -211,6 +250,8 @@ def _write(args: argparse.Namespace, scene: Any, details: Any, shrunk: Any, what
             "target": what,
             "area_m2": float(details.region.area),
             "n_vertices": n_vertices(details.region),
+            "goal_pieces": args.goal_pieces or "hull",
+            "n_pieces": len(details.piece_hulls),
             "shrunk_area_m2": None if shrunk is None else float(shrunk.area),
             "features": features,
         }

@@ -56,8 +56,8 @@ def draw_complete_visibility(
     """Draw the construction of a complete visibility region on ``ax`` (world frame, metres).
 
     Shadows dark grey (Figure 4), tangents dotted and visibility rays solid orange (Figure 5),
-    the region light green (Figure 6), the swept target and its hull red (Figure 7), and the
-    shrunk region dark green.
+    the region light green (Figure 6), the swept target and its hull red (Figure 7; the hulls of
+    the goal's convex pieces when it was cut into pieces), and the shrunk region dark green.
     """
     _fill(
         ax,
@@ -118,8 +118,11 @@ def draw_complete_visibility(
         linewidth=0.8,
         zorder=7,
     )
-    if not details.hull.equals(details.swept):
-        outline(ax, details.hull, color=TARGET_COLOUR, linewidth=0.8, linestyle="--", zorder=7)
+    # What must be seen: the hull, or with a goal cut into convex pieces each piece's hull.
+    hulls = details.piece_hulls if len(details.piece_hulls) > 1 else (details.hull,)
+    for k in hulls:
+        if not k.equals(details.swept):
+            outline(ax, k, color=TARGET_COLOUR, linewidth=0.8, linestyle="--", zorder=7)
 
 
 def region_figure(
