@@ -349,13 +349,9 @@ def test_region_command_partial_model(tmp_path) -> None:  # type: ignore[no-unty
 
 
 def test_sight_line_through_a_pinch_point() -> None:
-    """Two obstacles touching at one corner: a segment through that point meets no interior.
-
-    By the definition (paper 3.2.1: a sight line meets no obstacle interior) such a sight line
-    counts, so the region reaches through the pinch; the point-light oracle, which needs some
-    length of boundary lit, cannot see a zero-width gap, so this case is checked against the
-    segment itself.
-    """
+    """Two obstacles touching at one corner: a segment through that point meets no interior,
+    but touching obstacles are one blocker (visplan.Environment.pinch_points), so it is blocked
+    and the region does not reach through the pinch (tests/test_pinch_points.py has more)."""
     env = visplan.Environment(box(0, 0, 10, 10), [box(4, 3, 6, 5), box(2, 5, 4, 8)])
     assert len(env.obstacles) == 2  # touching at (4, 5) only: not merged
     target = box(4.5, 8.5, 5.0, 9.0)
@@ -365,7 +361,7 @@ def test_sight_line_through_a_pinch_point() -> None:
     assert target.covers(Point(t))
     seg = shapely.geometry.LineString([p, t])
     assert not any(shapely.relate_pattern(seg, ob, "T********") for ob in env.obstacles)
-    assert region.covers(Point(p))
+    assert not region.covers(Point(p))
     # A little to the side the line enters an obstacle: hidden.
     assert not region.covers(Point(2.8, 1.5)) and not region.covers(Point(3.7, 1.5))
     assert not sees_partially(env, target, (2.8, 1.5))

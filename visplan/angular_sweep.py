@@ -34,6 +34,7 @@ import shapely
 __all__ = [
     "Pieces",
     "SweepContext",
+    "beside",
     "clip_arcs",
     "free_arcs",
     "half_plane",
@@ -115,13 +116,58 @@ def free_arcs(blocked: list[tuple[float, float]]) -> list[tuple[float, float]]:
 
 
 def pass_through_arcs(free: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """Directions ``theta`` with both ``theta`` and ``theta + pi`` free."""
-    if not free:
-        return []
-    cuts = _cuts([a + s for arc in free for a in arc for s in (0.0, math.pi)])
-    mids = _mids(cuts)
-    keep = _in_arcs(mids, free) & _in_arcs(mids + math.pi, free)
-    return _arcs_from_mask(cuts, keep)
+    """Directions ``theta`` with both ``theta`` and ``theta + pi`` in the *same* free arc.
+
+    A line through the apex whose two halves lie in different free arcs passes between two
+    pieces of blocking material that touch at the apex (a pinch point, where obstacles, or an
+    obstacle and the wall, meet at a corner): it is blocked, as a user drawing touching
+    obstacles expects. Within one free arc of width ``f > pi`` starting at ``a`` the line can
+    graze the apex: ``[a, a + f - pi]`` and ``[a + pi, a + f]``.
+
+    Examples
+    --------
+    >>> [tuple(round(x, 3) for x in arc) for arc in pass_through_arcs([(0.0, 4.0)])]
+    [(0.0, 0.858), (3.142, 4.0)]
+    >>> pass_through_arcs([(0.5, 2.5), (3.6, 5.6)])  # two wedges of a pinch point
+    []
+    """
+    out: list[tuple[float, float]] = []
+    for lo, hi in free:
+        spare = hi - lo - math.pi
+        if spare >= TWO_PI - math.pi - ANGLE_EPS:
+            return [(lo, lo + math.pi), (lo + math.pi, lo + TWO_PI)]  # no material at all
+        if spare > ANGLE_EPS:
+            for start in (lo, lo + math.pi):
+                a = math.remainder(start, TWO_PI)
+                out.append((a, a + spare))
+    return out
+
+
+def beside(
+    free: list[tuple[float, float]], material: list[tuple[float, float]]
+) -> list[tuple[float, float]]:
+    """The free arcs that share an end with one of the ``material`` arcs.
+
+    At a point of a body's boundary, these are the directions a sight line from the body can
+    leave in without passing between two pieces of material that touch at the point (a pinch
+    point: see :func:`pass_through_arcs`).
+
+    Examples
+    --------
+    >>> beside([(0.5, 2.5), (3.6, 5.6)], [(2.5, 3.6)])  # both wedges border the body
+    [(0.5, 2.5), (3.6, 5.6)]
+    >>> beside([(0.5, 2.5), (3.6, 5.6)], [(5.6, 6.5)])  # the body fills one wedge of a pinch
+    [(3.6, 5.6)]
+    """
+
+    def meets(x: float, y: float) -> bool:
+        return abs(math.remainder(x - y, TWO_PI)) <= ANGLE_EPS * 1e3
+
+    return [
+        (lo, hi)
+        for lo, hi in free
+        if any(meets(lo, m_hi) or meets(hi, m_lo) for m_lo, m_hi in material)
+    ]
 
 
 def intersect_arcs(

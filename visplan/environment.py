@@ -3,6 +3,12 @@
 Free space is the closed set inside the boundary and outside every obstacle interior. Obstacles
 may be non-convex; obstacles that touch or overlap are merged into one (a merged obstacle may
 enclose a pocket of free space, which then appears as a hole of that obstacle).
+
+Obstacles that touch only at points (two boxes corner to corner) cannot be one simple polygon,
+so they stay separate polygons, but they act as one blocker: a sight line through a point where
+they touch, a *pinch point* (:attr:`Environment.pinch_points`), counts as blocked, as a user
+drawing touching obstacles expects, in complete and partial visibility alike; a disc robot
+cannot pass there either (its centre would have to come within its radius of both).
 """
 
 from __future__ import annotations
@@ -48,6 +54,9 @@ class Environment:
         A merged obstacle may have holes (enclosed pockets of free space).
     free_space : Polygon or MultiPolygon
         ``boundary`` minus the obstacles.
+    pinch_points : ndarray, shape (P, 2)
+        The points [m] where obstacles (or an obstacle and the wall) touch, so that free space
+        around them falls into separate wedges; sight lines through them are blocked.
 
     Raises
     ------
@@ -207,6 +216,28 @@ class Environment:
     def free_space(self) -> Region:
         """``boundary`` minus the obstacles (computed on first use)."""
         return as_region(self.boundary.difference(self.obstacle_union))
+
+    @cached_property
+    def pinch_points(self) -> np.ndarray:
+        """The pinch points ``(P, 2)`` [m], read-only: where blocking material touches itself.
+
+        Vertices around which free space falls into two or more wedges: obstacles touching
+        corner to corner or a corner on an edge, an obstacle touching the wall, a pocket that
+        meets the outside at a point (within :attr:`tolerance`). A sight line through one, from
+        one wedge to another, is blocked (:func:`visplan.visibility_graph.pinch_points`).
+
+        Examples
+        --------
+        >>> env = Environment([[0, 0], [6, 0], [6, 4], [0, 4]],
+        ...                   [[[1, 1], [2, 1], [2, 2], [1, 2]], [[2, 2], [3, 2], [3, 3], [2, 3]]])
+        >>> len(env.obstacles), env.pinch_points.tolist()
+        (2, [[2.0, 2.0]])
+        """
+        from visplan.visibility_graph import pinch_points  # built on this module
+
+        points = pinch_points(self)
+        points.setflags(write=False)
+        return points
 
     @cached_property
     def _prepared_free(self) -> PreparedGeometry:

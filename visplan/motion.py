@@ -95,8 +95,10 @@ class DiscChecker:
     ``ab`` (the segment buffered by ``r``) stays free iff ``a`` lies inside the boundary and the
     *segment's* distance to the ring and the obstacles is at least ``r``: GEOS computes
     segment-to-segment distances exactly (up to rounding), with no polygonised arcs. Distances
-    within ``env.tolerance`` of ``r`` count as touching, which is allowed. A query costs about
-    15 us with the prepared geometry.
+    within ``env.tolerance`` of ``r`` (at most ``r / 2``) count as touching, which is allowed,
+    so the disc never passes a point where two obstacles touch (a pinch point,
+    :attr:`visplan.environment.Environment.pinch_points`): its centre would have to come within
+    ``r`` of both. A query costs about 15 us with the prepared geometry.
 
     Examples
     --------
@@ -118,7 +120,10 @@ class DiscChecker:
         shapely.prepare(self._forbidden)
         self._room = env.boundary
         shapely.prepare(self._room)
-        self._reach = self.radius - env.tolerance
+        # Touching is allowed up to the tolerance, but never more than half the radius: a disc
+        # smaller than the tolerance would otherwise be "touching" everything, even the inside
+        # of an obstacle, and slip through a point where two obstacles meet.
+        self._reach = self.radius - min(env.tolerance, 0.5 * self.radius)
 
     def disc_free(self, x: float, y: float) -> bool:
         """Whether the disc at ``(x, y)`` [m] lies in closed free space."""

@@ -41,6 +41,7 @@ from visplan.angular_sweep import (
     TWO_PI,
     Pieces,
     SweepContext,
+    beside,
     clip_arcs,
     free_arcs,
     half_plane,
@@ -59,6 +60,7 @@ __all__ = [
     "KIND_FORWARD",
     "TARGET",
     "VisibilityTriangles",
+    "pinch_points",
     "sweep_visibility_triangles",
 ]
 
@@ -161,6 +163,7 @@ class _EnvIndex:
         self.points = shapely.points(self.ab[:, 0])
         self.vertex_tree = shapely.STRtree(self.points)
         self._pass: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._pinches = np.zeros((0, 2))
         d = self.ab[:, 1] - self.ab[:, 0]
         self.median_edge = float(np.median(np.hypot(d[:, 0], d[:, 1])))
 
@@ -189,13 +192,21 @@ class _EnvIndex:
                 arcs.append(half_plane(self.ab[j]))
         return arcs
 
+    def pinch_points(self) -> np.ndarray:
+        """The pinch points ``(P, 2)`` [m]: vertices around which free space falls into two or
+        more wedges, because material touches itself there (see :func:`pinch_points`)."""
+        self.pass_through()
+        return self._pinches
+
     def pass_through(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Env vertices where a line can graze free space, with their pass-through arcs.
 
         Returns ``(vertex, lo, hi)``, one row per arc [rad]. A reflex vertex whose free wedge
         ``[a, a + f]`` (``f > pi``) no other edge touches has the two arcs ``[a, a + f - pi]``
         and ``[a + pi, a + f]``, computed for all such vertices at once; vertices that other
-        edges touch (within the tolerance) are worked out one by one.
+        edges touch (within the tolerance) are worked out one by one, and where their free
+        directions fall into several wedges (a pinch point) a line may only graze the vertex
+        within one wedge (:func:`visplan.angular_sweep.pass_through_arcs`).
         """
         if self._pass is not None:
             return self._pass
@@ -220,12 +231,17 @@ class _EnvIndex:
         extras: dict[int, list[int]] = {}
         for ii, jj in zip(i[other], j[other], strict=True):
             extras.setdefault(int(ii), []).append(int(jj))
+        pinches: list[int] = []
         for vi in touched:
             blocked = self.blocked_at(int(vi), np.asarray(extras[int(vi)], dtype=int))
-            for lo, hi in pass_through_arcs(free_arcs(blocked)):
+            free = free_arcs(blocked)
+            if len(free) > 1:
+                pinches.append(int(vi))
+            for lo, hi in pass_through_arcs(free):
                 rows_v.append(np.array([vi]))
                 rows_lo.append(np.array([lo]))
                 rows_hi.append(np.array([hi]))
+        self._pinches = _distinct(self.ab[pinches, 0].reshape(-1, 2), self.tol)
         v = np.concatenate(rows_v).astype(np.int64)
         lo_all = np.concatenate(rows_lo)
         hi_all = np.concatenate(rows_hi)
@@ -233,6 +249,16 @@ class _EnvIndex:
         order = np.lexsort((lo_all[keep], v[keep]))
         self._pass = (v[keep][order], lo_all[keep][order], hi_all[keep][order])
         return self._pass
+
+
+def _distinct(points: np.ndarray, tol: float) -> np.ndarray:
+    """The points ``(k, 2)`` with those within ``tol`` of an earlier one left out, sorted."""
+    points = points[np.lexsort((points[:, 1], points[:, 0]))]
+    keep: list[np.ndarray] = []
+    for q in points:
+        if not any(np.hypot(*(q - k)) <= tol for k in keep[-8:]):
+            keep.append(q)
+    return np.asarray(keep, dtype=float).reshape(-1, 2)
 
 
 def _env_index(env: Environment) -> _EnvIndex:
@@ -397,7 +423,12 @@ class _Target:
 
 def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
     """The target's own vertices and the env vertices on its boundary: their free arcs, as
-    direct apexes (their visibility polygons) and, with unflagged edges, grazing ones."""
+    direct apexes (their visibility polygons) and, with unflagged edges, grazing ones.
+
+    Only the free arcs beside the target's own material count: where the target touches a
+    point at which obstacles meet (a pinch point), the other wedges around it are reached from
+    the target only through that point, which blocks sight lines.
+    """
     tol = idx.tol
     tseg, flags, m = tgt.tseg, tgt.flags, len(tgt.tseg)
     t_lines = shapely.linestrings(tseg)
@@ -406,8 +437,8 @@ def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
         near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
         blocked = idx.blocked_at(int(ti), near_env)
         near_t = np.flatnonzero(shapely.dwithin(t_lines, Point(v), tol))
-        blocked.extend(_target_arcs(v, tseg, near_t, tol))
-        free = free_arcs(blocked)
+        own = _target_arcs(v, tseg, near_t, tol)
+        free = beside(free_arcs([*blocked, *own]), own)
         if not tgt.masked:
             tgt.direct.append((v, free))
             continue
@@ -417,10 +448,9 @@ def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
         tgt.grazing.append((v, pass_through_arcs(free)))
     for k in range(m):
         v = tgt.tc[k]
-        blocked = [wedge(v, tseg[(k - 1) % m], tseg[k])]
+        own = [wedge(v, tseg[(k - 1) % m], tseg[k])]
         near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
-        blocked.extend(idx.touching_arcs(v, near_env))
-        free = free_arcs(blocked)
+        free = beside(free_arcs([*own, *idx.touching_arcs(v, near_env)]), own)
         if not tgt.masked:
             tgt.direct.append((v, free))
             continue
@@ -543,6 +573,32 @@ def _grazing(ctx: SweepContext, out: _Builder, tgt: _Target, seen: np.ndarray) -
     """With unflagged edges: pass-through sweeps at points of the target's own boundary."""
     apex, lo, hi = _jobs(tgt.grazing)
     _forward_and_backward(ctx, out, apex, lo, hi, seen)
+
+
+def pinch_points(env: Environment) -> np.ndarray:
+    """Where blocking material touches itself at a point: the pinch points of ``env`` [m].
+
+    A *pinch point* is a vertex of the boundary or of an obstacle around which free space falls
+    into two or more separate wedges: two obstacles touching corner to corner or a corner on
+    an edge, an obstacle touching the wall, a merged obstacle's pocket of free space that meets
+    the outside at a point (all within ``env.tolerance``). Every sight line through such a
+    point from one wedge to another is blocked, in every visibility computation: the touching
+    pieces act as one blocker (:func:`visplan.angular_sweep.pass_through_arcs`, and the module
+    notes of :mod:`visplan.complete_visibility` for why complete visibility needs nothing).
+
+    Returns
+    -------
+    ndarray, shape (P, 2)
+        The points, sorted by x then y, each once.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> env = Environment([[0, 0], [6, 0], [6, 4], [0, 4]], [box(1, 1, 2, 2), box(2, 2, 3, 3)])
+    >>> pinch_points(env).tolist()
+    [[2.0, 2.0]]
+    """
+    return _env_index(env).pinch_points().copy()
 
 
 def sweep_visibility_triangles(
