@@ -22,7 +22,7 @@ from gymnasium.utils.env_checker import check_env
 from shapely.geometry import MultiPoint
 
 import sim.envs
-from sim.envs.viewpoint import ViewpointEnv
+from sim.envs.viewpoint import ActionError, ViewpointEnv
 from visplan import SceneError, load_scene
 
 # The action space is in physical units (m/s, rad/s) on purpose; check_env suggests [-1, 1].
@@ -67,6 +67,47 @@ def test_every_id_is_registered_by_string_entry_point_to_the_one_class():
         spec = gymnasium.spec(env_id)
         assert spec.entry_point == "sim.envs.viewpoint:ViewpointEnv"
         assert env_id.endswith("-v0")
+        assert spec.max_episode_steps == sim.envs.MAX_EPISODE_STEPS[env_id]
+    assert gymnasium.spec("visplan/LabViewpoint-v0").max_episode_steps == 400
+    assert gymnasium.spec("visplan/OfficeViewpoint-v0").max_episode_steps == 600
+
+
+def test_an_episode_is_truncated_at_the_registered_length_and_not_before():
+    env = gymnasium.make("visplan/LabViewpoint-v0")
+    try:
+        env.reset(seed=0)
+        still = np.zeros(2, dtype=np.float32)
+        for k in range(1, 401):
+            _, _, term, trunc, _ = env.step(still)
+            assert not term
+            assert trunc == (k == 400)
+    finally:
+        env.close()
+    short = gymnasium.make("visplan/OfficeViewpoint-v0", max_episode_steps=3)
+    try:
+        short.reset(seed=0)
+        assert [short.step(np.zeros(2, dtype=np.float32))[3] for _ in range(3)] == [
+            False,
+            False,
+            True,
+        ]
+    finally:
+        short.close()
+
+
+def test_the_docstring_states_the_values_the_code_uses():
+    """Reward terms, tolerance and episode lengths in the docstring are the defaults in force."""
+    doc = " ".join(ViewpointEnv.__doc__.split())
+    defaults = sim.envs.viewpoint.env_config("visplan/LabViewpoint-v0")
+    assert f"``progress_weight`` = {defaults['progress_weight']:.1f} per metre" in doc
+    assert f"``+ success_bonus`` = +{defaults['success_bonus']:.1f}" in doc
+    assert f"``- bump_penalty`` = -{defaults['bump_penalty']:.1f}" in doc
+    assert f"``facing_tolerance`` ({defaults['facing_tolerance']:.1f} rad)" in doc
+    lab = sim.envs.MAX_EPISODE_STEPS["visplan/LabViewpoint-v0"]
+    office = sim.envs.MAX_EPISODE_STEPS["visplan/OfficeViewpoint-v0"]
+    period = defaults["control_period"]
+    assert f"{lab} steps ({lab * period:.0f} s of simulated time) for the lab ids" in doc
+    assert f"{office} ({office * period:.0f} s) for the office" in doc
     assert set(IDS) >= {
         "visplan/LabViewpoint-v0",
         "visplan/LabViewpointRandom-v0",
@@ -349,6 +390,9 @@ def test_office_goal_and_start():
         ({"control_period": 0.0}, "control_period"),
         ({"control_period": float("nan")}, "control_period"),
         ({"max_steps": 0}, "max_steps"),
+        ({"shaping": "geodesic"}, "shaping"),
+        ({"start_distance": (2.0, 1.0)}, "start_distance"),
+        ({"start_distance": 3.0}, "start_distance"),
         ({"facing_tolerance": -0.1}, "facing_tolerance"),
         ({"position_uncertainty": -1.0}, "position_uncertainty"),
         ({"position_uncertainty": 5.0}, "no pose sees"),
@@ -371,19 +415,22 @@ def test_unknown_kwarg_is_an_error_not_ignored():
 
 
 def test_bad_actions_and_order_of_calls():
+    """Protocol misuse raises gymnasium's own errors; a bad action is an ActionError."""
     env = ViewpointEnv()
-    with pytest.raises(SceneError, match="reset"):
+    with pytest.raises(gymnasium.error.ResetNeeded, match="reset"):
         env.step(np.zeros(2))
     env.reset(seed=0)
-    with pytest.raises(SceneError, match="action"):
+    with pytest.raises(ActionError, match="not finite"):
         env.step(np.array([np.nan, 0.0]))
     with pytest.raises(SceneError, match="options"):
         env.reset(options={"goal": "doorway"})
     env.close()
     env.close()  # idempotent
     assert env.world.closed
-    with pytest.raises(SceneError, match="close"):
+    with pytest.raises(gymnasium.error.ClosedEnvironmentError, match="close"):
         env.reset()
+    with pytest.raises(gymnasium.error.ClosedEnvironmentError, match="close"):
+        env.step(np.zeros(2))
 
 
 def test_fifty_reset_close_cycles_leak_no_client():

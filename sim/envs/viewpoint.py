@@ -22,15 +22,17 @@ Example
 from __future__ import annotations
 
 import functools
+import inspect
 import math
+import reprlib
 from typing import Any
 
 import gymnasium
 import numpy as np
+import shapely
 from gymnasium import spaces
-from shapely.geometry import Point
-from shapely.prepared import prep
 
+from sim.envs.geodesic import PathDistance
 from sim.robots import TOMMY, Robot
 from sim.sensors import OdometryNoise
 from sim.tommy import collision_radius
@@ -41,11 +43,30 @@ from visplan.geometry import Region, wrap_angle
 from visplan.scene import Scene, load_scene
 from visplan.uncertainty import shrink
 
-__all__ = ["ViewpointEnv", "viewpoint_region"]
+__all__ = [
+    "MAX_IMAGE_PIXELS",
+    "MAX_IMAGE_SIDE",
+    "SHAPINGS",
+    "ActionError",
+    "ViewpointEnv",
+    "env_config",
+    "viewpoint_region",
+]
 
 Pose = tuple[float, float, float]
 
 _RENDER_VIEWS = ("map", "camera")
+
+#: The largest camera image side [px] and pixel count: a larger ``image_size`` is refused
+#: before anything is allocated (the observation space alone holds two arrays of that size).
+MAX_IMAGE_SIDE = 2048
+MAX_IMAGE_PIXELS = 2048 * 1536
+
+
+class ActionError(gymnasium.error.InvalidAction, ValueError):
+    """An action that is not a point of the action space: not a finite real array of shape
+    ``(2,)``. The message names the action space and what was given. It is gymnasium's
+    ``InvalidAction`` and a ``ValueError``."""
 
 
 @functools.lru_cache(maxsize=16)
@@ -75,19 +96,95 @@ def viewpoint_region(scene: str, goal: str, position_uncertainty: float) -> Regi
     return shrink(complete_visibility(s.environment, s.region(goal)), position_uncertainty)
 
 
+@functools.lru_cache(maxsize=16)
+def _path_distance(
+    scene: str, goal: str, position_uncertainty: float, radius: float
+) -> PathDistance:
+    s = _scene(scene)
+    return PathDistance(s.environment, viewpoint_region(scene, goal, position_uncertainty), radius)
+
+
+#: The potentials the progress reward may use (``shaping``).
+SHAPINGS = ("distance", "path")
+
+
 def _number(value: Any, what: str, *, low: float, low_open: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+        value, (int, float, np.integer, np.floating)
+    ):
         raise SceneError(f"ViewpointEnv: {what} must be a number, got {type(value).__name__}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond float range
+        v = math.inf
     bad = not math.isfinite(v) or (v <= low if low_open else v < low)
     if bad:
         sign = ">" if low_open else ">="
-        raise SceneError(f"ViewpointEnv: {what} = {value!r} must be finite and {sign} {low:g}")
+        raise SceneError(
+            f"ViewpointEnv: {what} = {_short(value)} must be finite and {sign} {low:g}"
+        )
     return v
 
 
 def _rebuild(kwargs: dict[str, Any]) -> ViewpointEnv:
     return ViewpointEnv(**kwargs)
+
+
+_SHORT = reprlib.Repr()  # bounded reprs (keyword arguments need Python 3.12)
+_SHORT.maxstring = _SHORT.maxother = 40
+_SHORT.maxlist = _SHORT.maxtuple = 6
+_SHORT.maxlevel = 2
+
+
+def _short(value: Any) -> str:
+    """The repr of a rejected value, cut short (never the whole repr of a huge one)."""
+    try:
+        return _SHORT.repr(value)
+    except Exception:  # a repr that fails (an int of more than 4300 digits, a broken object)
+        return f"<{type(value).__name__}>"
+
+
+def _describe(value: Any) -> str:
+    """A short description of a rejected value: its type and a cut repr."""
+    if isinstance(value, np.ndarray):
+        return f"an array of dtype {value.dtype} and shape {value.shape}"
+    return f"{type(value).__name__} {_short(value)}"
+
+
+def env_config(env_id: str, **overrides: Any) -> dict[str, Any]:
+    """Every argument a registered id builds :class:`ViewpointEnv` with.
+
+    The class's defaults, then the id's registered keyword arguments, then ``overrides`` (as
+    ``gymnasium.make(env_id, **overrides)`` would pass them). What a tool that needs the map and
+    the task but not a simulator (the expert policy) reads.
+
+    Raises
+    ------
+    gymnasium.error.Error
+        ``env_id`` is not registered (gymnasium's own error).
+    SceneError
+        ``env_id`` is not a ViewpointEnv id.
+    TypeError
+        An override is not an argument of :class:`ViewpointEnv`.
+
+    Examples
+    --------
+    >>> import sim.envs
+    >>> c = env_config("visplan/OfficeViewpoint-v0")
+    >>> c["scene"], c["goal"], c["position_uncertainty"]
+    ('office', 'printer-bay', 0.1)
+    """
+    spec = gymnasium.spec(env_id)
+    if spec.entry_point != f"{__name__}:ViewpointEnv":
+        raise SceneError(f"env_config: {env_id!r} is not a ViewpointEnv id")
+    params = inspect.signature(ViewpointEnv.__init__).parameters
+    config = {k: v.default for k, v in params.items() if k != "self"}
+    unknown = sorted(set(overrides) - set(config))
+    if unknown:
+        raise TypeError(f"env_config: ViewpointEnv has no argument(s) {unknown}")
+    config.update(spec.kwargs)
+    config.update(overrides)
+    return config
 
 
 class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
@@ -105,9 +202,12 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
 
     ## Action Space
 
-    ``Box([-v_max, -w_max], [v_max, w_max], float32)``: forward speed ``v`` [m/s] and turn
-    rate ``omega`` [rad/s] (counter-clockwise positive), held for ``control_period`` seconds of
-    simulated time. ``v_max``, ``w_max`` are TOMMY's limits (0.6 m/s, 2.0 rad/s).
+    ``Box([-0.6, -2.0], [0.6, 2.0], float32)``: forward speed ``v`` [m/s] and turn rate
+    ``omega`` [rad/s] (counter-clockwise positive), TOMMY's limits, held for
+    ``control_period`` seconds of simulated time. Values outside the box are clipped. An action
+    that is not a finite real array of shape ``(2,)`` (a string, an object array, another
+    shape, NaN) raises :class:`ActionError` naming the action space. For learning, rescale it
+    to ``[-1, 1]`` with ``gymnasium.wrappers.RescaleAction`` (the training script does).
 
     ## Observation Space
 
@@ -125,25 +225,42 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
 
     ## Rewards
 
-    Per step: ``progress_weight * (d_before - d_after)`` where ``d`` is the distance [m] from
-    TOMMY's *true* position to the viewpoint region (0 inside), plus ``success_bonus`` on the
-    step that succeeds, minus ``bump_penalty`` if the bumper was pressed during the step. The
-    reward uses ground truth; the observation does not.
+    Per step, with ``d`` a distance [m] from TOMMY's *true* position to the viewpoint region
+    (0 inside):
+
+    - progress: ``progress_weight * (d_before - d_after)``, ``progress_weight`` = 1.0 per metre
+      (a potential-based term: over an episode it sums to ``d_start - d_end``);
+    - success: ``+ success_bonus`` = +10.0 on the step that succeeds;
+    - bump: ``- bump_penalty`` = -1.0 on a step during which the bumper was pressed.
+
+    ``d`` is the straight-line distance (``shaping="distance"``, the default), or with
+    ``shaping="path"`` the length of the shortest collision-free path for TOMMY's disc
+    (:class:`sim.envs.geodesic.PathDistance`), which does not lead into the furniture between
+    TOMMY and the region; where no path exists it falls back to the straight-line distance.
+    The reward uses ground truth; the observation does not. An episode that succeeds from a
+    start ``d0`` metres away without a bump returns exactly ``d0 + 10``.
 
     ## Starting State
 
     ``start`` names a scene pose (``scene.poses``), or is an explicit ``(x, y, theta)``, or is
     None: then a free pose is drawn uniformly (seeded by :meth:`reset`'s ``seed``): TOMMY's
-    collision disc clear of obstacles and walls by ``start_clearance``, and at least
-    ``start_clearance`` outside the viewpoint region, heading uniform in [-pi, pi).
+    collision disc clear of obstacles and walls by ``start_clearance``, at least
+    ``start_clearance`` outside the viewpoint region (and, with ``start_distance = (lo, hi)``,
+    between ``lo`` and ``hi`` metres from it), heading uniform in [-pi, pi). The odometry starts
+    at the true start pose.
 
     ## Episode End
 
-    Terminated on success (true position inside the viewpoint region and true heading within
-    ``facing_tolerance`` of the direction to the goal centroid) or, with
-    ``terminate_on_bump``, on the first bump. Truncated after ``max_steps`` steps.
-    ``info`` holds ``success``, ``bumped``, ``distance`` [m], ``heading_error`` [rad],
-    ``true_pose`` and ``time`` [s].
+    - Terminated on success: the true position inside the viewpoint region and the true heading
+      within ``facing_tolerance`` (0.2 rad) of the direction to the goal centroid;
+    - terminated on the first bump when ``terminate_on_bump`` (default True);
+    - truncated after ``max_episode_steps`` steps by gymnasium's ``TimeLimit``: 400 steps
+      (100 s of simulated time) for the lab ids, 600 (150 s) for the office. Pass
+      ``max_episode_steps=N`` to ``gymnasium.make`` to change it. The class built directly (no
+      ``TimeLimit``) truncates after ``max_steps`` steps if that is given.
+
+    ``info`` holds ``success``, ``bumped``, ``distance`` [m] (straight line), ``potential``
+    [m] (the ``d`` of the reward), ``heading_error`` [rad], ``true_pose`` and ``time`` [s].
 
     ## Arguments
 
@@ -156,14 +273,18 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
     - ``facing_tolerance`` [rad], default 0.2 (about 11 degrees).
     - ``control_period`` [s], default 0.25: how long an action is held (a whole number of
       physics steps of 1/240 s).
-    - ``max_steps`` (int), default 400. ``terminate_on_bump`` (bool), default True.
+    - ``max_steps`` (int or None), default None: an own step limit (see Episode End).
+      ``terminate_on_bump`` (bool), default True.
     - ``progress_weight`` default 1.0, ``success_bonus`` default 10.0, ``bump_penalty``
-      default 1.0.
-    - ``camera`` (bool), default False; ``image_size`` (width, height) [px], default (80, 60).
+      default 1.0 (all >= 0); ``shaping``: ``"distance"`` (default) or ``"path"``.
+    - ``camera`` (bool), default False; ``image_size`` (width, height) [px], default (80, 60),
+      each side at most 2048 and at most 3,145,728 pixels (2048 x 1536) in all.
     - ``render_mode``: None or ``"rgb_array"``; ``render_view``: ``"map"`` (a top-down
       matplotlib map of the scene, the region, the goal and the true pose) or ``"camera"``
       (TOMMY's camera at ``image_size``).
     - ``start_clearance`` [m], default 0.1.
+    - ``start_distance`` ((lo, hi) [m] or None), default None: the band of distances from the
+      region of random starts (a curriculum moves it with :meth:`set_start_distance`).
     - ``odometry_slip``, default 0: standard deviation of the random fractional error of each
       wheel's travel per control tick (:class:`sim.sensors.OdometryNoise`), drawn from the
       world's seed, which :meth:`reset` derives from its own ``seed``.
@@ -187,16 +308,18 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         position_uncertainty: float = 0.1,
         facing_tolerance: float = 0.2,
         control_period: float = 0.25,
-        max_steps: int = 400,
+        max_steps: int | None = None,
         terminate_on_bump: bool = True,
         progress_weight: float = 1.0,
         success_bonus: float = 10.0,
         bump_penalty: float = 1.0,
+        shaping: str = "distance",
         camera: bool = False,
         image_size: tuple[int, int] = (80, 60),
         render_mode: str | None = None,
         render_view: str = "map",
         start_clearance: float = 0.1,
+        start_distance: tuple[float, float] | None = None,
         odometry_slip: float = 0.0,
     ) -> None:
         self._kwargs: dict[str, Any] = {
@@ -204,11 +327,13 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         }
         self._world: World | None = None
         if not isinstance(scene, str):
-            raise SceneError(f"ViewpointEnv: scene must be a scene name or path, got {scene!r}")
+            raise SceneError(
+                f"ViewpointEnv: scene must be a scene name or path, got {_short(scene)}"
+            )
         self.scene = _scene(scene)
         if not isinstance(goal, str) or goal not in self.scene.regions:
             raise SceneError(
-                f"ViewpointEnv: goal {goal!r} is not a region of scene {self.scene.name!r} "
+                f"ViewpointEnv: goal {_short(goal)} is not a region of scene {self.scene.name!r} "
                 f"(regions: {sorted(self.scene.regions)})"
             )
         self.goal_name = goal
@@ -222,33 +347,35 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         if self.facing_tolerance > math.pi:
             raise SceneError(f"ViewpointEnv: facing_tolerance {facing_tolerance} rad > pi")
         period = _number(control_period, "control_period", low=0.0)
-        if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-            raise SceneError(f"ViewpointEnv: max_steps must be an int >= 1, got {max_steps!r}")
+        if max_steps is not None and (
+            isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1
+        ):
+            raise SceneError(
+                f"ViewpointEnv: max_steps must be None or an int >= 1, got {_describe(max_steps)}"
+            )
         self.max_steps = max_steps
         for flag, what in ((terminate_on_bump, "terminate_on_bump"), (camera, "camera")):
             if not isinstance(flag, bool):
-                raise SceneError(f"ViewpointEnv: {what} must be True or False, got {flag!r}")
+                raise SceneError(f"ViewpointEnv: {what} must be True or False, got {_short(flag)}")
         self.terminate_on_bump = terminate_on_bump
         self.progress_weight = _number(progress_weight, "progress_weight", low=0.0, low_open=False)
         self.success_bonus = _number(success_bonus, "success_bonus", low=0.0, low_open=False)
         self.bump_penalty = _number(bump_penalty, "bump_penalty", low=0.0, low_open=False)
+        if shaping not in SHAPINGS:
+            raise SceneError(f"ViewpointEnv: shaping {_describe(shaping)} is not one of {SHAPINGS}")
+        self.shaping = shaping
         self.start_clearance = _number(start_clearance, "start_clearance", low=0.0, low_open=False)
         slip = _number(odometry_slip, "odometry_slip", low=0.0, low_open=False)
-        if (
-            not isinstance(image_size, (tuple, list))
-            or len(image_size) != 2
-            or not all(isinstance(n, int) and not isinstance(n, bool) and n > 0 for n in image_size)
-        ):
-            raise SceneError(
-                f"ViewpointEnv: image_size must be (width, height) > 0, got {image_size!r}"
-            )
-        self.image_size = (int(image_size[0]), int(image_size[1]))
+        self.image_size = self._check_image_size(image_size)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise SceneError(
-                f"ViewpointEnv: render_mode {render_mode!r} is not supported (None or 'rgb_array')"
+                f"ViewpointEnv: render_mode {_short(render_mode)} is not supported "
+                "(None or 'rgb_array')"
             )
         if render_view not in _RENDER_VIEWS:
-            raise SceneError(f"ViewpointEnv: render_view {render_view!r} not in {_RENDER_VIEWS}")
+            raise SceneError(
+                f"ViewpointEnv: render_view {_short(render_view)} not in {_RENDER_VIEWS}"
+            )
         self.render_mode = render_mode
         self.render_view = render_view
         self.camera = camera
@@ -256,12 +383,19 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         self.region = viewpoint_region(scene, goal, self.position_uncertainty)
         if self.region.is_empty:
             raise SceneError(
-                f"ViewpointEnv: no pose sees all of region {goal!r} of {self.scene.name!r} "
+                f"ViewpointEnv: no pose sees all of region {_short(goal)} of {self.scene.name!r} "
                 f"with position_uncertainty {self.position_uncertainty} m"
             )
-        self._region_prepared = prep(self.region)
+        shapely.prepare(self.region)  # in place, shared by the cache: the same answers, faster
         self._radius = collision_radius(TOMMY)
+        self._path = (
+            _path_distance(scene, goal, self.position_uncertainty, self._radius)
+            if shaping == "path"
+            else None
+        )
         self._start_spec = self._check_start(start)
+        self.start_distance: tuple[float, float] | None = None
+        self.set_start_distance(start_distance)
 
         spec = TOMMY
         if camera or render_view == "camera":
@@ -282,7 +416,9 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         if camera:
             w, h = self.image_size
             obs["image"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
-        self._bounds = {k: (b.low, b.high) for k, b in obs.items() if isinstance(b, spaces.Box)}
+        # The bounds as the float32 numbers of the spaces, for clipping observations.
+        self._odometry_box = tuple(float(v) for v in (lo[0], lo[1], hi[0], hi[1]))
+        self._reach = float(np.float32(reach))
         self.observation_space = spaces.Dict(obs)  # type: ignore[assignment]
         self._act_high = np.array([spec.max_speed, spec.max_turn_rate], dtype=np.float32)
         self.action_space = spaces.Box(-self._act_high, self._act_high, dtype=np.float32)
@@ -292,10 +428,61 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         first = self._start_spec if self._start_spec is not None else self._free_pose()
         self._tommy: Robot = self._world.add_robot(spec, first, noise=OdometryNoise(slip=slip))
         self._steps = 0
-        self._distance = 0.0
+        self._potential = 0.0
         self._needs_reset = True
 
     # -- configuration -------------------------------------------------------------------------
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The arguments this environment was built with (a copy; see :func:`env_config`)."""
+        return dict(self._kwargs)
+
+    @staticmethod
+    def _check_image_size(image_size: Any) -> tuple[int, int]:
+        ok = (
+            isinstance(image_size, (tuple, list))
+            and len(image_size) == 2
+            and all(
+                isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_)) and n > 0
+                for n in image_size
+            )
+        )
+        if not ok:
+            raise SceneError(
+                "ViewpointEnv: image_size must be (width, height), two integers > 0 [px], "
+                f"got {_describe(image_size)}"
+            )
+        w, h = int(image_size[0]), int(image_size[1])
+        if max(w, h) > MAX_IMAGE_SIDE or w * h > MAX_IMAGE_PIXELS:
+            raise SceneError(
+                f"ViewpointEnv: image_size {w} x {h} px is too large: at most {MAX_IMAGE_SIDE} px "
+                f"a side and {MAX_IMAGE_PIXELS:,} px in all (80 x 60 is the default)"
+            )
+        return w, h
+
+    def set_start_distance(self, band: tuple[float, float] | None) -> None:
+        """Draw later random starts between ``lo`` and ``hi`` metres from the region.
+
+        For curricula on the start distance (with a vector environment:
+        ``vec_env.env_method("set_start_distance", (0.0, 2.0))``). None: anywhere. Only random
+        starts (``start=None``) are affected; the next :meth:`reset` uses the band.
+        """
+        if band is None:
+            self.start_distance = None
+            return
+        if not isinstance(band, (tuple, list)) or len(band) != 2:
+            raise SceneError(
+                f"ViewpointEnv: start_distance must be None or (lo, hi) [m], got {_describe(band)}"
+            )
+        lo = _number(band[0], "start_distance lo", low=0.0, low_open=False)
+        hi = _number(band[1], "start_distance hi", low=0.0)
+        if hi < max(lo, self.start_clearance):
+            raise SceneError(
+                f"ViewpointEnv: start_distance ({lo:g}, {hi:g}) m is empty (hi must be >= lo and "
+                f">= start_clearance {self.start_clearance:g} m)"
+            )
+        self.start_distance = (lo, hi)
 
     def _check_start(self, start: Any) -> Pose | None:
         if start is None:
@@ -303,19 +490,21 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         if isinstance(start, str):
             if start not in self.scene.poses:
                 raise SceneError(
-                    f"ViewpointEnv: start {start!r} is not a pose of scene {self.scene.name!r} "
+                    f"ViewpointEnv: start {_short(start)} is not a pose of scene "
+                    f"{self.scene.name!r} "
                     f"(poses: {sorted(self.scene.poses)})"
                 )
             x, y, t = self.scene.pose(start)
             return (float(x), float(y), float(t))
         try:
             x, y, t = (float(v) for v in start)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise SceneError(
-                f"ViewpointEnv: start must be a pose name, (x, y, theta) or None, got {start!r}"
+                "ViewpointEnv: start must be a pose name, (x, y, theta) or None, got "
+                f"{_short(start)}"
             ) from None
         if not all(math.isfinite(v) for v in (x, y, t)):
-            raise SceneError(f"ViewpointEnv: start {start!r} is not finite")
+            raise SceneError(f"ViewpointEnv: start {_short(start)} is not finite")
         if not self.scene.environment.disc_is_free(x, y, self._radius):
             raise SceneError(
                 f"ViewpointEnv: start {(x, y, t)} puts TOMMY (radius {self._radius} m) in collision"
@@ -327,27 +516,45 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         env = self.scene.environment
         x0, y0, x1, y1 = env.bounds
         r = self._radius + self.start_clearance
+        lo, hi = self.start_distance or (0.0, math.inf)
+        lo = max(lo, self.start_clearance, 1e-6)
         for _ in range(100_000):
             x, y = (float(v) for v in self.np_random.uniform((x0, y0), (x1, y1)))
-            if env.disc_is_free(x, y, r) and self.region.distance(Point(x, y)) >= max(
-                self.start_clearance, 1e-6
+            if (
+                env.disc_is_free(x, y, r)
+                and lo <= shapely.distance(self.region, shapely.Point(x, y)) <= hi
             ):
                 return (x, y, float(self.np_random.uniform(-math.pi, math.pi)))
-        raise SceneError(f"ViewpointEnv: no free start pose found in {self.scene.name!r}")
+        band = "" if self.start_distance is None else f" within {self.start_distance} m"
+        raise SceneError(f"ViewpointEnv: no free start pose found in {self.scene.name!r}{band}")
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (_rebuild, (dict(self._kwargs),))
 
     # -- the task ------------------------------------------------------------------------------
 
-    def _progress(self) -> tuple[float, float, bool]:
-        """(distance to the region [m], heading error [rad], success) from the true pose."""
-        x, y, t = self._tommy.true_pose()
-        inside = self._region_prepared.contains(Point(x, y))
-        dist = 0.0 if inside else float(self.region.distance(Point(x, y)))
+    def _measure(self, bumped: bool) -> dict[str, Any]:
+        """The ``info`` of the true pose: distance to the region [m], heading error, success."""
+        assert self._world is not None
+        pose = self._tommy.true_pose()
+        x, y, t = pose
+        inside = bool(shapely.contains_xy(self.region, x, y))
+        dist = 0.0 if inside else float(shapely.distance(self.region, shapely.Point(x, y)))
+        potential = dist
+        if self._path is not None and not inside:
+            path = self._path(x, y)
+            potential = path if math.isfinite(path) else dist
         gx, gy = self.goal_centroid
         err = abs(wrap_angle(math.atan2(gy - y, gx - x) - t))
-        return dist, float(err), inside and err <= self.facing_tolerance
+        return {
+            "success": inside and err <= self.facing_tolerance,
+            "bumped": bumped,
+            "distance": dist,
+            "potential": potential,
+            "heading_error": float(err),
+            "true_pose": pose,
+            "time": self._world.time,
+        }
 
     def _observation(self) -> dict[str, np.ndarray]:
         x, y, t = self._tommy.odometry.pose
@@ -355,13 +562,20 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         gx, gy = self.goal_centroid
         dx, dy = gx - x, gy - y
         c, s = math.cos(t), math.sin(t)
+        x0, y0, x1, y1 = self._odometry_box
+        reach = self._reach
+        # Clipped to the bounds in float64, then stored as float32 (the spaces' bounds are
+        # float32 values, so the stored numbers stay inside them).
         obs = {
-            "odometry": np.array([x, y, t], dtype=np.float32),
-            "goal": np.array([c * dx + s * dy, -s * dx + c * dy], dtype=np.float32),
+            "odometry": np.array([min(max(x, x0), x1), min(max(y, y0), y1), t], dtype=np.float32),
+            "goal": np.array(
+                [
+                    min(max(c * dx + s * dy, -reach), reach),
+                    min(max(-s * dx + c * dy, -reach), reach),
+                ],
+                dtype=np.float32,
+            ),
         }
-        for key in ("odometry", "goal"):
-            low, high = self._bounds[key]
-            obs[key] = np.clip(obs[key], low, high)
         if self.camera:
             obs["image"] = self._capture()
         return obs
@@ -369,17 +583,6 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
     def _capture(self) -> np.ndarray:
         assert self._tommy.camera is not None
         return np.ascontiguousarray(self._tommy.camera.capture(), dtype=np.uint8)
-
-    def _info(self, dist: float, err: float, success: bool, bumped: bool) -> dict[str, Any]:
-        assert self._world is not None
-        return {
-            "success": success,
-            "bumped": bumped,
-            "distance": dist,
-            "heading_error": err,
-            "true_pose": self._tommy.true_pose(),
-            "time": self._world.time,
-        }
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -391,56 +594,73 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         """
         super().reset(seed=seed)
         if self._world is None or self._world.closed:
-            raise SceneError("ViewpointEnv: reset() after close()")
+            raise gymnasium.error.ClosedEnvironmentError("ViewpointEnv: reset() after close()")
         start = self._start_spec
         if options and "start" in options:
             start = self._check_start(options["start"])
         elif options:
-            raise SceneError(f"ViewpointEnv: unknown reset options {sorted(options)}")
+            raise SceneError(
+                f"ViewpointEnv: unknown reset options {_short(list(options))} (known: 'start')"
+            )
         pose = start if start is not None else self._free_pose()
         self._tommy.start = pose
         self._world.reset(seed=int(self.np_random.integers(2**31)))
         self._steps = 0
         self._needs_reset = False
-        dist, err, success = self._progress()
-        self._distance = dist
-        return self._observation(), self._info(dist, err, success, False)
+        info = self._measure(False)
+        self._potential = info["potential"]
+        return self._observation(), info
 
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
         """Hold ``action`` ``(v [m/s], omega [rad/s])`` for ``control_period`` seconds."""
+        if self._world is None or self._world.closed:
+            raise gymnasium.error.ClosedEnvironmentError("ViewpointEnv: step() after close()")
         if self._needs_reset:
-            raise SceneError("ViewpointEnv: call reset() before step()")
+            raise gymnasium.error.ResetNeeded("ViewpointEnv: call reset() before step()")
         assert self._world is not None
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (2,) or not np.all(np.isfinite(a)):
-            raise SceneError(f"ViewpointEnv: action must be finite (v, omega), got {action!r}")
-        a = np.clip(a, -self._act_high, self._act_high)
-        presses = self._tommy.bumper.presses
-        self._tommy.command(float(a[0]), float(a[1]))
-        bumped = False
-        for _ in range(self._steps_per_action):
-            self._world.step()
-            bumped = bumped or self._tommy.bumper.pressed
-        bumped = bumped or self._tommy.bumper.presses > presses
+        v, w = self._action(action)
+        bumper = self._tommy.bumper
+        presses = bumper.presses
+        self._tommy.command(v, w)
+        self._world.step(self._steps_per_action)
+        # A press that began during the action, or a touch that lasts to its end.
+        bumped = bumper.presses > presses or bumper.pressed
         self._steps += 1
-        dist, err, success = self._progress()
-        reward = self.progress_weight * (self._distance - dist)
-        self._distance = dist
+        info = self._measure(bumped)
+        success = info["success"]
+        reward = self.progress_weight * (self._potential - info["potential"])
+        self._potential = info["potential"]
         if success:
             reward += self.success_bonus
         if bumped:
             reward -= self.bump_penalty
         terminated = success or (bumped and self.terminate_on_bump)
-        truncated = not terminated and self._steps >= self.max_steps
+        truncated = not terminated and self.max_steps is not None and self._steps >= self.max_steps
         if terminated or truncated:
             self._tommy.stop()
-        return (
-            self._observation(),
-            float(reward),
-            terminated,
-            truncated,
-            self._info(dist, err, success, bumped),
-        )
+        return self._observation(), float(reward), terminated, truncated, info
+
+    def _action(self, action: Any) -> tuple[float, float]:
+        """``(v, omega)`` clipped to the action space; ActionError for anything but 2 reals."""
+        a = action
+        if not isinstance(a, np.ndarray):
+            try:
+                a = np.asarray(a)
+            except (TypeError, ValueError):  # ragged nesting and the like
+                a = None
+        if a is None or a.shape != (2,) or a.dtype.kind not in "iuf":
+            raise ActionError(
+                f"ViewpointEnv: an action is (v [m/s], omega [rad/s]), an array of 2 real numbers "
+                f"in {self.action_space}; got {_describe(action)}"
+            )
+        v, w = float(a[0]), float(a[1])
+        if not (math.isfinite(v) and math.isfinite(w)):
+            raise ActionError(
+                f"ViewpointEnv: action ({v}, {w}) is not finite; the action space is "
+                f"{self.action_space}"
+            )
+        hv, hw = float(self._act_high[0]), float(self._act_high[1])
+        return max(-hv, min(hv, v)), max(-hw, min(hw, w))
 
     # -- rendering and lifetime ----------------------------------------------------------------
 
