@@ -32,6 +32,7 @@ import numpy as np
 import shapely
 from gymnasium import spaces
 
+from sim.envs.distance import RegionDistance
 from sim.envs.geodesic import PathDistance
 from sim.robots import TOMMY, Robot
 from sim.sensors import OdometryNoise
@@ -102,6 +103,13 @@ def _path_distance(
 ) -> PathDistance:
     s = _scene(scene)
     return PathDistance(s.environment, viewpoint_region(scene, goal, position_uncertainty), radius)
+
+
+@functools.lru_cache(maxsize=16)
+def _region_distance(
+    scene: str, goal: str, position_uncertainty: float, floor: tuple[float, float, float, float]
+) -> RegionDistance:
+    return RegionDistance(viewpoint_region(scene, goal, position_uncertainty), floor)
 
 
 #: The potentials the progress reward may use (``shaping``).
@@ -386,7 +394,6 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
                 f"ViewpointEnv: no pose sees all of region {_short(goal)} of {self.scene.name!r} "
                 f"with position_uncertainty {self.position_uncertainty} m"
             )
-        shapely.prepare(self.region)  # in place, shared by the cache: the same answers, faster
         self._radius = collision_radius(TOMMY)
         self._path = (
             _path_distance(scene, goal, self.position_uncertainty, self._radius)
@@ -406,6 +413,10 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         # The floor covers the room, the corridors beyond its doors and a 1 m margin.
         self._world = World(self.scene)
         x0, y0, x1, y1 = self._world.floor_bounds
+        # Inside test and distance to the region after every step, without shapely's overhead.
+        self._region_distance = _region_distance(
+            scene, goal, self.position_uncertainty, (x0, y0, x1, y1)
+        )
         lo = np.array([x0, y0, -math.pi], dtype=np.float32)
         hi = np.array([x1, y1, math.pi], dtype=np.float32)
         reach = float(math.hypot(x1 - x0, y1 - y0))
@@ -538,8 +549,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         assert self._world is not None
         pose = self._tommy.true_pose()
         x, y, t = pose
-        inside = bool(shapely.contains_xy(self.region, x, y))
-        dist = 0.0 if inside else float(shapely.distance(self.region, shapely.Point(x, y)))
+        inside, dist = self._region_distance(x, y)
         potential = dist
         if self._path is not None and not inside:
             path = self._path(x, y)
