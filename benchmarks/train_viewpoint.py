@@ -41,6 +41,7 @@ import argparse
 import io
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -92,6 +93,20 @@ RUNS: dict[str, Run] = {
         camera=True,
     ),
 }
+
+
+#: Set by SIGINT or SIGTERM: training stops at the next step, then saves and evaluates.
+_STOP: dict[str, float] = {"signal": 0, "at": 0.0}
+
+
+def _request_stop(signum: int, frame: Any) -> None:
+    # A second signal, later than a moment after the first (a terminal's Ctrl-C reaches the
+    # parent of --jobs 2, which forwards it, and the children): stop at once.
+    if _STOP["signal"] and time.monotonic() - _STOP["at"] > 2.0:
+        raise KeyboardInterrupt
+    if not _STOP["signal"]:
+        _STOP["signal"], _STOP["at"] = signum, time.monotonic()
+        print(f"signal {signum}: stopping training; the model is saved and evaluated", flush=True)
 
 
 def cpu_seconds() -> float:
@@ -168,7 +183,7 @@ class Curve(BaseCallback):  # type: ignore[misc]
         if self.num_timesteps >= self._next:
             self.measure()
             self._next += self.every
-        return True
+        return not _STOP["signal"]
 
 
 def _make(env_id: str, kwargs: dict[str, Any]) -> Any:
@@ -227,6 +242,7 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
     cpu0, wall0 = cpu_seconds(), time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=callbacks)
     cpu_s, wall_s = cpu_seconds() - cpu0, time.perf_counter() - wall0
+    done = int(model.num_timesteps)
     curve.measure()
     venv.close()
 
@@ -265,7 +281,13 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
         "n_envs": args.n_envs,
         "vec": args.vec,
         "curriculum": bool(args.curriculum),
-        "budget": {"timesteps": timesteps, "cpu_s": cpu_s, "wall_s": wall_s},
+        "budget": {
+            "timesteps": done,
+            "planned_timesteps": timesteps,
+            "stopped_by_signal": bool(_STOP["signal"]),
+            "cpu_s": cpu_s,
+            "wall_s": wall_s,
+        },
         "hyperparameters": {
             k: getattr(args, k)
             for k in ("n_steps", "batch_size", "gamma", "learning_rate", "ent_coef")
@@ -447,6 +469,8 @@ def _child_options(argv: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> None:
     args = parse(argv)
+    signal.signal(signal.SIGINT, _request_stop)
+    signal.signal(signal.SIGTERM, _request_stop)
     names = args.runs or (list(RUNS) if args.run == "all" else [args.run] if args.run else [])
     if len(names) > 1 and args.jobs == 2 and not args.runs:
         # Two child processes, each training every other run in turn; this one waits, then
@@ -457,6 +481,14 @@ def main(argv: list[str] | None = None) -> None:
             for group in (names[0::2], names[1::2])
             if group
         ]
+
+        def forward(signum: int, frame: Any) -> None:
+            for proc in procs:
+                if proc.poll() is None:
+                    proc.send_signal(signum)
+
+        signal.signal(signal.SIGINT, forward)
+        signal.signal(signal.SIGTERM, forward)
         codes = [proc.wait() for proc in procs]
         if any(codes):
             raise SystemExit(f"a training process failed: exit codes {codes}")
