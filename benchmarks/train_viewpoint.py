@@ -149,6 +149,7 @@ class Curve(BaseCallback):  # type: ignore[misc]
         super().__init__()
         self.run, self.every, self.episodes = run, every, episodes
         self.points: dict[str, list[dict[str, Any]]] = {i: [] for i in run.eval_ids}
+        self.training: list[dict[str, Any]] = []
         self._next = 0
         self._cpu0 = cpu_seconds()
 
@@ -176,6 +177,12 @@ class Curve(BaseCallback):  # type: ignore[misc]
                 f"{env_id.split('/')[-1]}: success {d['success_rate']:.2f} "
                 f"length {d['mean_length']:5.1f} return {d['mean_return']:6.2f}"
             )
+        # The training episodes (their curriculum's starts, the shaped reward), the last 100.
+        recent = list(self.model.ep_info_buffer or [])
+        if recent:
+            train = float(np.mean([e.get("success", 0.0) for e in recent]))
+            self.training.append({"timesteps": int(self.num_timesteps), "success_rate": train})
+            line.append(f"training episodes: success {train:.2f}")
         line.append(f"cpu {(cpu_seconds() - self._cpu0) / 60:5.1f} min")
         print(" | ".join(line), flush=True)
 
@@ -188,7 +195,7 @@ class Curve(BaseCallback):  # type: ignore[misc]
 
 def _make(env_id: str, kwargs: dict[str, Any]) -> Any:
     def thunk() -> Any:
-        return Monitor(learning_env(env_id, **kwargs))
+        return Monitor(learning_env(env_id, **kwargs), info_keywords=("success",))
 
     return thunk
 
@@ -293,6 +300,7 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
             for k in ("n_steps", "batch_size", "gamma", "learning_rate", "ent_coef")
         },
         "evaluations": evaluations,
+        "training_success": curve.training,
         "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
     }
     atomic.write_text(out / "results.json", json.dumps(results, indent=2) + "\n")
