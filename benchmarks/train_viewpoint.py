@@ -92,7 +92,13 @@ RUNS: dict[str, Run] = {
         ("visplan/LabViewpoint-v0", "visplan/LabViewpointRandom-v0"),
         camera=True,
     ),
+    # Not in "all": the task exactly as registered (its fixed start; add --shaping distance
+    # --no-curriculum for its reward too), to show what the measures above are for.
+    "lab-fixed": Run("visplan/LabViewpoint-v0", ("visplan/LabViewpoint-v0",)),
 }
+
+#: What ``--run all`` trains: the README table.
+ALL = ("lab", "office", "lab-cnn")
 
 
 #: Set by SIGINT or SIGTERM: training stops at the next step, then saves and evaluates.
@@ -244,7 +250,9 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
     model = _model(argparse.Namespace(**{**vars(args), "timesteps": timesteps}), policy, venv)
     curve = Curve(run, args.eval_every, args.curve_episodes)
     callbacks: list[Any] = [curve]
-    if args.curriculum:
+    # The curriculum moves random starts only: a fixed start stays where it is.
+    curriculum = args.curriculum and env_config(run.train_id, **train_kwargs)["start"] is None
+    if curriculum:
         callbacks.insert(0, StartDistanceCurriculum(timesteps, 1.0, 8.0))
     cpu0, wall0 = cpu_seconds(), time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=callbacks)
@@ -287,7 +295,7 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
         "seed": args.seed,
         "n_envs": args.n_envs,
         "vec": args.vec,
-        "curriculum": bool(args.curriculum),
+        "curriculum": bool(curriculum),
         "budget": {
             "timesteps": done,
             "planned_timesteps": timesteps,
@@ -479,7 +487,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parse(argv)
     signal.signal(signal.SIGINT, _request_stop)
     signal.signal(signal.SIGTERM, _request_stop)
-    names = args.runs or (list(RUNS) if args.run == "all" else [args.run] if args.run else [])
+    names = args.runs or (list(ALL) if args.run == "all" else [args.run] if args.run else [])
     if len(names) > 1 and args.jobs == 2 and not args.runs:
         # Two child processes, each training every other run in turn; this one waits, then
         # plots.
