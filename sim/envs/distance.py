@@ -63,7 +63,7 @@ class RegionDistance:
     """
 
     def __init__(
-        self, region: Region, bounds: tuple[float, float, float, float], cell: float = 0.5
+        self, region: Region, bounds: tuple[float, float, float, float], cell: float = 0.25
     ) -> None:
         rings = _oriented_rings(region)
         if not rings:

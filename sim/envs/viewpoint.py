@@ -575,17 +575,19 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         x0, y0, x1, y1 = self._odometry_box
         reach = self._reach
         # Clipped to the bounds in float64, then stored as float32 (the spaces' bounds are
-        # float32 values, so the stored numbers stay inside them).
-        obs = {
-            "odometry": np.array([min(max(x, x0), x1), min(max(y, y0), y1), t], dtype=np.float32),
-            "goal": np.array(
-                [
-                    min(max(c * dx + s * dy, -reach), reach),
-                    min(max(-s * dx + c * dy, -reach), reach),
-                ],
-                dtype=np.float32,
+        # float32 values, so the stored numbers stay inside them). One array, two views: one
+        # allocation a step.
+        values = np.array(
+            (
+                min(max(x, x0), x1),
+                min(max(y, y0), y1),
+                t,
+                min(max(c * dx + s * dy, -reach), reach),
+                min(max(-s * dx + c * dy, -reach), reach),
             ),
-        }
+            dtype=np.float32,
+        )
+        obs = {"odometry": values[:3], "goal": values[3:]}
         if self.camera:
             obs["image"] = self._capture()
         return obs
@@ -663,7 +665,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
                 f"ViewpointEnv: an action is (v [m/s], omega [rad/s]), an array of 2 real numbers "
                 f"in {self.action_space}; got {_describe(action)}"
             )
-        v, w = float(a[0]), float(a[1])
+        v, w = (float(c) for c in a.tolist())
         if not (math.isfinite(v) and math.isfinite(w)):
             raise ActionError(
                 f"ViewpointEnv: action ({v}, {w}) is not finite; the action space is "
