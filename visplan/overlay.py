@@ -137,7 +137,12 @@ def meet(parts: Sequence[BaseGeometry], scale: float, *, inner: bool) -> Region:
     shapely.prepare(first)
     pieces = shapely.difference(first, rest)
     pieces = pieces[~shapely.is_empty(pieces)]
-    acc = as_region(first.difference(shapely.union_all(pieces))) if len(pieces) else first
+    # GEOS can leave the floating-point 'invalid' flag set from its internal robustness
+    # arithmetic, which numpy reports as a RuntimeWarning on a correct result (shapely issues
+    # 1709 and 1840): the flag says nothing about the output, so it is not passed on.
+    with np.errstate(invalid="ignore"):
+        union = shapely.union_all(pieces) if len(pieces) else None
+    acc = as_region(first.difference(union)) if union is not None else first
     if shapely.get_num_coordinates(acc) > budget(parts):
         acc = as_region(opened(acc, scale) if inner else closed(acc, scale))
     return acc
