@@ -21,11 +21,11 @@
    LILY, bumped, backs off, turns and leaves.
 
 The behaviours perceive only through odometry, bumper, camera and the map: every robot's
-ground truth is locked (:meth:`sim.robots.Robot.lock_ground_truth`), and only the recorders of
-:mod:`sim.run_record` and :mod:`sim.report` open it, for the report. Every run writes ``report.json``
-(:class:`sim.report.RunReport`), ``map.png`` and frames around the detection, also when it fails
-(``unreachable``, ``error`` with the reason, ``interrupted`` by a signal); simulated-time limits
-end a run that would not, and a wall-clock safety cap stops a broken one.
+ground truth is locked (:meth:`sim.robots.Robot.lock_ground_truth`), and only the recorders
+of :mod:`sim.run_record` and :mod:`sim.report` open it, for the report. Every run writes
+``report.json`` (:class:`sim.report.RunReport`), ``map.png`` and frames around the detection,
+also when it fails (``unreachable``, ``error`` with the reason, ``interrupted`` by a signal);
+simulated-time limits end a run that would not, and a wall-clock safety cap stops a broken one.
 """
 
 from __future__ import annotations
