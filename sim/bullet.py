@@ -4,13 +4,13 @@ Everything else in ``sim/`` speaks in poses, images and scene objects and goes t
 :class:`BulletClient`. Each instance owns its own physics server, connected with ``p.DIRECT``
 (no GUI, the tiny CPU renderer), and passes ``physicsClientId`` on every call, so that many
 clients live side by side in one process; :meth:`BulletClient.close` disconnects it (a client
-that is never disconnected leaks about 30 MB, see NOTES.md).
+that is never disconnected leaks about 30 MB, as measured on the development machines).
 
 Frames and units: world frame (x east, y north, z up), metres, radians, kilograms, seconds.
 Orientations of bodies on the floor are given by a yaw angle about +z; 3-D orientations are
 quaternions ``(x, y, z, w)``, as pybullet returns them.
 
-Measured pitfalls handled here (NOTES.md):
+Measured pitfalls handled here:
 
 - ``connect`` prints a line to C-level stdout: it is silenced by redirecting file descriptor 1;
   ``import pybullet`` prints its build time to stderr: silenced the same way.

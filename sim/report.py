@@ -1,12 +1,11 @@
 """The run report: what a run did, checked against what its scenario expected.
 
-:class:`RunReport` is ``report.json`` (DESIGN.md's fields and more): the outcome and why, the
-drawn conditions, the placement and the constraints that shaped it, the drives, the detection
-and why it was accepted, the timeline, the timings, and the simulator's ground truth (for
-checks, never seen by a behaviour). :class:`FrameKeeper` keeps the last frames of the watch and
-writes the ones around the detection. Every file is written atomically
-(:mod:`visplan.atomic`), so a full disk or a signal leaves the old file or the new one.
-"""
+:class:`RunReport` is ``report.json`` (docs/architecture.md's fields, and more): the outcome and
+why, the drawn conditions, the placement and the constraints that shaped it, the drives, the
+detection and why it was accepted, the timeline, the timings, and the simulator's ground truth
+(for checks, never seen by a behaviour). :class:`FrameKeeper` keeps the last frames of the watch
+and writes the ones around the detection. Every file is written atomically
+(:mod:`visplan.atomic`), so a full disk or a signal leaves the old file or the new one."""
 
 from __future__ import annotations
 
@@ -26,7 +25,7 @@ __all__ = ["FrameKeeper", "RunReport", "annotate", "check_expectation", "plain",
 
 @dataclass(frozen=True)
 class RunReport:
-    """What a run did (DESIGN.md, the run report); :meth:`to_dict` is ``report.json``.
+    """What a run did (docs/architecture.md, the run report); :meth:`to_dict` is ``report.json``.
 
     Attributes
     ----------

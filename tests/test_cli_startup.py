@@ -14,7 +14,7 @@ import visplan
 
 HEAVY = ("numpy", "shapely", "matplotlib", "cv2", "yaml", "ompl", "pybullet", "gymnasium", "sim")
 
-#: The names of DESIGN.md's public API, which code outside the repository calls.
+#: The names of the public API (docs/architecture.md), which code outside the repository calls.
 DESIGN_API = (
     "Environment",
     "load_scene",

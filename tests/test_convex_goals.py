@@ -245,8 +245,9 @@ def test_rotating_target_between_disc_bounds(seed):
 
 
 def test_stationary_target_keeps_its_hull():
-    """DESIGN.md: a stationary target is seen as its hull, notches included, whatever the goal
-    rule (there is no goal): a post in the notch of an L-shaped target hides it."""
+    """The convention (docs/architecture.md): a stationary target is seen as its hull,
+    notches included, whatever the goal rule (there is no goal): a post in the notch of an
+    L-shaped target hides it."""
     env = visplan.Environment(box(0, 0, 10, 10), [box(3.5, 3.5, 4, 4)])
     ell = Polygon([(1, 1), (6, 1), (6, 2), (2, 2), (2, 6), (1, 6)])
     for rule in GOAL_PIECES:

@@ -1,7 +1,7 @@
 """Process memory stays flat over many lab worlds built and closed (sim.world, sim.bullet).
 
 Oracle: the resident set size from /proc/self/statm. A leaked PyBullet client with the lab in
-it holds tens of MB (NOTES.md), so leaking even one in twenty cycles would show.
+it holds tens of MB (measured), so leaking even one in twenty cycles would show.
 """
 
 from __future__ import annotations

@@ -5,8 +5,8 @@ An implementation of Briggs & Donald, "Visibility-Based Planning of Sensor Contr
 partially visible, with sensor position and aim uncertainty, and the EDR placements from which
 goal and failure are recognizable and never confused.
 
-Units are metres and radians in a world frame with x right, y up (see DESIGN.md). People see
-degrees only on the command line and in its printed output.
+Units are metres and radians in a world frame with x right, y up (docs/architecture.md).
+People see degrees only on the command line and in its printed output.
 
 The names below load their submodule on first use (a module ``__getattr__``, PEP 562), so that
 ``import visplan`` and ``visplan --help`` do not pay for numpy, shapely and OpenCV until a

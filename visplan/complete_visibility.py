@@ -28,13 +28,13 @@ paper's region of the convex ``K_i = CH(A) (+) G_i``, and ``R`` is the intersect
 minus every ``K_i``: free space minus the union of all the pieces' shadows.
 
 ``goal_pieces="convex"`` computes that exact region. The default, ``goal_pieces="hull"``, stays
-the paper's single hull, the meaning DESIGN.md gives complete visibility over a goal, so that
+the paper's single hull, the meaning the public API gives complete visibility over a goal, so that
 what callers computed before does not change; its region lies inside the exact one (a sensor
 that sees all of ``K`` sees every ``K_i``, and ``K`` contains them all): never wrong, only
 smaller. For a convex goal the two are one and the same computation. A rotating target is the
 disc it sweeps (the paper's model), and the pieces are ``conv(G_i (+) disc(r))``.
 
-A stationary target keeps its hull (DESIGN.md): a sensor must see ``CH(A)``, notches included.
+A stationary target keeps its hull (the API's rule): a sensor must see ``CH(A)``, notches included.
 A goal watched as floor rather than as a solid body (:func:`goal_visibility`, what
 :func:`visplan.plan_viewpoint` watches without a target) is seen point by point under
 ``goal_pieces="convex"``: the pieces are the goal's own convex pieces.
@@ -316,7 +316,7 @@ def complete_visibility(
         With a goal: the target may also take any orientation (swept goal ``M(G, A)``).
     goal_pieces : {"hull", "convex"}
         With a goal that is not convex: ``"hull"`` (the default, the paper's rule and
-        DESIGN.md's meaning) sees one hull of the whole swept area, which also asks to see the
+        the API's meaning) sees one hull of the whole swept area, which also asks to see the
         goal's notches; ``"convex"`` gives the exact region, the placements that see the target
         wherever it is in the goal (the intersection of the regions of the goal's convex
         pieces, module notes), a superset of the hull rule's. The same for a convex goal;

@@ -18,7 +18,7 @@ Geometric planning in the plane (R^2) of a polyline, with the headings filled in
   path simplification, and then an exact swept-disc check of every segment of the result; a
   path that fails it is rejected and planning is repeated with a finer step.
 
-Frames and units: world frame, metres, radians (DESIGN.md).
+Frames and units: world frame, metres, radians (docs/architecture.md, Conventions).
 """
 
 from __future__ import annotations

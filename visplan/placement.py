@@ -27,7 +27,7 @@ cannot reach the region, OMPL found nothing in time) is a :class:`ViewingPlan` w
 ``reachable=False`` and a ``reason``, not an exception. Malformed input raises
 :class:`~visplan.errors.SceneError` or :class:`~visplan.errors.PlanningError`.
 
-Frames and units: world frame, metres, radians (DESIGN.md).
+Frames and units: world frame, metres, radians (docs/architecture.md, Conventions).
 """
 
 from __future__ import annotations
@@ -190,7 +190,7 @@ class ViewingPlan:
     motion_capped: bool = False
 
     def to_dict(self) -> dict[str, Any]:
-        """The plan as plain JSON-ready values, in the run report's terms (DESIGN.md).
+        """The plan as plain JSON-ready values, in the run report's terms (docs/architecture.md).
 
         ``outcome`` (``"planned"`` or ``"unreachable"``), ``failure``, ``reason``, ``start``,
         ``placement`` (``x``, ``y``, ``theta``, ``distance_to_goal``; None when unreachable),

@@ -36,7 +36,7 @@ __all__ = [
     "VisionSettings",
 ]
 
-#: The outcomes of a run (DESIGN.md, the run report).
+#: The outcomes of a run (docs/architecture.md, the run report).
 OUTCOMES = ("detected", "not_detected", "unreachable", "error")
 
 #: How a person's walk is given: through a door and back, into the doorway to stand there,

@@ -1,6 +1,6 @@
 """Scene files: a map (boundary, furniture, doors) plus named regions and poses.
 
-A scene file is YAML (see DESIGN.md)::
+A scene file is YAML (every key: docs/scene-format.md)::
 
     name: cornell-robotics-lab
     boundary: [[0, 0], [11, 0], [11, 8], [0, 8]]     # [m], the room's walls

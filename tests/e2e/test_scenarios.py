@@ -16,7 +16,7 @@ ground truth and oracles written independently of the runner:
 - people really stood in (or beside) the doorway while TOMMY watched (their recorded true
   tracks), copies of LILY stood where she must not be seen, and nothing was matched while LILY
   was not in the goal;
-- report.json has every field DESIGN.md lists, map.png and the frames exist;
+- report.json has every field docs/architecture.md lists, map.png and the frames exist;
 - the same seed gives the same report (timings aside); failures still write a report.
 """
 

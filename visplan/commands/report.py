@@ -1,7 +1,7 @@
 """``visplan report DIR``: print a finished run's summary again, from its ``report.json``.
 
 ``DIR`` is a run's output folder (``visplan run ... -o DIR``; ``report.json`` inside it) or the
-report file itself. The fields are DESIGN.md's run report (``sim.runner.RunReport``). A sweep's
+report file itself. Its fields: docs/architecture.md (``sim.runner.RunReport``). A sweep's
 folder (``summary.json``) prints one line per run instead. Nothing is recomputed and the
 simulator is not loaded. Exit code 0 when the run met its scenario's expectation (every run,
 for a sweep), 1 when not, 2 for a folder without a report or a file that is not one.
