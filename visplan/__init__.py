@@ -79,18 +79,18 @@ _HOMES: dict[str, str] = {
     "critical_poses": "edr_rotating",
     "rotating_edr_placements": "edr_rotating",
     "Detection": "vision",
-    "EdgeModel": "vision",
+    "EdgeModel": "edge_model",
     "Match": "vision",
     "bearing_of": "vision",
-    "build_model": "vision",
+    "build_model": "edge_model",
     "crop_to_expected": "vision",
     "expected_box": "vision",
     "find_matches": "vision",
-    "foreground_mask": "vision",
+    "foreground_mask": "edge_model",
     "group_matches": "vision",
-    "intensity_edges": "vision",
+    "intensity_edges": "edge_model",
     "locate": "vision",
-    "scale_model": "vision",
+    "scale_model": "edge_model",
 }
 
 __all__ = [
@@ -201,6 +201,13 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
         complete_visibility,
         complete_visibility_details,
     )
+    from visplan.edge_model import (
+        EdgeModel,
+        build_model,
+        foreground_mask,
+        intensity_edges,
+        scale_model,
+    )
     from visplan.edr import (
         EDRPlacements,
         confusable_placements,
@@ -243,16 +250,11 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
     from visplan.uncertainty import shrink
     from visplan.vision import (
         Detection,
-        EdgeModel,
         Match,
         bearing_of,
-        build_model,
         crop_to_expected,
         expected_box,
         find_matches,
-        foreground_mask,
         group_matches,
-        intensity_edges,
         locate,
-        scale_model,
     )
