@@ -49,7 +49,7 @@ _HOMES: dict[str, str] = {
     "partial_visibility": "partial_visibility",
     "partial_visibility_details": "partial_visibility",
     "visibility_triangles": "partial_visibility",
-    "ViewingPlan": "placement",
+    "ViewingPlan": "viewing_plan",
     "plan_viewpoint": "placement",
     "Scenario": "scenario",
     "available_scenarios": "scenario",
@@ -231,7 +231,7 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
         partial_visibility_details,
         visibility_triangles,
     )
-    from visplan.placement import ViewingPlan, plan_viewpoint
+    from visplan.placement import plan_viewpoint
     from visplan.scenario import Scenario, available_scenarios, load_scenario
     from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
     from visplan.swept_exact import (
@@ -248,6 +248,7 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
         partial_visibility_bounds_details,
     )
     from visplan.uncertainty import shrink
+    from visplan.viewing_plan import ViewingPlan
     from visplan.vision import (
         Detection,
         Match,
