@@ -78,7 +78,45 @@ def search_zone(accept: Region, extent: float) -> Region:
     return accept.buffer(max(0.3, extent), quad_segs=8)
 
 
-class WatchGoal(Behaviour):
+class _Watch(Behaviour):
+    """What both vision loops share: a frame every ``period`` of simulated time [s], the
+    matcher's ``threshold`` [px] and ``fraction``, the Canny ``blur`` [px], the recorder's
+    hook, and the result (``sighted``, ``frames`` grabbed)."""
+
+    name = "watch"
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        period: float,
+        threshold: float,
+        fraction: float,
+        blur: float,
+        on_frame: FrameHook | None,
+    ) -> None:
+        super().__init__(robot)
+        self.period = float(period)
+        self.threshold = float(threshold)
+        self.fraction = float(fraction)
+        self.blur = float(blur)
+        self.on_frame = on_frame
+        self.sighted: Sighted | None = None
+        self.frames = 0
+        self._next = 0.0
+
+    def _grab(self, now: float) -> np.ndarray | None:
+        """The camera's frame when one is due (every period, from the watch's start), else None."""
+        if now < self._next - 1e-9:
+            return None
+        self._next += self.period
+        robot = self.robot
+        assert robot is not None and robot.camera is not None
+        self.frames += 1
+        return robot.camera.capture()
+
+
+class WatchGoal(_Watch):
     """The footprint rule's vision loop.
 
     Parameters
@@ -104,8 +142,6 @@ class WatchGoal(Behaviour):
         Called after every frame (the runner's recorder).
     """
 
-    name = "watch"
-
     def __init__(
         self,
         robot: Robot,
@@ -122,24 +158,23 @@ class WatchGoal(Behaviour):
         blur: float = 0.0,
         on_frame: FrameHook | None = None,
     ) -> None:
-        super().__init__(robot)
+        super().__init__(
+            robot,
+            period=period,
+            threshold=threshold,
+            fraction=fraction,
+            blur=blur,
+            on_frame=on_frame,
+        )
         self.target = target
         self.goal = goal
-        self.period = float(period)
-        self.threshold = float(threshold)
-        self.fraction = float(fraction)
         self.reverse_fraction = float(reverse_fraction)
         self.confirm = int(confirm)
         self.position_uncertainty = float(position_uncertainty)
         self.heading_uncertainty = float(heading_uncertainty)
-        self.blur = float(blur)
-        self.on_frame = on_frame
-        self.sighted: Sighted | None = None
-        self.frames = 0
         self.recognizer: Recognizer | None = None
         self.accept: Region | None = None
         self.pose_error = 0.0
-        self._next = 0.0
 
     def on_start(self, now: float) -> None:
         robot = self.robot
@@ -177,13 +212,11 @@ class WatchGoal(Behaviour):
         self._next = now
 
     def on_tick(self, now: float) -> Status:
-        if now < self._next - 1e-9:
+        frame = self._grab(now)
+        if frame is None:
             return Status.RUNNING
-        self._next += self.period
         robot = self.robot
-        assert robot is not None and robot.camera is not None and self.recognizer is not None
-        frame = robot.camera.capture()
-        self.frames += 1
+        assert robot is not None and self.recognizer is not None
         verdict = self.recognizer.update(frame)
         sightings = self.recognizer.last
         if self.on_frame is not None:
@@ -227,7 +260,7 @@ def _from_sighting(s: Sighting, frames: int, streak: list[Sighting]) -> Sighted:
     )
 
 
-class WatchDoorway(Behaviour):
+class WatchDoorway(_Watch):
     """The paper's vision loop (paper 6.4): grab, crop, Canny, match, until a match.
 
     Parameters
@@ -255,8 +288,6 @@ class WatchDoorway(Behaviour):
     frames : int
     """
 
-    name = "watch"
-
     def __init__(
         self,
         robot: Robot,
@@ -270,19 +301,18 @@ class WatchDoorway(Behaviour):
         blur: float = 0.0,
         on_frame: FrameHook | None = None,
     ) -> None:
-        super().__init__(robot)
+        super().__init__(
+            robot,
+            period=period,
+            threshold=threshold,
+            fraction=fraction,
+            blur=blur,
+            on_frame=on_frame,
+        )
         self.model = model
         self.corners = corners
-        self.period = float(period)
-        self.fraction = float(fraction)
-        self.threshold = float(threshold)
         self.margin = float(margin)
-        self.blur = float(blur)
-        self.on_frame = on_frame
         self.detection: Detection | None = None
-        self.sighted: Sighted | None = None
-        self.frames = 0
-        self._next = 0.0
 
     def on_start(self, now: float) -> None:
         assert self.robot is not None
@@ -293,14 +323,12 @@ class WatchDoorway(Behaviour):
         self._next = now
 
     def on_tick(self, now: float) -> Status:
-        if now < self._next - 1e-9:
+        frame = self._grab(now)
+        if frame is None:
             return Status.RUNNING
-        self._next += self.period
         robot = self.robot
         assert robot is not None and robot.camera is not None
         camera = robot.camera
-        frame = camera.capture()
-        self.frames += 1
         believed = robot.odometry.pose
         pixels = [camera.project(c, believed) for c in self.corners]
         box = expected_box(pixels, margin=0.5 * max(self.model.size) + self.margin)
