@@ -38,6 +38,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from visplan.angular_sweep import (
+    ANGLE_EPS,
     TWO_PI,
     Pieces,
     SweepContext,
@@ -164,6 +165,7 @@ class _EnvIndex:
         self.vertex_tree = shapely.STRtree(self.points)
         self._pass: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._pinches = np.zeros((0, 2))
+        self._env = env
         d = self.ab[:, 1] - self.ab[:, 0]
         self.median_edge = float(np.median(np.hypot(d[:, 0], d[:, 1])))
 
@@ -197,6 +199,43 @@ class _EnvIndex:
         more wedges, because material touches itself there (see :func:`pinch_points`)."""
         self.pass_through()
         return self._pinches
+
+    def _free_wedges(self, i: int) -> int:
+        """How many separate wedges of free space meet at env vertex ``i``.
+
+        The edges through the vertex (within the tolerance) cut the directions around it into
+        sectors; each sector is free or material throughout a disc smaller than the distance to
+        every other edge and the incident edges' lengths, so one probe at its bisector, inside
+        that disc, decides it. Runs of free sectors that follow one another count once.
+        """
+        v = self.ab[i, 0]
+        near = self.tree.query(Point(v), predicate="dwithin", distance=self.tol)
+        dirs: list[float] = []
+        reach = math.inf
+        for j in near:
+            for end in self.ab[int(j)]:
+                d = end - v
+                r = float(np.hypot(*d))
+                if r > self.tol:
+                    dirs.append(math.atan2(d[1], d[0]))
+                    reach = min(reach, r)
+        far = np.setdiff1d(np.arange(self.n), near)
+        if len(far):
+            reach = min(reach, float(shapely.distance(Point(v), self.lines[far]).min()))
+        angles = np.unique(np.mod(dirs, TWO_PI))
+        if len(angles) < 2 or not math.isfinite(reach):
+            return 1
+        ends = np.append(angles[1:], angles[0] + TWO_PI)
+        # Directions that coincide (an edge along another) leave sectors of no width: skip them.
+        wide = ends - angles > ANGLE_EPS
+        mid = 0.5 * (angles[wide] + ends[wide])
+        rho = 0.25 * reach
+        xy = np.column_stack([v[0] + rho * np.cos(mid), v[1] + rho * np.sin(mid)])
+        free = shapely.contains(self._env.free_space, shapely.points(xy))
+        if free.all():
+            return 1
+        # Count the starts of runs of free sectors, circularly.
+        return int(np.count_nonzero(free & ~np.roll(free, 1)))
 
     def pass_through(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Env vertices where a line can graze free space, with their pass-through arcs.
@@ -241,6 +280,12 @@ class _EnvIndex:
                 rows_v.append(np.array([vi]))
                 rows_lo.append(np.array([lo]))
                 rows_hi.append(np.array([hi]))
+        # A vertex where free space turns by less than pi is never grazed, but it can still be
+        # a pinch: a merged obstacle whose pocket (a hole) meets its outside at one point.
+        qi, j = self.tree.query(self.points, predicate="dwithin", distance=self.tol)
+        near = (j != qi) & (j != self.prev[qi])
+        concave = np.setdiff1d(np.unique(qi[near]), cand)
+        pinches.extend(int(vi) for vi in concave if self._free_wedges(int(vi)) > 1)
         self._pinches = _distinct(self.ab[pinches, 0].reshape(-1, 2), self.tol)
         v = np.concatenate(rows_v).astype(np.int64)
         lo_all = np.concatenate(rows_lo)
