@@ -246,9 +246,13 @@ def test_a_pocket_whose_only_openings_are_pinches(make):
     region = visplan.partial_visibility(env, target)
     # Known answer: exactly the pocket (its closure) without the target.
     assert region.symmetric_difference(pocket.difference(target)).area < 1e-9
-    for p in [(5.5, 1.5), (6.5, 1.0), (2.5, 4.5), (8.0, 6.0)]:
+    outside = [(5.5, 1.5), (6.5, 1.0), (5.2, 1.8), (8.0, 6.0)]
+    if make is _pocket_two_ells:
+        outside.append((2.8, 4.2))  # beside the second pinch, (3, 4)
+    for p in outside:
+        assert env.free_space.covers(Point(p))  # outside the pocket, beside a pinch or far
         assert not region.covers(Point(p))
-        assert not sees_partially_closed(env, target, p) or not env.free_space.covers(Point(p))
+        assert not sees_partially_closed(env, target, p)
     complete = visplan.complete_visibility(env, target)
     assert complete.difference(pocket).area < 1e-9
     assert complete.area > 0.5 * pocket.area
