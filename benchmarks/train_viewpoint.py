@@ -79,6 +79,8 @@ class Run:
     eval_ids: tuple[str, ...]
     train_kwargs: dict[str, Any] = field(default_factory=dict)
     camera: bool = False
+    net_arch: tuple[int, ...] | None = None  # hidden layers (None: Stable-Baselines3's)
+    label: str = ""  # what sets it apart, for the table
 
 
 RUNS: dict[str, Run] = {
@@ -91,6 +93,16 @@ RUNS: dict[str, Run] = {
         "visplan/LabViewpointRandom-v0",
         ("visplan/LabViewpoint-v0", "visplan/LabViewpointRandom-v0"),
         camera=True,
+    ),
+    # The lab again with a wider margin in the shaping potential (the path keeps 0.1 m from
+    # the furniture, so it leads the long way round rather than through the 0.6 m gap west of
+    # the coffee table) and a larger network. Not in "all": not trained to a result yet.
+    "lab-clear": Run(
+        "visplan/LabViewpointRandom-v0",
+        ("visplan/LabViewpoint-v0", "visplan/LabViewpointRandom-v0"),
+        {"shaping_clearance": 0.1},
+        net_arch=(256, 256),
+        label="path 0.1 m clear, 256x256",
     ),
     # Not in "all": the task exactly as registered (its fixed start; add --shaping distance
     # --no-curriculum for its reward too), to show what the measures above are for.
@@ -206,8 +218,14 @@ def _make(env_id: str, kwargs: dict[str, Any]) -> Any:
     return thunk
 
 
-def _model(args: argparse.Namespace, policy: str, venv: Any) -> Any:
-    common = {"gamma": args.gamma, "learning_rate": args.learning_rate, "seed": args.seed}
+def _model(args: argparse.Namespace, policy: str, venv: Any, run: Run) -> Any:
+    common: dict[str, Any] = {
+        "gamma": args.gamma,
+        "learning_rate": args.learning_rate,
+        "seed": args.seed,
+    }
+    if run.net_arch is not None:
+        common["policy_kwargs"] = {"net_arch": list(run.net_arch)}
     if args.algo == "ppo":
         return PPO(
             policy,
@@ -247,7 +265,7 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
     venv = SubprocVecEnv(fns) if args.vec == "subproc" else DummyVecEnv(fns)
     venv.seed(args.seed)
     policy = "MultiInputPolicy" if run.camera else "MlpPolicy"
-    model = _model(argparse.Namespace(**{**vars(args), "timesteps": timesteps}), policy, venv)
+    model = _model(argparse.Namespace(**{**vars(args), "timesteps": timesteps}), policy, venv, run)
     curve = Curve(run, args.eval_every, args.curve_episodes)
     callbacks: list[Any] = [curve]
     # The curriculum moves random starts only: a fixed start stays where it is.
@@ -290,6 +308,8 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
         "train_id": run.train_id,
         "train_kwargs": train_kwargs,
         "camera": run.camera,
+        "label": run.label,
+        "net_arch": list(run.net_arch) if run.net_arch else None,
         "algo": args.algo,
         "policy": policy,
         "seed": args.seed,
@@ -338,7 +358,8 @@ def load_results(out: str | Path) -> list[dict[str, Any]]:
 
 
 def _label(r: dict[str, Any]) -> str:
-    return r["algo"].upper() + (" (camera, CNN)" if r["camera"] else "")
+    extra = [x for x in ("camera, CNN" if r["camera"] else "", r.get("label", "")) if x]
+    return r["algo"].upper() + (f" ({'; '.join(extra)})" if extra else "")
 
 
 def table(results: list[dict[str, Any]]) -> str:

@@ -23,7 +23,7 @@ import sim.envs  # noqa: F401  (registers the ids)
 from sim.envs.evaluation import evaluate
 from sim.envs.expert import ViewpointExpert
 from sim.envs.wrappers import FEATURES, LearnedPolicy, PolicyObservation, learning_env
-from visplan import complete_visibility, load_scene, shrink
+from visplan import SceneError, complete_visibility, load_scene, shrink
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*not in the possible render_modes")
 
@@ -244,3 +244,28 @@ def test_the_path_shaped_reward_telescopes_to_the_potentials():
         assert total == pytest.approx(first - info["potential"] + bonus, abs=1e-9)
     finally:
         env.close()
+
+
+def test_a_clearance_in_the_path_potential_takes_the_wide_way_round():
+    """From tommy-west the shortest path squeezes west of the coffee table (0.6 m between it and
+    the cabinet for a 0.43 m disc); 0.1 m of clearance closes that gap: the way is longer."""
+    from sim.envs.geodesic import PathDistance
+    from sim.envs.viewpoint import viewpoint_region
+
+    potentials = []
+    for clearance in (0.0, 0.1):
+        env = gymnasium.make(LAB, shaping="path", shaping_clearance=clearance)
+        try:
+            _, info = env.reset(seed=0)
+            potentials.append(info["potential"])
+        finally:
+            env.close()
+    region = viewpoint_region("cornell_lab", "doorway", 0.1)
+    scene = load_scene("cornell_lab")
+    for clearance, value in zip((0.0, 0.1), potentials, strict=True):
+        assert value == pytest.approx(
+            PathDistance(scene.environment, region, 0.215 + clearance)(1.8, 4.2), abs=1e-9
+        )
+    assert potentials[1] > potentials[0] + 2.0
+    with pytest.raises(SceneError, match="shaping_clearance"):
+        gymnasium.make(LAB, shaping="path", shaping_clearance=-0.1)

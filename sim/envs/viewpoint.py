@@ -242,9 +242,10 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
     - bump: ``- bump_penalty`` = -1.0 on a step during which the bumper was pressed.
 
     ``d`` is the straight-line distance (``shaping="distance"``, the default), or with
-    ``shaping="path"`` the length of the shortest collision-free path for TOMMY's disc
-    (:class:`sim.envs.geodesic.PathDistance`), which does not lead into the furniture between
-    TOMMY and the region; where no path exists it falls back to the straight-line distance.
+    ``shaping="path"`` the length of the shortest collision-free path for TOMMY's disc grown by
+    ``shaping_clearance`` (:class:`sim.envs.geodesic.PathDistance`), which does not lead into
+    the furniture between TOMMY and the region; where no path exists it falls back to the
+    straight-line distance.
     The reward uses ground truth; the observation does not. An episode that succeeds from a
     start ``d0`` metres away without a bump returns exactly ``d0 + 10``.
 
@@ -284,7 +285,9 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
     - ``max_steps`` (int or None), default None: an own step limit (see Episode End).
       ``terminate_on_bump`` (bool), default True.
     - ``progress_weight`` default 1.0, ``success_bonus`` default 10.0, ``bump_penalty``
-      default 1.0 (all >= 0); ``shaping``: ``"distance"`` (default) or ``"path"``.
+      default 1.0 (all >= 0); ``shaping``: ``"distance"`` (default) or ``"path"``;
+      ``shaping_clearance`` [m], default 0: how far the path of ``"path"`` keeps from obstacles
+      beyond TOMMY's own radius.
     - ``camera`` (bool), default False; ``image_size`` (width, height) [px], default (80, 60),
       each side at most 2048 and at most 3,145,728 pixels (2048 x 1536) in all.
     - ``render_mode``: None or ``"rgb_array"``; ``render_view``: ``"map"`` (a top-down
@@ -322,6 +325,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         success_bonus: float = 10.0,
         bump_penalty: float = 1.0,
         shaping: str = "distance",
+        shaping_clearance: float = 0.0,
         camera: bool = False,
         image_size: tuple[int, int] = (80, 60),
         render_mode: str | None = None,
@@ -372,6 +376,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         if shaping not in SHAPINGS:
             raise SceneError(f"ViewpointEnv: shaping {_describe(shaping)} is not one of {SHAPINGS}")
         self.shaping = shaping
+        clearance = _number(shaping_clearance, "shaping_clearance", low=0.0, low_open=False)
         self.start_clearance = _number(start_clearance, "start_clearance", low=0.0, low_open=False)
         slip = _number(odometry_slip, "odometry_slip", low=0.0, low_open=False)
         self.image_size = self._check_image_size(image_size)
@@ -396,7 +401,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
             )
         self._radius = collision_radius(TOMMY)
         self._path = (
-            _path_distance(scene, goal, self.position_uncertainty, self._radius)
+            _path_distance(scene, goal, self.position_uncertainty, self._radius + clearance)
             if shaping == "path"
             else None
         )
