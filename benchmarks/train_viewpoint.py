@@ -27,10 +27,13 @@ draws every ``results.json`` found there into one picture and prints the README 
 The budget is a number of environment steps (``--timesteps``), so a run is reproducible; the
 CPU time it took is recorded beside it (this process and its children).
 
-Reproduce the README table and picture (two runs at a time, ``nice``, one torch thread each)::
+Every run at the default budgets (two runs at a time, ``nice``, one torch thread each)::
 
     nice -n 10 python benchmarks/train_viewpoint.py --run all --jobs 2 --out runs/rl \\
         --plot docs/img/learning_curve.png
+
+The README's table was made with ``--run lab`` and ``--run office`` side by side at
+``--timesteps 300000`` (the commands are in ``docs/drafts/rl.md``).
 
 Needs the ``rl`` extra: ``pip install -e '.[rl]'`` (torch and stable-baselines3).
 """
