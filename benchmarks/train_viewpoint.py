@@ -32,8 +32,10 @@ Every run at the default budgets (two runs at a time, ``nice``, one torch thread
     nice -n 10 python benchmarks/train_viewpoint.py --run all --jobs 2 --out runs/rl \\
         --plot docs/img/learning_curve.png
 
-The README's table was made with ``--run lab`` and ``--run office`` side by side at
-``--timesteps 300000`` (the commands are in ``docs/drafts/rl.md``).
+The README's table (the two vector-policy runs side by side at 300,000 steps each)::
+
+    nice -n 10 python benchmarks/train_viewpoint.py --run mlp --jobs 2 --timesteps 300000 \
+        --out runs/rl --plot docs/img/learning_curve.png
 
 Needs the ``rl`` extra: ``pip install -e '.[rl]'`` (torch and stable-baselines3).
 """
@@ -114,6 +116,9 @@ RUNS: dict[str, Run] = {
 
 #: What ``--run all`` trains: the README table.
 ALL = ("lab", "office", "lab-cnn")
+
+#: Names of several runs for ``--run``: ``mlp`` is the README table's two vector-policy runs.
+SETS: dict[str, tuple[str, ...]] = {"all": ALL, "mlp": ("lab", "office")}
 
 
 #: Set by SIGINT or SIGTERM: training stops at the next step, then saves and evaluates.
@@ -447,7 +452,7 @@ def plot(results: list[dict[str, Any]], path: str | Path) -> Path:
 
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
-    p.add_argument("--run", choices=[*RUNS, "all"], help="what to train (see RUNS)")
+    p.add_argument("--run", choices=[*RUNS, *SETS], help="what to train (see RUNS and SETS)")
     p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
     p.add_argument("--timesteps", type=int, default=600_000, help="environment steps")
     p.add_argument("--cnn-timesteps", type=int, default=200_000, help="steps of a camera run")
@@ -474,7 +479,9 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--eval-every", type=int, default=50_000, help="steps between curve points")
     p.add_argument("--curve-episodes", type=int, default=20)
     p.add_argument("--eval-episodes", type=int, default=100, help="final evaluation, per id")
-    p.add_argument("--jobs", type=int, default=1, choices=(1, 2), help="with --run all")
+    p.add_argument(
+        "--jobs", type=int, default=1, choices=(1, 2), help="with --run all or mlp: processes"
+    )
     p.add_argument("--runs", nargs="+", choices=list(RUNS), help=argparse.SUPPRESS)  # --jobs 2
     p.add_argument("--out", default="runs/rl", help="output folder")
     p.add_argument("--plot", metavar="PNG", help="draw every results.json under --out here")
@@ -511,7 +518,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parse(argv)
     signal.signal(signal.SIGINT, _request_stop)
     signal.signal(signal.SIGTERM, _request_stop)
-    names = args.runs or (list(ALL) if args.run == "all" else [args.run] if args.run else [])
+    names = args.runs or (
+        list(SETS[args.run]) if args.run in SETS else [args.run] if args.run else []
+    )
     if len(names) > 1 and args.jobs == 2 and not args.runs:
         # Two child processes, each training every other run in turn; this one waits, then
         # plots.
