@@ -19,7 +19,7 @@ import pybullet
 import pytest
 import shapely
 from gymnasium.utils.env_checker import check_env
-from shapely.geometry import MultiPoint
+from oracles_envs import heading_error, sees_goal
 
 import sim.envs
 from sim.envs.viewpoint import ActionError, ViewpointEnv
@@ -34,23 +34,6 @@ pytestmark = [
 IDS = sorted(sim.envs.ENV_IDS)
 LAB = load_scene("cornell_lab")
 DOORWAY_CENTROID = (10.5, 6.0)  # the doorway region is [10.25, 10.75] x [5.7, 6.3]
-
-
-def _sees_all(scene_name: str, goal: str, x: float, y: float) -> bool:
-    """Complete visibility by its definition: conv({p} u G) inside the room, clear of obstacles."""
-    scene = load_scene(scene_name)
-    env = scene.environment
-    g = scene.region(goal)
-    hull = MultiPoint([(x, y), *list(g.exterior.coords)]).convex_hull
-    inside = hull.difference(env.boundary).area < 1e-9
-    blocked = any(hull.intersection(ob).area > 1e-9 for ob in env.obstacles)
-    return inside and not blocked
-
-
-def _heading_error(pose: tuple[float, float, float], target: tuple[float, float]) -> float:
-    x, y, t = pose
-    d = math.atan2(target[1] - y, target[0] - x) - t
-    return abs(math.atan2(math.sin(d), math.cos(d)))
 
 
 def _same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> bool:
@@ -252,7 +235,7 @@ def test_a_start_outside_gives_no_success_at_step_zero():
     env = gymnasium.make("visplan/LabViewpoint-v0")
     try:
         _, info = env.reset(seed=0)
-        assert not _sees_all("cornell_lab", "doorway", *info["true_pose"][:2])
+        assert not sees_goal("cornell_lab", "doorway", *info["true_pose"][:2])
         assert not info["success"]
         _, reward, term, trunc, info = env.step(np.zeros(2, dtype=np.float32))
         assert not (term or trunc or info["success"])
@@ -263,7 +246,7 @@ def test_a_start_outside_gives_no_success_at_step_zero():
 
 def test_a_start_inside_facing_the_goal_succeeds_on_the_first_step():
     x, y = 6.0, 6.3
-    assert _sees_all("cornell_lab", "doorway", x, y)  # the hand-made pose is a viewpoint
+    assert sees_goal("cornell_lab", "doorway", x, y)  # the hand-made pose is a viewpoint
     facing = math.atan2(DOORWAY_CENTROID[1] - y, DOORWAY_CENTROID[0] - x)
     env = gymnasium.make("visplan/LabViewpoint-v0", start=(x, y, facing))
     try:
@@ -325,8 +308,8 @@ def test_a_scripted_controller_reaches_a_viewpoint_and_succeeds():
                 break
         assert term and not trunc and info["success"] and not info["bumped"]
         pose = info["true_pose"]
-        assert _sees_all("cornell_lab", "doorway", pose[0], pose[1])
-        assert _heading_error(pose, DOORWAY_CENTROID) <= 0.2
+        assert sees_goal("cornell_lab", "doorway", pose[0], pose[1])
+        assert heading_error(pose, DOORWAY_CENTROID) <= 0.2
         # Dense progress telescopes: the sum is the start's distance plus the bonus.
         assert total == pytest.approx(start_distance + 10.0, abs=1e-9)
     finally:
@@ -369,7 +352,7 @@ def test_office_goal_and_start():
     try:
         _, info = env.reset(seed=0)
         assert info["true_pose"][:2] == pytest.approx((1.6, 1.8), abs=1e-3)
-        assert not _sees_all("office", "printer-bay", 1.6, 1.8)
+        assert not sees_goal("office", "printer-bay", 1.6, 1.8)
         assert info["distance"] > 5.0  # the printer bay is round a corner from the side room
     finally:
         env.close()
