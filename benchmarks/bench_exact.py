@@ -1,4 +1,4 @@
-"""Benchmark: the exact regions of issue 13 against the fast bounds they refine.
+"""Benchmark: the exact regions (swept, aim cone, unknown orientation) against the fast bounds.
 
 Prints, in one run:
 
@@ -91,7 +91,7 @@ def bench_swept(figures: Path | None) -> None:
         )
         side = max(goal.bounds[2] - goal.bounds[0], goal.bounds[3] - goal.bounds[1])
         last = None
-        # Finer cells than these can take minutes (issue 13: bounds at 0.1 m took 58 s).
+        # Finer cells than these can take minutes (bounds at 0.1 m once took 58 s on one scene).
         steps = (2.5, 5.0, 10.0) if name == "thin column" else (2.0, 3.0, 5.0)
         for r in (side / k for k in steps):
             t0 = time.perf_counter()

@@ -77,7 +77,7 @@ def _timed(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
 
 
 def bench_goals(repeat: int) -> None:
-    print("complete visibility over a goal that is not convex (paper 3.1.2; issue 13 item 3)")
+    print("complete visibility over a goal that is not convex (paper 3.1.2)")
     for name, make in SCENES:
 
         def rule(pieces: str, make: Callable[..., Any] = make) -> Any:

@@ -1,4 +1,4 @@
-"""Pinch points: obstacles that touch at a point act as one blocker (issue 13, item 4).
+"""Pinch points: obstacles that touch at a point act as one blocker.
 
 The judges, none of which uses an angular sweep:
 
