@@ -268,10 +268,7 @@ def _run_exact(
     ]
     _report_shrunk(shrunk, args, lines, summary, features)
 
-    def write() -> None:
-        if Path(str(output)).suffix.lower() not in PICTURES:
-            _write(str(output), features, summary)
-            return
+    def draw() -> None:
         from visplan.drawing.exact import swept_exact_figure
 
         title = (
@@ -280,7 +277,7 @@ def _run_exact(
         )
         swept_exact_figure(scene, str(output), title, result, goal)
 
-    return _finish(output, write, lines)
+    return _finish(output, _picture_or_data(output, features, summary, draw), lines)
 
 
 def _run_cone(
@@ -319,10 +316,7 @@ def _run_cone(
     features = [_feature("region", region), _feature("paper", paper)]
     _report_shrunk(shrunk, args, lines, summary, features)
 
-    def write() -> None:
-        if Path(str(output)).suffix.lower() not in PICTURES:
-            _write(str(output), features, summary)
-            return
+    def draw() -> None:
         from visplan.drawing.exact import aim_cone_figure
 
         title = (
@@ -331,7 +325,24 @@ def _run_cone(
         )
         aim_cone_figure(scene, str(output), title, result, paper, target)
 
-    return _finish(output, write, lines)
+    return _finish(output, _picture_or_data(output, features, summary, draw), lines)
+
+
+def _picture_or_data(
+    output: str | None,
+    features: list[dict[str, Any]],
+    summary: dict[str, Any],
+    draw: Callable[[], None],
+) -> Callable[[], None]:
+    """The output's writer: ``draw`` for a picture suffix, else the features as (Geo)JSON."""
+
+    def write() -> None:
+        if Path(str(output)).suffix.lower() in PICTURES:
+            draw()
+        else:
+            _write(str(output), features, summary)
+
+    return write
 
 
 def _finish(output: str | None, write: Callable[[], None], lines: list[str]) -> int:
