@@ -16,11 +16,17 @@ Prints, measured on this machine:
 How busy the machine was is printed first (load average and the share of CPU time other
 processes used over two seconds): the 2-worker figures need two idle cores.
 
-Run: ``python benchmarks/bench_sweep.py [N] [M]`` (N = 16, M = 1000; about ten minutes idle),
-``--no-ray`` to skip the cluster, ``--no-memory`` to skip the memory sweep.
+3. the fixed cost of a sweep, fitted as ``wall = fixed + runs x per run`` from the smallest and
+   the largest size: the start-up and the tail that keep a short sweep below linear.
+
+Run: ``python benchmarks/bench_sweep.py [N ...] [--memory-runs M]`` (sizes N = 16 48, M = 1000;
+about a quarter of an hour idle), ``--no-ray`` to skip the cluster, ``--no-memory`` to skip the
+memory sweep, ``--help`` for the options.
 """
 
 from __future__ import annotations
+
+import argparse
 
 import json
 import os
@@ -83,7 +89,7 @@ def _ray(n_runs: int, workers: int, out: Path, address: str, env: dict[str, str]
     return wall
 
 
-def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> None:
+def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> dict[str, float]:
     n = len(SCENARIOS) * max(1, n_runs // len(SCENARIOS))
     print(f"\nthroughput: sweeps of {n} runs ({', '.join(SCENARIOS)}), workers kept warm")
     walls: dict[str, float] = {}
@@ -115,6 +121,7 @@ def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> None:
     if with_ray:
         print(f"  ratio ray,   2 workers / 1 worker: {walls['ray 1'] / walls['ray 2']:.2f}x")
     print(f"  same reports (timing aside) in every sweep: {same}")
+    return walls
 
 
 _DRIVER = """
@@ -174,22 +181,59 @@ def _memory(m_runs: int, tmp: Path) -> None:
     print(f"  all as expected: {result.get('met')}")
 
 
+def parse(argv: list[str]) -> argparse.Namespace:
+    p = argparse.ArgumentParser(
+        prog="bench_sweep.py", description=__doc__.split("\n\n")[0] if __doc__ else None
+    )
+    p.add_argument(
+        "runs",
+        nargs="*",
+        type=int,
+        default=[16, 48],
+        help="sweep sizes for the throughput figures (default: 16 48; the fixed cost of a "
+        "sweep is fitted from the first and the last)",
+    )
+    p.add_argument("--memory-runs", type=int, default=1000, help="runs of the memory sweep")
+    p.add_argument("--no-ray", action="store_true", help="skip the two-node Ray cluster")
+    p.add_argument("--no-memory", action="store_true", help="skip the memory sweep")
+    args = p.parse_args(argv)
+    if any(n < len(SCENARIOS) for n in args.runs) or args.memory_runs < 1:
+        p.error(f"sweep sizes must be at least {len(SCENARIOS)}, the memory runs at least 1")
+    return args
+
+
 def main(argv: list[str]) -> None:
-    with_ray = "--no-ray" not in argv
-    args = [a for a in argv if not a.startswith("--")]
-    n_runs = int(args[0]) if args else 16
-    m_runs = int(args[1]) if len(args) > 1 else 1000
+    args = parse(argv)
     load = os.getloadavg()
     busy = _cpu_busy()
     print(f"{os.cpu_count()} CPUs; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; ")
     print(f"CPU busy over 2 s before the benchmark: {100 * busy:.0f} % (other processes)")
     with tempfile.TemporaryDirectory() as tmp:
-        _throughput(n_runs, Path(tmp), with_ray)
-        if "--no-memory" not in argv:
-            _memory(m_runs, Path(tmp))
+        walls = {}
+        for n in args.runs:
+            (Path(tmp) / f"n{n}").mkdir()
+            walls[n] = _throughput(n, Path(tmp) / f"n{n}", not args.no_ray)
+        _fixed_cost(walls)
+        if not args.no_memory:
+            _memory(args.memory_runs, Path(tmp))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\nthis process's peak RSS: {peak:.0f} MiB")
     print(f"load average after: {os.getloadavg()[0]:.2f}")
+
+
+def _fixed_cost(walls: dict[int, dict[str, float]]) -> None:
+    """Fit wall = fixed + runs x per-run for each backend and worker count (first and last
+    size): the fixed part (start-up, the last run's tail) is what keeps a short sweep's
+    ratio below the number of workers."""
+    sizes = sorted(walls)
+    if len(sizes) < 2 or sizes[0] == sizes[-1]:
+        return
+    a, b = sizes[0], sizes[-1]
+    print(f"\nfixed cost of a sweep (wall = fixed + runs x per run, fitted on {a} and {b} runs):")
+    for label in walls[a]:
+        per_run = (walls[b][label] - walls[a][label]) / (b - a)
+        fixed = walls[a][label] - a * per_run
+        print(f"  {label} worker(s): fixed {fixed:5.1f} s, {per_run:5.2f} s a run")
 
 
 if __name__ == "__main__":  # the guard matters: spawned workers import this module
