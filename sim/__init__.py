@@ -6,22 +6,67 @@ objects. The usual entry points are re-exported here::
     from sim import World, TOMMY, LILY, FollowPath, RotateTo, GuardedMove, lily_script
 """
 
-from sim.lily import LilyScript, lily_script
-from sim.motion import (
-    Behaviour,
-    FollowPath,
-    GuardedMove,
-    Rotate,
-    RotateTo,
-    Sequence,
-    Status,
-    Translate,
-    Wait,
-    WaitForBump,
-    WaitUntil,
-)
-from sim.robots import LILY, TOMMY, Robot, RobotSpec
-from sim.world import Event, RunResult, World
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+# Where each re-exported name lives. Imported on first use (PEP 562), so that a sweep's driver,
+# which only hands out runs, does not load PyBullet and the behaviours it never uses.
+_HOMES = {
+    "LilyScript": "sim.lily",
+    "lily_script": "sim.lily",
+    **dict.fromkeys(
+        (
+            "Behaviour",
+            "FollowPath",
+            "GuardedMove",
+            "Rotate",
+            "RotateTo",
+            "Sequence",
+            "Status",
+            "Translate",
+            "Wait",
+            "WaitForBump",
+            "WaitUntil",
+        ),
+        "sim.motion",
+    ),
+    **dict.fromkeys(("LILY", "TOMMY", "Robot", "RobotSpec"), "sim.robots"),
+    **dict.fromkeys(("Event", "RunResult", "World"), "sim.world"),
+}
+
+if TYPE_CHECKING:
+    from sim.lily import LilyScript, lily_script
+    from sim.motion import (
+        Behaviour,
+        FollowPath,
+        GuardedMove,
+        Rotate,
+        RotateTo,
+        Sequence,
+        Status,
+        Translate,
+        Wait,
+        WaitForBump,
+        WaitUntil,
+    )
+    from sim.robots import LILY, TOMMY, Robot, RobotSpec
+    from sim.world import Event, RunResult, World
+
+
+def __getattr__(name: str) -> Any:
+    home = _HOMES.get(name)
+    if home is None:
+        raise AttributeError(f"module 'sim' has no attribute {name!r}")
+    value = getattr(importlib.import_module(home), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
 
 __all__ = [
     "LILY",
