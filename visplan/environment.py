@@ -19,13 +19,19 @@ from typing import Any, TypeVar
 
 import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon, Point, Polygon
+from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
-from shapely.geometry.polygon import orient
 from shapely.prepared import PreparedGeometry, prep
 
 from visplan.errors import SceneError
-from visplan.geometry import Region, as_polygon, as_polygons, as_region, polygons_of, ring_edges
+from visplan.geometry import (
+    Region,
+    as_polygon,
+    as_polygons,
+    as_region,
+    counter_clockwise,
+    ring_edges,
+)
 
 __all__ = ["Environment", "as_environment"]
 
@@ -82,7 +88,6 @@ class Environment:
     boundary: Polygon
     raw_obstacles: tuple[Polygon, ...]
     obstacles: tuple[Polygon, ...]
-    obstacle_union: BaseGeometry
 
     def __init__(
         self,
@@ -105,12 +110,7 @@ class Environment:
         raw = as_polygons(obstacles, labels)
         self._check_inside(raw, labels)
         init(self, "raw_obstacles", tuple(raw))
-        merged = self._merge(raw)
-        init(self, "obstacles", tuple(merged))
-        union: BaseGeometry = (
-            Polygon() if not merged else merged[0] if len(merged) == 1 else MultiPolygon(merged)
-        )
-        init(self, "obstacle_union", union)
+        init(self, "obstacles", tuple(self._merge(raw)))
 
     def __setattr__(self, name: str, value: Any) -> None:
         raise AttributeError(f"Environment is immutable: cannot set {name!r}")
@@ -139,34 +139,35 @@ class Environment:
     def _merge(self, raw: list[Polygon]) -> list[Polygon]:
         """Touching and overlapping obstacles merged, clipped to the room.
 
-        Only the obstacles that meet another one go through the union (found with an STRtree
-        of all of them); the others are kept as they are. Merging leaves collinear vertices
-        along the seams, which are no corners of the map, so merged ones are simplified.
+        An STRtree query finds the pairs of obstacles that meet (touch or overlap); their
+        connected components are the groups that become one obstacle each (or several that
+        touch at points only). Only the groups of two or more go through a union, each on its
+        own and all in a few vectorised calls (:func:`_group_unions`); the others are kept as
+        they are. Merging leaves collinear vertices along the seams, which are no corners of
+        the map, so merged ones are simplified. The input polygons are counter-clockwise
+        already (:func:`~visplan.geometry.as_polygons`); only the new ones are reoriented.
         """
         if not raw:
             return []
         arr = np.asarray(raw, dtype=object)
         tree = shapely.STRtree(arr)
         i, j = tree.query(arr, predicate="intersects")
-        meets = np.zeros(len(arr), dtype=bool)
-        meets[i[i != j]] = True
-        alone = list(arr[~meets])
-        merged: list[Polygon] = []
+        apart = i != j
+        group = _components(len(arr), i[apart], j[apart])
+        sizes = np.bincount(group, minlength=len(arr))
+        meets = sizes[group] > 1
+        parts = arr[~meets]
         if meets.any():
-            union = shapely.union_all(arr[meets])
-            merged = [p for p in polygons_of(union.simplify(0.0)) if p.area > 0.0]
-        parts = np.asarray([*alone, *merged], dtype=object)
+            merged = shapely.simplify(_group_unions(arr[meets], group[meets]), 0.0)
+            parts = np.concatenate([parts, counter_clockwise(_polygon_parts(merged))])
         # Obstacles are only meaningful inside the room: clip slivers that poke through a wall
         # by less than the tolerance so that every obstacle edge lies in the closed boundary.
         shapely.prepare(self.boundary)
         out = ~shapely.covers(self.boundary, parts)
         if out.any():
-            clipped = shapely.intersection(parts[out], self.boundary)
-            parts = np.asarray(
-                [*parts[~out], *(p for g in clipped for p in polygons_of(g.simplify(0.0)))],
-                dtype=object,
-            )
-        return [orient(p, sign=1.0) for p in parts if p.area > 0.0]
+            clipped = shapely.simplify(shapely.intersection(parts[out], self.boundary), 0.0)
+            parts = np.concatenate([parts[~out], counter_clockwise(_polygon_parts(clipped))])
+        return list(parts[shapely.area(parts) > 0.0])
 
     def derived(self, key: str, build: Callable[[Environment], _T]) -> _T:
         """What ``build(self)`` returns, computed on the first call for ``key`` and kept.
@@ -211,6 +212,17 @@ class Environment:
         return len(self.edges)
 
     # -- queries ---------------------------------------------------------------------------
+
+    @cached_property
+    def obstacle_union(self) -> BaseGeometry:
+        """The merged obstacles as one geometry (computed on first use).
+
+        A ``Polygon`` (empty when there are no obstacles, the obstacle itself when there is
+        one) or a ``MultiPolygon`` of :attr:`obstacles`.
+        """
+        if len(self.obstacles) <= 1:
+            return self.obstacles[0] if self.obstacles else Polygon()
+        return shapely.multipolygons(np.asarray(self.obstacles, dtype=object))
 
     @cached_property
     def free_space(self) -> Region:
@@ -325,3 +337,55 @@ def as_environment(value: Any) -> Environment:
     if not isinstance(value, Environment):
         raise SceneError(f"env: expected a visplan.Environment, got {type(value).__name__}")
     return value
+
+
+def _components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """The connected component of each of ``n`` nodes joined by the edges ``(i[k], j[k])``.
+
+    Each component is labelled by its smallest node. Labels shrink along the edges with
+    pointer jumping until nothing changes (a union-find done with array operations: a few
+    dozen passes at most, each linear in the number of edges).
+    """
+    label = np.arange(n)
+    while True:
+        before = label
+        low = np.minimum(label[i], label[j])
+        label = label.copy()
+        np.minimum.at(label, i, low)
+        np.minimum.at(label, j, low)
+        label = label[label]
+        label = label[label]
+        if np.array_equal(label, before):
+            return label
+
+
+def _group_unions(geoms: np.ndarray, group: np.ndarray) -> np.ndarray:
+    """The union of each group of ``geoms`` (one geometry per distinct label in ``group``).
+
+    Groups are padded into rows with None (which a union ignores) and united row by row with
+    one ``shapely.union_all(..., axis=1)`` per size class (sizes rounded up to a power of two),
+    so the padding stays under half of each class and a large group does not widen the rest.
+    Groups come out in the order of their labels.
+    """
+    order = np.argsort(group, kind="stable")
+    geoms, group = geoms[order], group[order]
+    starts = np.flatnonzero(np.r_[True, group[1:] != group[:-1]])
+    sizes = np.diff(np.r_[starts, len(group)])
+    column = np.arange(len(group)) - np.repeat(starts, sizes)
+    row = np.repeat(np.arange(len(starts)), sizes)
+    size_class = np.ceil(np.log2(sizes)).astype(int)
+    out = np.empty(len(starts), dtype=object)
+    for c in np.unique(size_class):
+        rows = np.flatnonzero(size_class == c)
+        pick = np.flatnonzero(size_class[row] == c)
+        table = np.full((len(rows), int(sizes[rows].max())), None, dtype=object)
+        table[np.searchsorted(rows, row[pick]), column[pick]] = geoms[pick]
+        out[rows] = shapely.union_all(table, axis=1)
+    return out
+
+
+def _polygon_parts(geoms: np.ndarray) -> np.ndarray:
+    """The polygons with area among the parts of polygonal geometries (a flat object array)."""
+    parts = shapely.get_parts(geoms)
+    keep = (shapely.get_type_id(parts) == 3) & (shapely.area(parts) > 0.0)
+    return np.asarray(parts[keep], dtype=object)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from itertools import chain
 from typing import Any, TypeAlias
 
 import numpy as np
@@ -33,6 +34,7 @@ __all__ = [
     "as_polygons",
     "as_pose",
     "as_region",
+    "counter_clockwise",
     "polygons_of",
     "real_number",
     "ring_edges",
@@ -247,12 +249,57 @@ def as_polygon(value: Any, what: str = "polygon") -> Polygon:
     return orient(poly, sign=1.0)
 
 
+def _plain_vertex_lists(values: Sequence[Any]) -> tuple[np.ndarray, np.ndarray] | None:
+    """All of ``values`` as one ``(V, 2)`` float array and the ``(n,)`` vertex counts.
+
+    Only when every value is a plain list or tuple of ``[x, y]`` lists or tuples of Python
+    ``int`` and ``float`` (the form a scene file or a generator gives): the types are checked
+    with a handful of passes over the flattened lists and the array is built in one call,
+    instead of one numpy conversion per polygon. None for anything else (the caller then looks
+    at each value on its own). Bools are refused here, as numpy would turn True into 1.
+    """
+    if not values or not set(map(type, values)) <= {list, tuple}:
+        return None
+    flat = list(chain.from_iterable(values))
+    if not flat or not set(map(type, flat)) <= {list, tuple} or set(map(len, flat)) != {2}:
+        return None
+    if not set(map(type, chain.from_iterable(flat))) <= {float, int}:
+        return None
+    try:
+        coords = np.array(flat, dtype=float)
+    except (OverflowError, ValueError, TypeError):  # a Python int beyond the float range
+        return None
+    counts = np.fromiter(map(len, values), dtype=np.intp, count=len(values))
+    return coords, counts
+
+
+def _each_vertex_list(values: Sequence[Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The rings of ``values`` one at a time: ``(V, 2)`` coordinates and ``(n,)`` counts.
+
+    A value that is neither a plainly numeric vertex list nor a hole-free polygon counts zero
+    vertices, which sends it to :func:`as_polygon` to be named with its reason.
+    """
+    arrays: list[np.ndarray] = []
+    for v in values:
+        a: np.ndarray | None
+        if isinstance(v, Polygon) and not v.is_empty and not v.interiors:
+            ring = np.asarray(v.exterior.coords, dtype=float)
+            a = ring if ring.shape[1:] == (2,) else None
+        else:
+            a = _numeric_array(v) if _is_sequence(v) and len(v) <= MAX_VERTICES + 1 else None
+        arrays.append(a if a is not None else np.zeros((0, 2)))
+    counts = np.fromiter(map(len, arrays), dtype=np.intp, count=len(arrays))
+    coords = np.concatenate(arrays) if arrays else np.zeros((0, 2))
+    return coords, counts
+
+
 def as_polygons(values: Sequence[Any], names: Sequence[str]) -> list[Polygon]:
     """:func:`as_polygon` for many polygons at once (the obstacles of a large map).
 
-    Plain vertex lists and polygons are checked together with array operations (one validity
-    test, one area computation for all); anything the fast path does not accept goes through
-    :func:`as_polygon` on its own, which names the polygon and the reason.
+    Plain vertex lists and polygons are checked together with array operations (one
+    conversion of all the coordinates, one validity test, one area computation for all);
+    anything the fast path does not accept goes through :func:`as_polygon` on its own, which
+    names the polygon and the reason, so the messages are those of :func:`as_polygon`.
 
     Raises
     ------
@@ -260,61 +307,62 @@ def as_polygons(values: Sequence[Any], names: Sequence[str]) -> list[Polygon]:
         As :func:`as_polygon`, for the first bad polygon.
     """
     n = len(values)
-    arrays: list[np.ndarray | None] = []
-    for v in values:
-        if isinstance(v, Polygon) and not v.is_empty and not v.interiors:
-            ring = np.asarray(v.exterior.coords, dtype=float)
-            arrays.append(ring[:-1] if ring.shape[1:] == (2,) else None)
-            continue
-        a = _numeric_array(v) if _is_sequence(v) and len(v) <= MAX_VERTICES + 1 else None
-        if a is not None and len(a) >= 2 and (a[0] == a[-1]).all():
-            a = a[:-1]
-        arrays.append(a)
-    fast = [
-        i
-        for i, a in enumerate(arrays)
-        if a is not None
-        and len(a) >= 3
-        and np.isfinite(a).all()
-        and float(np.abs(a).max()) <= MAX_COORDINATE
-    ]
+    plain = _plain_vertex_lists(values)
+    coords, given = plain if plain is not None else _each_vertex_list(values)
+    counts = given.copy()
+    # A closed ring (last vertex repeating the first) loses its last vertex.
+    ends = np.cumsum(counts) - 1
+    some = counts >= 2
+    closed = np.zeros(n, dtype=bool)
+    closed[some] = (coords[ends[some]] == coords[ends[some] - counts[some] + 1]).all(axis=1)
+    keep = np.ones(len(coords), dtype=bool)
+    keep[ends[closed]] = False
+    coords = coords[keep]
+    counts = counts - closed
+    owner = np.repeat(np.arange(n), counts)
+    wild = ~np.isfinite(coords).all(axis=1)
+    wild[~wild] = np.abs(coords[~wild]).max(axis=1) > MAX_COORDINATE
+    fast = (
+        (counts >= 3)
+        & (given <= MAX_VERTICES + 1)
+        & (np.bincount(owner, weights=wild, minlength=n) == 0)
+    )
     out: list[Polygon | None] = [None] * n
-    if fast:
-        coords = np.concatenate([arrays[i] for i in fast])
-        counts = np.array([len(arrays[i]) for i in fast])  # type: ignore[arg-type]
-        owner = np.repeat(np.arange(len(fast)), counts)
+    if fast.any():
+        rows = fast[owner]
+        coords, counts = coords[rows], counts[fast]
+        index = np.flatnonzero(fast)
+        k = len(index)
+        owner = np.repeat(np.arange(k), counts)
+        starts = np.cumsum(counts) - counts
         # No repeated consecutive vertices (the slow path removes them and re-checks).
         nxt = np.roll(coords, -1, axis=0)
-        last = np.cumsum(counts) - 1
-        nxt[last] = coords[last - counts + 1]
-        repeat = (coords == nxt).all(axis=1)
-        bad_rows = np.zeros(len(fast), dtype=bool)
-        np.logical_or.at(bad_rows, owner, repeat)
-        polys = shapely.polygons(shapely.linearrings(coords, indices=owner))
-        span = np.zeros((len(fast), 2))
-        lo = np.full((len(fast), 2), np.inf)
-        hi = np.full((len(fast), 2), -np.inf)
-        np.minimum.at(lo, owner, coords)
-        np.maximum.at(hi, owner, coords)
-        span = (hi - lo).max(axis=1)
+        last = starts + counts - 1
+        nxt[last] = coords[starts]
+        repeat = np.bincount(owner, weights=(coords == nxt).all(axis=1), minlength=k) > 0
+        rings = shapely.linearrings(coords, indices=owner)
+        polys = shapely.polygons(rings)
+        span = (np.maximum.reduceat(coords, starts) - np.minimum.reduceat(coords, starts)).max(1)
         tiny = 1e-12 * span * span
-        ok = (
-            ~bad_rows
-            & shapely.is_valid(polys)
-            & (shapely.area(polys) > tiny)
-            & (shapely.area(shapely.convex_hull(polys)) > tiny)
-        )
-        if hasattr(shapely, "orient_polygons"):  # shapely >= 2.1
-            oriented = shapely.orient_polygons(polys[ok]) if ok.any() else []
-        else:  # pragma: no cover - older shapely
-            oriented = [orient(p, sign=1.0) for p in polys[ok]]
-        for k, poly in zip(np.flatnonzero(ok), oriented, strict=True):
-            out[fast[int(k)]] = poly
-    result: list[Polygon] = []
-    for i in range(n):
-        poly = out[i]
-        result.append(poly if poly is not None else as_polygon(values[i], names[i]))
-    return result
+        # A valid polygon with area has a convex hull with area: the hull test that tells
+        # collinear vertices from crossings is left to the slow path, which names the reason.
+        ok = ~repeat & shapely.is_valid(polys) & (shapely.area(polys) > tiny)
+        # Reorienting copies a polygon: only the clockwise ones are rebuilt.
+        turn = ok & ~shapely.is_ccw(rings)
+        if turn.any():
+            polys[turn] = counter_clockwise(polys[turn])
+        for i, poly in zip(index[ok].tolist(), polys[ok], strict=True):
+            out[i] = poly
+    return [
+        poly if poly is not None else as_polygon(values[i], names[i]) for i, poly in enumerate(out)
+    ]
+
+
+def counter_clockwise(polys: np.ndarray) -> np.ndarray:
+    """The polygons of an object array with counter-clockwise exteriors and clockwise holes."""
+    if hasattr(shapely, "orient_polygons"):  # shapely >= 2.1
+        return np.asarray(shapely.orient_polygons(polys), dtype=object)
+    return np.asarray([orient(p, sign=1.0) for p in polys], dtype=object)  # pragma: no cover
 
 
 def as_point(value: Any, what: str = "point") -> tuple[float, float]:
