@@ -10,6 +10,7 @@ each input alone for the validation (results and error messages alike).
 from __future__ import annotations
 
 import math
+import pickle
 from collections import deque
 
 import numpy as np
@@ -280,3 +281,18 @@ def test_bulk_validation_gives_what_each_polygon_alone_gives(seed: int) -> None:
     want = [as_polygon(v, n) for v, n in zip(values, names, strict=True)]
     assert all(shapely.equals_exact(got, want, 0.0))
     assert all(p.exterior.is_ccw for p in got)
+
+
+def test_the_lazy_union_is_kept_read_only_and_rebuilt_after_pickling() -> None:
+    env = visplan.Environment(BOUNDARY, crowded_obstacles(0))
+    union = env.obstacle_union
+    assert env.obstacle_union is union  # built once
+    assert _sym_area(union, shapely.union_all(env.obstacles)) < CLOSE
+    with pytest.raises(AttributeError, match="immutable"):
+        env.obstacle_union = Polygon()  # type: ignore[misc]
+    again = pickle.loads(pickle.dumps(env))
+    assert len(again.obstacles) == len(env.obstacles)
+    assert _sym_area(again.obstacle_union, union) < CLOSE
+    assert visplan.Environment(BOUNDARY).obstacle_union.is_empty
+    one = visplan.Environment(BOUNDARY, [box(1, 1, 2, 2)])
+    assert one.obstacle_union is one.obstacles[0]
