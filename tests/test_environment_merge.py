@@ -177,8 +177,9 @@ def _bfs_components(n: int, i: np.ndarray, j: np.ndarray) -> list[set[int]]:
     return out
 
 
+@pytest.mark.parametrize("rounds", [32, 1, 0])
 @pytest.mark.parametrize("seed", range(20))
-def test_components_are_those_of_a_breadth_first_search(seed: int) -> None:
+def test_components_are_those_of_a_breadth_first_search(seed: int, rounds: int) -> None:
     rng = np.random.default_rng(seed)
     n = int(rng.integers(1, 300))
     m = int(rng.integers(0, 2 * n))
@@ -186,12 +187,39 @@ def test_components_are_those_of_a_breadth_first_search(seed: int) -> None:
     if seed % 4 == 0:  # a long path in scrambled order: many rounds of label passing
         perm = rng.permutation(n)
         i, j = perm[:-1], perm[1:]
-    label = _components(n, i, j)
+    label = _components(n, i, j, rounds)  # 1 and 0: finished by the sequential union-find
     groups: dict[int, set[int]] = {}
     for node, lab in enumerate(label.tolist()):
         groups.setdefault(lab, set()).add(node)
     assert sorted(map(sorted, groups.values())) == sorted(map(sorted, _bfs_components(n, i, j)))
     assert all(lab == min(g) for lab, g in groups.items())
+
+
+def test_hooking_needs_no_sequential_finish_on_a_long_chain(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # Label passing without hooking roots needs one round per node on a path in random order;
+    # hooking stays within the rounds, so the sequential finish is never reached.
+    def finish(*_: object) -> None:
+        raise AssertionError("the hooking rounds did not converge")
+
+    monkeypatch.setattr(visplan.environment, "_union_find", finish)
+    rng = np.random.default_rng(7)
+    order = rng.permutation(20_000)
+    label = _components(len(order), order[:-1], order[1:])
+    assert (label == 0).all()
+
+
+def test_a_long_shuffled_chain_of_obstacles_becomes_one() -> None:
+    rng = np.random.default_rng(8)
+    chain = [
+        box(0.5 + 0.01 * k, 7.0 + 0.2 * math.sin(k / 50), 0.52 + 0.01 * k, 7.5) for k in range(1900)
+    ]
+    chain = [chain[k] for k in rng.permutation(len(chain))]
+    env = visplan.Environment(BOUNDARY, [np.asarray(c.exterior.coords).tolist() for c in chain])
+    (merged,) = env.obstacles
+    assert _sym_area(merged, shapely.union_all(chain)) < CLOSE
+    assert merged.exterior.is_ccw
 
 
 def test_group_unions_match_one_union_per_group() -> None:

@@ -339,24 +339,57 @@ def as_environment(value: Any) -> Environment:
     return value
 
 
-def _components(n: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+#: Rounds of hooking before :func:`_components` finishes with a sequential union-find.
+_HOOK_ROUNDS = 32
+
+
+def _components(n: int, i: np.ndarray, j: np.ndarray, rounds: int = _HOOK_ROUNDS) -> np.ndarray:
     """The connected component of each of ``n`` nodes joined by the edges ``(i[k], j[k])``.
 
-    Each component is labelled by its smallest node. Labels shrink along the edges with
-    pointer jumping until nothing changes (a union-find done with array operations: a few
-    dozen passes at most, each linear in the number of edges).
+    Each component is labelled by its smallest node. A union-find done with array operations
+    (in the manner of Shiloach and Vishkin): each round hooks the root of every component onto
+    the smallest root of a component it shares an edge with, then compresses every path until
+    each node points at its root; edges inside one component are dropped as they appear. A
+    handful of rounds suffice on the maps seen (11 for a path of 200,000 nodes in random
+    order); should one need more than ``rounds``, the rest is finished by a sequential
+    union-find over the edges still left, near-linear whatever the order.
     """
     label = np.arange(n)
-    while True:
-        before = label
-        low = np.minimum(label[i], label[j])
-        label = label.copy()
-        np.minimum.at(label, i, low)
-        np.minimum.at(label, j, low)
-        label = label[label]
-        label = label[label]
-        if np.array_equal(label, before):
+    for _ in range(rounds):
+        li, lj = label[i], label[j]
+        apart = li != lj
+        if not apart.any():
             return label
+        i, j, li, lj = i[apart], j[apart], li[apart], lj[apart]
+        np.minimum.at(label, np.maximum(li, lj), np.minimum(li, lj))
+        label = _compress(label)
+    return _union_find(label, i, j)
+
+
+def _compress(label: np.ndarray) -> np.ndarray:
+    """Pointer jumping until every node points at its root (a node that points at itself)."""
+    while True:
+        up = label[label]
+        if np.array_equal(up, label):
+            return label
+        label = up
+
+
+def _union_find(label: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """:func:`_components` finished one edge at a time (roots stay the smallest nodes)."""
+    parent = label.tolist()
+
+    def root(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]  # path halving
+            x = parent[x]
+        return x
+
+    for a, b in zip(i.tolist(), j.tolist(), strict=True):
+        ra, rb = root(a), root(b)
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    return _compress(np.asarray(parent, dtype=label.dtype))
 
 
 def _group_unions(geoms: np.ndarray, group: np.ndarray) -> np.ndarray:
