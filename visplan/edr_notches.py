@@ -43,7 +43,7 @@ def seen_flagged(env: Environment, body: Polygon, flags: np.ndarray) -> BaseGeom
     tri = sweep_visibility_triangles(env, body, None if flags.all() else flags)
     if not tri.fans:
         return Polygon()
-    return union_polygons(tri.fans, env.tolerance)
+    return union_polygons(tri.region_fans(), env.tolerance)
 
 
 @dataclass(frozen=True)

@@ -228,7 +228,7 @@ def _seen(env: Environment, body: Polygon, flags: np.ndarray) -> BaseGeometry:
     tri = sweep_visibility_triangles(env, body, None if flags.all() else flags)
     if not tri.fans:
         return Polygon()
-    arr = np.asarray(tri.fans, dtype=object)
+    arr = tri.region_fans()  # the forward fans add nothing (VisibilityTriangles.region_fans)
     bad = ~shapely.is_valid(arr)
     if bad.any():
         arr[bad] = shapely.make_valid(arr[bad])

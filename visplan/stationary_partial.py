@@ -83,15 +83,25 @@ def clip_to_free(env: Environment, geom: BaseGeometry, target: BaseGeometry) -> 
         return as_region(clean.intersection(env.free_space).difference(target))
 
 
-def fan_union(env: Environment, target: Polygon, aim_uncertainty: float) -> BaseGeometry:
+def fan_union(
+    env: Environment, target: Polygon, aim_uncertainty: float, *, forward: bool = True
+) -> BaseGeometry:
     """The union of the visibility fans (or, with aim uncertainty, of the fat core
     triangles), not yet clipped to free space: :func:`stationary_region` before the clip, for
-    callers that intersect many such unions and clip once."""
+    callers that intersect many such unions and clip once.
+
+    ``forward=False`` leaves the forward fans out of the union: the same region
+    (:meth:`~visplan.visibility_graph.VisibilityTriangles.region_fans`), a fifth faster, with
+    fewer vertices marking its boundary. The public regions keep them: the exact swept region
+    (:mod:`visplan.swept_exact`) is built from those boundaries and was tuned on them.
+    """
     tri = sweep_visibility_triangles(env, target)
     if aim_uncertainty > 0.0:
         polys = aim_filtered_triangles(tri, aim_uncertainty)
-    else:
+    elif forward:
         polys = np.asarray(tri.fans, dtype=object)
+    else:
+        polys = tri.region_fans()
     return union_polygons(polys, env.tolerance)
 
 
@@ -105,6 +115,7 @@ def stationary_details(
 ) -> PartialVisibility:
     """The computation behind :func:`visplan.partial_visibility_details`, on validated input."""
     tri = sweep_visibility_triangles(env, target)
+    # Every fan, forward ones too (see fan_union).
     unfiltered = clip_to_free(env, union_polygons(tri.fans, env.tolerance), target)
     if aim_uncertainty > 0.0:
         fat = aim_filtered_triangles(tri, aim_uncertainty)

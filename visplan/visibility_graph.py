@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from visplan.angular_sweep import (
     ANGLE_EPS,
@@ -119,6 +120,30 @@ class VisibilityTriangles:
 
     def __len__(self) -> int:
         return len(self.kind)
+
+    @property
+    def fan_kind(self) -> np.ndarray:
+        """The kind of each fan (of its run's triangles), shape (len(fans),)."""
+        if len(self) == 0:
+            return np.zeros(0, dtype=int)
+        first = np.r_[True, self.run[1:] != self.run[:-1]]
+        return self.kind[first]
+
+    def region_fans(self) -> np.ndarray:
+        """The fans whose union is the region: the direct and backward ones (object array).
+
+        The forward fans add nothing to it. A placement that sees a point ``x`` of a (flagged)
+        edge ``e`` but no vertex of the target (no end of a flagged edge) has a visible
+        interval of ``e`` around ``x`` whose ends are not vertices; each end is stopped by a
+        vertex ``w`` the sight line grazes (of the environment, or of the target's own body
+        when edges are unflagged), so the placement lies on the extension beyond ``w`` of a
+        ray from the target through ``w``: in a backward triangle at ``w``. Everything else
+        sees a vertex: a direct triangle. (For points of general position; the union is
+        closed, so the rest is its boundary.) Leaving the forward fans out of the union saves
+        a fifth of its time and changes no point of it.
+        """
+        fans = np.asarray(self.fans, dtype=object)
+        return fans[self.fan_kind != KIND_FORWARD]
 
     def polygons(self) -> np.ndarray:
         """The triangles as an array of shapely Polygons (degenerate ones included)."""
@@ -462,8 +487,59 @@ class _Target:
     masked: bool
     hull: Polygon
     touching: np.ndarray  # env vertices on the target's boundary
+    seen_ends: np.ndarray  # (k, 2) ends of the flagged edges
+    seen_hull: BaseGeometry  # their convex hull (a polygon, or a segment)
     direct: list[tuple[np.ndarray, list[tuple[float, float]]]] = field(default_factory=list)
     grazing: list[tuple[np.ndarray, list[tuple[float, float]]]] = field(default_factory=list)
+
+
+def outside_arc(lo: float, hi: float) -> list[tuple[float, float]]:
+    """``free_arcs([(lo, hi)])`` (:mod:`visplan.angular_sweep`) for one open arc, in plain
+    floats: the same operations in the same order, so the same numbers, without the numpy
+    calls (about a tenth of a sweep at a target with few vertices).
+
+    Examples
+    --------
+    >>> outside_arc(0.0, 1.0) == free_arcs([(0.0, 1.0)])
+    True
+    """
+    a, b = lo % TWO_PI, hi % TWO_PI
+    cuts = [a] if a == b else sorted((a, b))
+    ends = [*cuts[1:], cuts[0] + TWO_PI]
+    width = hi - lo
+    keep = [not ((0.5 * (c + e) - lo) % TWO_PI < width) for c, e in zip(cuts, ends, strict=True)]
+    if all(keep):
+        return [(cuts[0], cuts[0] + TWO_PI)]
+    # As visplan.angular_sweep._arcs_from_mask: scan from just after a dropped piece.
+    k = len(cuts)
+    start = keep.index(False) + 1
+    arcs: list[tuple[float, float]] = []
+    cur: list[float] | None = None
+    for step in range(k):
+        i = (start + step) % k
+        c0 = cuts[i] + (TWO_PI if i < start else 0.0)
+        c1 = ends[i] + (TWO_PI if i < start else 0.0)
+        if keep[i]:
+            if cur is None:
+                cur = [c0, c1]
+            else:
+                cur[1] = c1
+        elif cur is not None:
+            arcs.append((cur[0], cur[1]))
+            cur = None
+    if cur is not None:
+        arcs.append((cur[0], cur[1]))
+    return [(math.remainder(x, TWO_PI), math.remainder(x, TWO_PI) + y - x) for x, y in arcs]
+
+
+def _seen_ends(
+    tc: np.ndarray, tseg: np.ndarray, flags: np.ndarray, target: Polygon
+) -> tuple[np.ndarray, BaseGeometry]:
+    """The ends of the flagged edges and their convex hull (all vertices: the target's)."""
+    if flags.all():
+        return tc, target.convex_hull
+    ends = np.unique(tseg[flags].reshape(-1, 2), axis=0)
+    return ends, shapely.multipoints(ends).convex_hull
 
 
 def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
@@ -491,11 +567,20 @@ def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
         if on_seen:
             tgt.direct.append((v, intersect_arcs(free, [_outward(tseg[j]) for j in on_seen])))
         tgt.grazing.append((v, pass_through_arcs(free)))
+    # One query for all the target's vertices; most have no environment edge near them.
+    qk, qj = idx.tree.query(shapely.points(tgt.tc), predicate="dwithin", distance=tol)
+    near_by_vertex: dict[int, list[int]] = {}
+    for k, j in zip(qk.tolist(), qj.tolist(), strict=True):
+        near_by_vertex.setdefault(k, []).append(j)
     for k in range(m):
         v = tgt.tc[k]
         own = [wedge(v, tseg[(k - 1) % m], tseg[k])]
-        near_env = idx.tree.query(Point(v), predicate="dwithin", distance=tol)
-        free = beside(free_arcs([*own, *idx.touching_arcs(v, near_env)]), own)
+        if k in near_by_vertex:
+            near_env = np.asarray(near_by_vertex[k], dtype=np.int64)
+            free = beside(free_arcs([*own, *idx.touching_arcs(v, near_env)]), own)
+        else:
+            # Nothing else there: the free arc is the complement of the target's wedge.
+            free = outside_arc(*own[0])
         if not tgt.masked:
             tgt.direct.append((v, free))
             continue
@@ -598,26 +683,43 @@ def _pass_through(
     vert, a_lo, a_hi = vert[keep], a_lo[keep], a_hi[keep]
     if len(vert) == 0:
         return
-    # The directions from each vertex towards the target: the angular span of its vertices
-    # (measured from the direction of the hull's centroid), or everything from on the hull.
     v = idx.ab[vert, 0]
-    centroid = np.asarray(tgt.hull.centroid.coords[0])
-    ref = np.arctan2(centroid[1] - v[:, 1], centroid[0] - v[:, 0])
-    rel = tgt.tc[None, :, :] - v[:, None, :]
-    ang = np.mod(np.arctan2(rel[..., 1], rel[..., 0]) - ref[:, None] + math.pi, TWO_PI) - math.pi
-    s0 = ref + ang.min(axis=1)
-    s1 = ref + ang.max(axis=1)
-    on_hull = shapely.distance(tgt.hull, shapely.points(v)) <= idx.tol
-    s0 = np.where(on_hull, -math.pi, s0)
-    s1 = np.where(on_hull, math.pi, s1)
+    s0, s1 = _towards_seen(tgt, v, idx.tol)
     row, lo, hi = clip_arcs(vert, a_lo, a_hi, s0, s1)
     _forward_and_backward(ctx, out, v[row], lo, hi, seen)
 
 
+def _towards_seen(tgt: _Target, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """The directions from each point ``v`` (rows) in which a flagged target edge can lie.
+
+    A ray meets a segment only between the directions of its two ends, so a forward piece
+    that ends on a flagged edge lies in the angular span of the flagged edges' ends (measured
+    from the direction of their hull's centroid), or anywhere from on that hull. Clipping the
+    forward sweeps to it drops only pieces that would be thrown away, and its ends are
+    directions of target vertices, which are events of the sweep anyway: the kept pieces are
+    the same.
+    """
+    centroid = np.asarray(tgt.seen_hull.centroid.coords[0])
+    ref = np.arctan2(centroid[1] - v[:, 1], centroid[0] - v[:, 0])
+    rel = tgt.seen_ends[None, :, :] - v[:, None, :]
+    ang = np.mod(np.arctan2(rel[..., 1], rel[..., 0]) - ref[:, None] + math.pi, TWO_PI) - math.pi
+    s0 = ref + ang.min(axis=1)
+    s1 = ref + ang.max(axis=1)
+    on_hull = shapely.distance(tgt.seen_hull, shapely.points(v)) <= tol
+    s0 = np.where(on_hull, -math.pi, s0)
+    s1 = np.where(on_hull, math.pi, s1)
+    return s0, s1
+
+
 def _grazing(ctx: SweepContext, out: _Builder, tgt: _Target, seen: np.ndarray) -> None:
-    """With unflagged edges: pass-through sweeps at points of the target's own boundary."""
+    """With unflagged edges: pass-through sweeps at points of the target's own boundary,
+    clipped to the directions of the flagged edges (:func:`_towards_seen`)."""
     apex, lo, hi = _jobs(tgt.grazing)
-    _forward_and_backward(ctx, out, apex, lo, hi, seen)
+    if len(apex) == 0:
+        return
+    s0, s1 = _towards_seen(tgt, apex, ctx.tol)
+    row, lo, hi = clip_arcs(np.arange(len(apex)), lo, hi, s0, s1)
+    _forward_and_backward(ctx, out, apex[row], lo, hi, seen)
 
 
 def pinch_points(env: Environment) -> np.ndarray:
@@ -699,6 +801,7 @@ def sweep_visibility_triangles(
         not bool(flags.all()),
         target.convex_hull,
         shapely.dwithin(idx.points, target.exterior, tol),
+        *_seen_ends(tc, tseg, flags, target),
     )
     reach = 2.0 * idx.scale
     # Small maps are swept whole at once; large ones outwards from a few edge lengths.

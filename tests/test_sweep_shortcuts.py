@@ -1,0 +1,110 @@
+"""The sweep's shortcuts change no result (paper 3.2.1, and 5.1 for the one-sided targets).
+
+Each shortcut is checked against the general computation it stands in for:
+
+* :func:`visplan.visibility_graph.outside_arc` against ``free_arcs`` and ``beside`` of
+  :mod:`visplan.angular_sweep` on random wedges: the same floats, bit for bit;
+* the union of :meth:`VisibilityTriangles.region_fans` (forward fans left out) against the
+  pairwise union of every triangle, on random scenes with every edge, or a random set of
+  edges, to be seen;
+* the forward sweeps clipped to the directions of the flagged edges against the same sweeps
+  clipped only to the target's hull (the clip switched off): the same triangles that end on
+  a flagged edge, the same region.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from random_scenes import random_scene
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
+
+import visplan.visibility_graph as vg
+from visplan.angular_sweep import beside, free_arcs, wedge
+from visplan.visibility_graph import KIND_FORWARD, outside_arc, sweep_visibility_triangles
+
+
+def test_outside_arc_is_free_arcs_of_one_wedge() -> None:
+    rng = np.random.default_rng(3)
+    cases = []
+    for i in range(20_000):
+        v, a, b = rng.normal(size=(3, 2))
+        if i % 5 == 0:  # round coordinates: collinear edges, right angles, repeated angles
+            v, a, b = np.round(v, 1), np.round(a, 1), np.round(b, 1)
+        cases.append(wedge(v, np.array([a, v]), np.array([v, b])))
+    cases += [(0.0, 0.0), (1.0, 1.0), (-math.pi, math.pi), (0.5, 0.5 + 2 * math.pi - 1e-15)]
+    for lo, hi in cases:
+        assert outside_arc(lo, hi) == beside(free_arcs([(lo, hi)]), [(lo, hi)]), (lo, hi)
+
+
+def _pairwise(polys: np.ndarray) -> Polygon:
+    out = Polygon()
+    for p in polys:
+        if p.is_valid and p.area > 0.0:
+            out = out.union(p)
+    return out
+
+
+def _random_flags(rng: np.random.Generator, m: int) -> np.ndarray:
+    flags = rng.random(m) < 0.5
+    flags[int(rng.integers(m))] = True
+    return flags
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_region_fans_cover_every_triangle(seed: int) -> None:
+    """Leaving the forward fans out loses nothing: every triangle, forward ones included, is
+    covered by the union of the others (pairwise unions, no cascade)."""
+    env, target = random_scene(seed)
+    target = orient(target, sign=1.0)
+    rng = np.random.default_rng(seed)
+    m = len(target.exterior.coords) - 1
+    for flags in (None, _random_flags(rng, m)):
+        tri = sweep_visibility_triangles(env, target, flags)
+        region = shapely.union_all(tri.region_fans())
+        everything = _pairwise(tri.polygons())
+        assert len(tri.region_fans()) < len(tri.fans) or not (tri.fan_kind == KIND_FORWARD).any()
+        assert everything.difference(region).area < 1e-9 * max(everything.area, 1.0), seed
+        assert region.difference(everything).area < 1e-9 * max(everything.area, 1.0), seed
+
+
+def _flagged_forward(tri: vg.VisibilityTriangles) -> set[tuple[float, ...]]:
+    """The forward triangles (rounded corners) that end on the target."""
+    keep = (tri.kind == KIND_FORWARD) & (tri.far_polygon == vg.TARGET)
+    rows = np.round(np.column_stack([tri.apex, tri.p0, tri.p1])[keep], 9)
+    return {tuple(r) for r in rows.tolist()}
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_clip_to_the_flagged_edges_drops_nothing(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    env, target = random_scene(seed)
+    target = orient(target, sign=1.0)
+    rng = np.random.default_rng(100 + seed)
+    m = len(target.exterior.coords) - 1
+    flags = _random_flags(rng, m)
+    clipped = sweep_visibility_triangles(env, target, flags)
+
+    def whole_hull(tgt: vg._Target, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+        hull = orient(Polygon(tgt.tc), sign=1.0).convex_hull
+        full = shapely.distance(hull, shapely.points(v)) <= tol
+        rel = tgt.tc[None, :, :] - v[:, None, :]
+        c = np.asarray(hull.centroid.coords[0])
+        ref = np.arctan2(c[1] - v[:, 1], c[0] - v[:, 0])
+        ang = np.arctan2(rel[..., 1], rel[..., 0]) - ref[:, None]
+        ang = np.mod(ang + math.pi, 2 * math.pi) - math.pi
+        s0 = np.where(full, -math.pi, ref + ang.min(axis=1))
+        s1 = np.where(full, math.pi, ref + ang.max(axis=1))
+        return s0, s1
+
+    monkeypatch.setattr(vg, "_towards_seen", whole_hull)
+    unclipped = sweep_visibility_triangles(env, target, flags)
+    assert _flagged_forward(clipped) == _flagged_forward(unclipped), seed
+    a = shapely.union_all(clipped.region_fans())
+    b = shapely.union_all(unclipped.region_fans())
+    assert a.symmetric_difference(b).area < 1e-9 * max(b.area, 1.0), seed
