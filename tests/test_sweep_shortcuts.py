@@ -23,6 +23,7 @@ from random_scenes import random_scene
 from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
+import visplan
 import visplan.visibility_graph as vg
 from visplan.angular_sweep import beside, free_arcs, wedge
 from visplan.visibility_graph import KIND_FORWARD, outside_arc, sweep_visibility_triangles
@@ -65,11 +66,36 @@ def test_region_fans_cover_every_triangle(seed: int) -> None:
     m = len(target.exterior.coords) - 1
     for flags in (None, _random_flags(rng, m)):
         tri = sweep_visibility_triangles(env, target, flags)
-        region = shapely.union_all(tri.region_fans())
         everything = _pairwise(tri.polygons())
         assert len(tri.region_fans()) < len(tri.fans) or not (tri.fan_kind == KIND_FORWARD).any()
-        assert everything.difference(region).area < 1e-9 * max(everything.area, 1.0), seed
-        assert region.difference(everything).area < 1e-9 * max(everything.area, 1.0), seed
+        for only in (False, True):
+            fans = sweep_visibility_triangles(env, target, flags, region_only=only).region_fans()
+            region = shapely.union_all(fans)
+            assert everything.difference(region).area < 1e-9 * max(everything.area, 1.0), seed
+            assert region.difference(everything).area < 1e-9 * max(everything.area, 1.0), seed
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_region_only_sweep_of_a_convex_target(seed: int) -> None:
+    """A convex target swept with ``region_only``: each vertex's direct sweep keeps to the arc
+    where the silhouette ends (much less than its whole free arc), and the region is the
+    union of every triangle of the full sweep."""
+    env, target = random_scene(seed)
+    target = orient(target.convex_hull, sign=1.0)
+    if not env.free_space.contains(target):
+        pytest.skip("the hull leaves free space in this scene")  # pragma: no cover
+    full = sweep_visibility_triangles(env, target)
+    only = sweep_visibility_triangles(env, target, region_only=True)
+    direct = full.kind == vg.KIND_DIRECT
+    only_direct = only.kind == vg.KIND_DIRECT
+    spread = (full.angle1 - full.angle0)[direct].sum()
+    assert (only.angle1 - only.angle0)[only_direct].sum() < 0.75 * spread, seed
+    everything = _pairwise(full.polygons())
+    region = shapely.union_all(only.region_fans())
+    assert everything.difference(region).area < 1e-9 * max(everything.area, 1.0), seed
+    assert region.difference(everything).area < 1e-9 * max(everything.area, 1.0), seed
+    keep = env.free_space.difference(target)
+    assert abs(region.intersection(keep).area - visplan.partial_visibility(env, target).area) < 1e-7
 
 
 def _flagged_forward(tri: vg.VisibilityTriangles) -> set[tuple[float, ...]]:

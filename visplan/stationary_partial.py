@@ -84,24 +84,26 @@ def clip_to_free(env: Environment, geom: BaseGeometry, target: BaseGeometry) -> 
 
 
 def fan_union(
-    env: Environment, target: Polygon, aim_uncertainty: float, *, forward: bool = True
+    env: Environment, target: Polygon, aim_uncertainty: float, *, region_only: bool = False
 ) -> BaseGeometry:
     """The union of the visibility fans (or, with aim uncertainty, of the fat core
     triangles), not yet clipped to free space: :func:`stationary_region` before the clip, for
     callers that intersect many such unions and clip once.
 
-    ``forward=False`` leaves the forward fans out of the union: the same region
-    (:meth:`~visplan.visibility_graph.VisibilityTriangles.region_fans`), a fifth faster, with
-    fewer vertices marking its boundary. The public regions keep them: the exact swept region
+    ``region_only`` sweeps and unites only what the region needs (the ``region_only`` sweep of
+    :func:`~visplan.visibility_graph.sweep_visibility_triangles` and
+    :meth:`~visplan.visibility_graph.VisibilityTriangles.region_fans`, without aim
+    uncertainty): the same region, in about half the time, with fewer vertices marking its
+    boundary. The public regions keep every fan: the exact swept region
     (:mod:`visplan.swept_exact`) is built from those boundaries and was tuned on them.
     """
-    tri = sweep_visibility_triangles(env, target)
     if aim_uncertainty > 0.0:
+        tri = sweep_visibility_triangles(env, target)
         polys = aim_filtered_triangles(tri, aim_uncertainty)
-    elif forward:
-        polys = np.asarray(tri.fans, dtype=object)
+    elif region_only:
+        polys = sweep_visibility_triangles(env, target, region_only=True).region_fans()
     else:
-        polys = tri.region_fans()
+        polys = np.asarray(sweep_visibility_triangles(env, target).fans, dtype=object)
     return union_polygons(polys, env.tolerance)
 
 

@@ -134,7 +134,7 @@ def _sees_some(env: Environment, k: Region, eps: float) -> BaseGeometry:
         if part.area <= 0.0:
             continue
         filled = orient(Polygon(part.exterior), sign=1.0)
-        regions.append(fan_union(env, filled, eps, forward=False))
+        regions.append(fan_union(env, filled, eps, region_only=True))
     if not regions:
         return Polygon()
     return regions[0] if len(regions) == 1 else union_polygons(regions)
@@ -290,7 +290,7 @@ def partial_visibility_bounds_details(
     placed = [
         _placed(a, float(x), float(y), theta) for x, y in samples for theta in motion.orientations
     ]
-    outer_parts = [fan_union(env, p, 0.0, forward=False) for p in placed]
+    outer_parts = [fan_union(env, p, 0.0, region_only=True) for p in placed]
     # Each sampled region excludes its own placement of the target; so does their meet.
     keep_out = shapely.union_all([motion.swept_inner, *placed])
     outer = clip_to_free(env, meet(outer_parts, env.scale, inner=False), keep_out)

@@ -542,9 +542,13 @@ def _seen_ends(
     return ends, shapely.multipoints(ends).convex_hull
 
 
-def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
+def _apexes_on_target(
+    idx: _EnvIndex, target: Polygon, tgt: _Target, silhouette: bool = False
+) -> None:
     """The target's own vertices and the env vertices on its boundary: their free arcs, as
-    direct apexes (their visibility polygons) and, with unflagged edges, grazing ones.
+    direct apexes (their visibility polygons) and, with unflagged edges, grazing ones. With
+    ``silhouette`` (a convex target, every edge flagged) a vertex's direct arc keeps only the
+    directions outward of its incoming edge and not outward of its outgoing one.
 
     Only the free arcs beside the target's own material count: where the target touches a
     point at which obstacles meet (a pinch point), the other wedges around it are reached from
@@ -582,12 +586,26 @@ def _apexes_on_target(idx: _EnvIndex, target: Polygon, tgt: _Target) -> None:
             # Nothing else there: the free arc is the complement of the target's wedge.
             free = outside_arc(*own[0])
         if not tgt.masked:
+            if silhouette:
+                # Only towards where the target's silhouette ends at v (see the caller).
+                lo, hi = own[0]
+                end = [(hi, lo + math.pi)]
+                free = end if k not in near_by_vertex else intersect_arcs(free, end)
+                if not free or free[0][1] - free[0][0] <= 0.0:
+                    continue
             tgt.direct.append((v, free))
             continue
         ends = [j for j in ((k - 1) % m, k) if flags[j]]
         if ends:
             tgt.direct.append((v, intersect_arcs(free, [_outward(tseg[j]) for j in ends])))
         tgt.grazing.append((v, pass_through_arcs(free)))
+
+
+def _convex(tc: np.ndarray) -> bool:
+    """Whether the counter-clockwise ring ``tc`` turns left (or goes straight) everywhere."""
+    d = np.roll(tc, -1, axis=0) - tc
+    e = np.roll(d, -1, axis=0)
+    return bool(np.all(d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0] >= 0.0))
 
 
 def _jobs(apexes: list[tuple[np.ndarray, list[tuple[float, float]]]]) -> tuple[np.ndarray, ...]:
@@ -749,7 +767,11 @@ def pinch_points(env: Environment) -> np.ndarray:
 
 
 def sweep_visibility_triangles(
-    env: Environment, target: Polygon, visible: Sequence[bool] | np.ndarray | None = None
+    env: Environment,
+    target: Polygon,
+    visible: Sequence[bool] | np.ndarray | None = None,
+    *,
+    region_only: bool = False,
 ) -> VisibilityTriangles:
     """The visibility triangles of a stationary target (paper 3.2.1); see the module docstring.
 
@@ -765,6 +787,18 @@ def sweep_visibility_triangles(
         from its outward side; the other edges still occlude, as parts of the opaque body. This
         is the one-sided segment target ``A'`` of the paper's section 5.1 (the target minus its
         overlap segments). None (the default) flags every edge.
+
+    region_only
+        Only the triangles the region needs, for callers that take the union of
+        :meth:`VisibilityTriangles.region_fans`: for a convex target with every edge flagged
+        each vertex ``t`` is swept only over the directions outward of the edge that ends at
+        ``t`` and not outward of the edge that starts there (an arc as wide as the turn at
+        ``t``). The union is the same. A placement ``p`` that sees a vertex of a convex target
+        faces a chain of its edges; walking along the chain from that vertex, in the order of
+        the boundary, the visible part either reaches the chain's last vertex (seen from
+        ``p``, which lies in exactly that arc of it) or is stopped by a vertex the sight line
+        grazes, and then ``p`` lies in a backward triangle there (module notes). Environment
+        vertices on the target keep their whole arcs.
 
     Returns
     -------
@@ -811,7 +845,8 @@ def sweep_visibility_triangles(
         idx.ab, idx.tree, idx.ab[:, 0], idx.vertex_tree, tseg, tol, reach, start, step
     )
     out = _Builder(seg, poly)
-    _apexes_on_target(idx, target, tgt)
+    silhouette = region_only and not tgt.masked and _convex(tc)
+    _apexes_on_target(idx, target, tgt, silhouette)
     _direct(ctx, out, tgt)
     _pass_through(ctx, out, idx, tgt, seen)
     if tgt.masked:
