@@ -40,7 +40,7 @@ def seen_flagged(env: Environment, body: Polygon, flags: np.ndarray) -> BaseGeom
     """Exactly the placements that see a flagged edge of the opaque ``body`` (unclipped)."""
     if not flags.any():
         return Polygon()
-    tri = sweep_visibility_triangles(env, body, None if flags.all() else flags)
+    tri = sweep_visibility_triangles(env, body, None if flags.all() else flags, region_only=True)
     if not tri.fans:
         return Polygon()
     return union_polygons(tri.region_fans(), env.tolerance)

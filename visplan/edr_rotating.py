@@ -225,7 +225,7 @@ def _placed_edge(p0: np.ndarray, p1: np.ndarray, q: np.ndarray, theta: float) ->
 def _seen(env: Environment, body: Polygon, flags: np.ndarray) -> BaseGeometry:
     if not flags.any():
         return Polygon()
-    tri = sweep_visibility_triangles(env, body, None if flags.all() else flags)
+    tri = sweep_visibility_triangles(env, body, None if flags.all() else flags, region_only=True)
     if not tri.fans:
         return Polygon()
     arr = tri.region_fans()  # the forward fans add nothing (VisibilityTriangles.region_fans)

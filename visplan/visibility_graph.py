@@ -595,6 +595,20 @@ def _apexes_on_target(
                     continue
             tgt.direct.append((v, free))
             continue
+        if silhouette:
+            # Only where a walk along flagged edges ends (see the caller); a convex body
+            # stops no sight line to its own edges, so nothing grazes its vertices.
+            before, after = (k - 1) % m, k
+            if not flags[before]:
+                continue
+            if flags[after]:
+                lo, hi = own[0]
+                arc = intersect_arcs(free, [(hi, lo + math.pi)])
+            else:
+                arc = intersect_arcs(free, [_outward(tseg[before])])
+            if arc:
+                tgt.direct.append((v, arc))
+            continue
         ends = [j for j in ((k - 1) % m, k) if flags[j]]
         if ends:
             tgt.direct.append((v, intersect_arcs(free, [_outward(tseg[j]) for j in ends])))
@@ -797,8 +811,12 @@ def sweep_visibility_triangles(
         faces a chain of its edges; walking along the chain from that vertex, in the order of
         the boundary, the visible part either reaches the chain's last vertex (seen from
         ``p``, which lies in exactly that arc of it) or is stopped by a vertex the sight line
-        grazes, and then ``p`` lies in a backward triangle there (module notes). Environment
-        vertices on the target keep their whole arcs.
+        grazes, and then ``p`` lies in a backward triangle there (module notes). With some
+        edges unflagged the walk goes along flagged edges only: a vertex is swept only if the
+        edge ending there is flagged, over that edge's outward side (and, if the next edge is
+        flagged too, not outward of it), and a convex body, which stops no sight line to its
+        own edges, needs no grazing sweeps. Environment vertices on the target keep their
+        whole arcs.
 
     Returns
     -------
@@ -845,7 +863,7 @@ def sweep_visibility_triangles(
         idx.ab, idx.tree, idx.ab[:, 0], idx.vertex_tree, tseg, tol, reach, start, step
     )
     out = _Builder(seg, poly)
-    silhouette = region_only and not tgt.masked and _convex(tc)
+    silhouette = region_only and _convex(tc)
     _apexes_on_target(idx, target, tgt, silhouette)
     _direct(ctx, out, tgt)
     _pass_through(ctx, out, idx, tgt, seen)
