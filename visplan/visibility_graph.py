@@ -485,7 +485,6 @@ class _Target:
     tseg: np.ndarray  # (m, 2, 2) edges
     flags: np.ndarray  # (m,) edges to be seen
     masked: bool
-    hull: Polygon
     touching: np.ndarray  # env vertices on the target's boundary
     seen_ends: np.ndarray  # (k, 2) ends of the flagged edges
     seen_hull: BaseGeometry  # their convex hull (a polygon, or a segment)
@@ -851,7 +850,6 @@ def sweep_visibility_triangles(
         tseg,
         flags,
         not bool(flags.all()),
-        target.convex_hull,
         shapely.dwithin(idx.points, target.exterior, tol),
         *_seen_ends(tc, tseg, flags, target),
     )
