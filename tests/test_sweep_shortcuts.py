@@ -82,8 +82,7 @@ def test_region_only_sweep_of_a_convex_target(seed: int) -> None:
     union of every triangle of the full sweep."""
     env, target = random_scene(seed)
     target = orient(target.convex_hull, sign=1.0)
-    if not env.free_space.contains(target):
-        pytest.skip("the hull leaves free space in this scene")  # pragma: no cover
+    assert env.free_space.contains(target), seed  # these seeds' hulls stay in free space
     full = sweep_visibility_triangles(env, target)
     only = sweep_visibility_triangles(env, target, region_only=True)
     direct = full.kind == vg.KIND_DIRECT
