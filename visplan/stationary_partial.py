@@ -83,15 +83,27 @@ def clip_to_free(env: Environment, geom: BaseGeometry, target: BaseGeometry) -> 
         return as_region(clean.intersection(env.free_space).difference(target))
 
 
-def fan_union(env: Environment, target: Polygon, aim_uncertainty: float) -> BaseGeometry:
+def fan_union(
+    env: Environment, target: Polygon, aim_uncertainty: float, *, region_only: bool = False
+) -> BaseGeometry:
     """The union of the visibility fans (or, with aim uncertainty, of the fat core
     triangles), not yet clipped to free space: :func:`stationary_region` before the clip, for
-    callers that intersect many such unions and clip once."""
-    tri = sweep_visibility_triangles(env, target)
+    callers that intersect many such unions and clip once.
+
+    ``region_only`` sweeps and unites only what the region needs (the ``region_only`` sweep of
+    :func:`~visplan.visibility_graph.sweep_visibility_triangles` and
+    :meth:`~visplan.visibility_graph.VisibilityTriangles.region_fans`, without aim
+    uncertainty): the same region, in about half the time, with fewer vertices marking its
+    boundary. The public regions keep every fan: the exact swept region
+    (:mod:`visplan.swept_exact`) is built from those boundaries and was tuned on them.
+    """
     if aim_uncertainty > 0.0:
+        tri = sweep_visibility_triangles(env, target)
         polys = aim_filtered_triangles(tri, aim_uncertainty)
+    elif region_only:
+        polys = sweep_visibility_triangles(env, target, region_only=True).region_fans()
     else:
-        polys = np.asarray(tri.fans, dtype=object)
+        polys = np.asarray(sweep_visibility_triangles(env, target).fans, dtype=object)
     return union_polygons(polys, env.tolerance)
 
 
@@ -105,6 +117,7 @@ def stationary_details(
 ) -> PartialVisibility:
     """The computation behind :func:`visplan.partial_visibility_details`, on validated input."""
     tri = sweep_visibility_triangles(env, target)
+    # Every fan, forward ones too (see fan_union).
     unfiltered = clip_to_free(env, union_polygons(tri.fans, env.tolerance), target)
     if aim_uncertainty > 0.0:
         fat = aim_filtered_triangles(tri, aim_uncertainty)
