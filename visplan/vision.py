@@ -47,7 +47,9 @@ pixel ``(i, j)`` is ``(i + 0.5, j + 0.5)``. Boxes are ``(x0, y0, x1, y1)``, half
 
 from __future__ import annotations
 
+import functools
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -83,8 +85,21 @@ __all__ = [
     "scale_model",
 ]
 
+#: Side [px] of the blocks of translations that the one coarse correlation bounds (a power of
+#: two): the pyramid in :func:`_candidates` halves the blocks down to single translations.
+_TOP = 4
+
+#: :func:`_candidates` falls back to one full correlation when the blocks that survive the
+#: coarse bound would cost more gathered pixels than this many per translation searched (dense
+#: clutter, where a correlation is cheaper; either way the candidates are a superset of the
+#: matches, so the choice changes no result, only the time).
+_GATHER_BUDGET = 4.0
+
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
+
+#: Derived data of each model, kept across frames: {step: (x, y, weights, coarse template)}.
+_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[int, _Level]] = weakref.WeakKeyDictionary()
 
 
 # -- matching ----------------------------------------------------------------------------------
@@ -145,21 +160,30 @@ def _limit(threshold: float) -> int:
     return math.floor(threshold * threshold + 1e-9)
 
 
+@functools.lru_cache(maxsize=8)
+def _disc(limit: int) -> np.ndarray:
+    """The offsets ``dx^2 + dy^2 <= limit`` as a uint8 structuring element (read-only).
+
+    Not ``cv2.getStructuringElement(cv2.MORPH_ELLIPSE, ...)``: its 5 x 5 ellipse holds the
+    offset (2, 1), at squared distance 5 > 4, so it would count edges beyond a 2 px threshold.
+    """
+    r = math.isqrt(limit)
+    offsets = np.arange(-r, r + 1)
+    disc = (offsets[:, None] ** 2 + offsets[None, :] ** 2 <= limit).astype(np.uint8)
+    disc.setflags(write=False)
+    return disc
+
+
 def _within(edges: np.ndarray, threshold: float) -> np.ndarray:
-    """Whether each pixel is at most ``threshold`` [px] from an edge pixel (Euclidean).
+    """uint8 0/1: whether each pixel is at most ``threshold`` [px] from an edge pixel
+    (Euclidean), for a 0/1 uint8 (or bool) edge map.
 
     A dilation by the disc of the offsets ``dx^2 + dy^2 <= threshold^2``: exactly the pixels
     whose distance transform is within the threshold, without computing the distances (the
     matcher needs them only at the few translations that match, see :func:`_distances`).
     """
-    limit = _limit(threshold)
-    r = math.isqrt(limit)
-    offsets = np.arange(-r, r + 1)
-    disc = (offsets[:, None] ** 2 + offsets[None, :] ** 2 <= limit).astype(np.uint8)
-    grown = cv2.dilate(
-        (edges != 0).astype(np.uint8), disc, borderType=cv2.BORDER_CONSTANT, borderValue=0
-    )
-    return grown != 0
+    src = edges.view(np.uint8) if edges.dtype == np.bool_ else edges
+    return cv2.dilate(src, _disc(_limit(threshold)), borderType=cv2.BORDER_CONSTANT, borderValue=0)
 
 
 def _distances(edges: np.ndarray, window: tuple[int, int, int, int], margin: int) -> np.ndarray:
@@ -183,6 +207,228 @@ def _correlate(image: np.ndarray, template: np.ndarray, *, exact: bool = True) -
     ``exact=False`` the float sums themselves (within 0.5 of them, cheaper to threshold)."""
     out = cv2.matchTemplate(image.astype(np.float32), template.astype(np.float32), cv2.TM_CCORR)
     return np.rint(out).astype(np.int64) if exact else out
+
+
+@dataclass(frozen=True)
+class _Level:
+    """The model seen at a pyramid step ``s``: its points grouped by the ``s x s`` cell
+    ``(x // s, y // s)`` they fall in, ``weights`` points to a cell."""
+
+    x: np.ndarray  # (n_cells,) int64, cell column
+    y: np.ndarray  # (n_cells,) int64, cell row
+    weights: np.ndarray  # (n_cells,) float32
+    template: np.ndarray  # (rows, cols) uint8 image of the weights
+
+
+def _level(model: EdgeModel, step: int) -> _Level:
+    levels = _PYRAMIDS.setdefault(model, {})
+    if step not in levels:
+        cells, weights = np.unique(model.points // step, axis=0, return_counts=True)
+        x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
+        template = np.zeros((int(y.max()) + 1, int(x.max()) + 1), np.uint8)
+        template[y, x] = weights  # at most step^2 <= 255 points share a cell
+        levels[step] = _Level(x, y, weights.astype(np.float32), template)
+    return levels[step]
+
+
+def _grown(near: np.ndarray, step: int) -> np.ndarray:
+    """``out[a, b] = max of near[a : a + 2 step - 1, b : b + 2 step - 1]`` (0 past the edge)."""
+    return cv2.dilate(
+        near,
+        np.ones((2 * step - 1, 2 * step - 1), np.uint8),
+        anchor=(0, 0),
+        borderType=cv2.BORDER_CONSTANT,
+        borderValue=0,
+    )
+
+
+def _candidates(
+    near: np.ndarray, model: EdgeModel, k: int, top: int = _TOP
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every translation ``(v, u)`` at which at least ``k`` model points land on ``near``
+    (a uint8 0/1 map), with its count: ``(v, u, count)`` int64 arrays, in no set order.
+
+    A branch-and-bound over blocks of translations (Huttenlocher and Rucklidge's
+    coarse-to-fine search, with exact integer bounds). Write a model point as ``p = s q + r``
+    with its cell ``q = p // s`` and ``0 <= r < s``. For every translation ``t = s J + d``
+    (``0 <= d < s``) of the ``s x s`` block at ``s J``, ``t + p = s (J + q) + (d + r)`` with
+    ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= grown_s[s (J + q)]``, where ``grown_s`` is
+    ``near`` dilated by a ``(2 s - 1)``-square anchored at its top-left (:func:`_grown`).
+    Summed over the points, ``count(t) <= sum over cells q of weight(q) grown_s[s (J + q)]``
+    for the whole block. At the top step the bound of every block is one small correlation
+    (the grown map sampled every ``s`` pixels against the cells' weights, ``s^2`` times fewer
+    pixels than the full correlation); a block whose bound reaches ``k`` is split in four and
+    its quarters bounded at step ``s / 2`` by gathering the grown map at their cells, and so on
+    down to step 1, where the bound is the exact count. A translation with ``k`` points has
+    every block around it bounded by at least ``k``, so none is lost; the bounds are sums of
+    small integers (float32 sums exact, and the correlation's rounding is below 0.5).
+    ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every translation by one full
+    correlation instead.
+    """
+    W = near.shape[1]
+    found = _pyramid(near, model, k, top) if top > 1 else None
+    if found is None:  # top == 1, or dense clutter
+        ok = _correlate(near, model.mask(), exact=False) >= k - 1.5
+        found = np.divmod(np.flatnonzero(ok), ok.shape[1])
+    v, u = found
+    # The exact counts (the bound at step 1).
+    ys, xs = model.points[:, 1].astype(np.int64), model.points[:, 0].astype(np.int64)
+    at = (v * W + u)[:, None] + (ys * W + xs)[None, :]
+    count = near.ravel()[at].sum(axis=1, dtype=np.int64)
+    keep = count >= k
+    return v[keep], u[keep], count[keep]
+
+
+def _pyramid(
+    near: np.ndarray, model: EdgeModel, k: int, top: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The translations ``(v, u)`` whose bound at step 1 (see :func:`_candidates`) is still to
+    be checked, or None when the gathers would cost more than one full correlation."""
+    H, W = near.shape
+    w, h = model.size
+    nv, nu = H - h + 1, W - w + 1
+    coarse = np.ascontiguousarray(_grown(near, top)[::top, ::top])
+    bound = cv2.matchTemplate(coarse, _level(model, top).template, cv2.TM_CCORR)
+    bound = bound[: -(-nv // top), : -(-nu // top)]
+    v, u = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
+    v, u = v * top, u * top
+    step = top
+    while step > 1:
+        step //= 2
+        v, u = _quarters(v, u, step, nv, nu)
+        lv = _level(model, step)
+        if len(v) * len(lv.x) > _GATHER_BUDGET * nv * nu:
+            return None  # dense clutter: one full correlation costs less than the gathers
+        if step > 1:
+            grown = _grown(near, step).ravel()
+            at = (v * W + u)[:, None] + (lv.y * (step * W) + lv.x * step)[None, :]
+            keep = grown[at].astype(np.float32) @ lv.weights >= k - 0.5
+            v, u = v[keep], u[keep]
+    return v, u
+
+
+def _quarters(
+    v: np.ndarray, u: np.ndarray, step: int, nv: int, nu: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The four ``step``-blocks of each ``2 step``-block at ``(v, u)`` that start on one of the
+    ``nv x nu`` translations."""
+    v = (v[:, None] + np.array([0, 0, step, step])).ravel()
+    u = (u[:, None] + np.array([0, step, 0, step])).ravel()
+    inside = (v < nv) & (u < nu)
+    return v[inside], u[inside]
+
+
+@functools.lru_cache(maxsize=8)
+def _squared_levels(limit: int) -> tuple[int, ...]:
+    """The squared lengths ``dx^2 + dy^2 <= limit`` of integer offsets, ascending."""
+    r = math.isqrt(limit)
+    lengths = {dx * dx + dy * dy for dx in range(r + 1) for dy in range(r + 1)}
+    return tuple(sorted(x for x in lengths if x <= limit))
+
+
+def _partial_distances(
+    edges: np.ndarray, model: EdgeModel, k: int, threshold: float, v: np.ndarray, u: np.ndarray
+) -> np.ndarray:
+    """``h_K`` [px] at the matches ``(v, u)`` (translations with ``k`` points within
+    ``threshold``), as float32 ``cv2.distanceTransform`` values (``DIST_MASK_PRECISE`` gives
+    exactly ``sqrt`` of the integer squared distance, rounded to float32), in float64.
+
+    ``h_K^2`` is the least squared length ``l`` of an integer offset such that ``k`` points
+    have an edge within ``sqrt(l)``: the count at ``l`` is a dilation by the disc of squared
+    radius ``l`` (:func:`_within`), tried for each such ``l`` up to the threshold on the
+    matches' window only (at most ``threshold`` from a point, so edges farther out do not
+    matter); the count at the threshold itself is ``k`` or more by hypothesis. With many
+    lengths below the threshold (above 2.9 px), one distance transform of the window instead.
+    """
+    h, w = edges.shape
+    bh, bw = model.size[1], model.size[0]
+    limit = _limit(threshold)
+    r = math.isqrt(limit)
+    levels = _squared_levels(limit)
+    a0, a1 = max(0, int(v.min()) - r), min(h, int(v.max()) + bh + r)
+    b0, b1 = max(0, int(u.min()) - r), min(w, int(u.max()) + bw + r)
+    region = np.ascontiguousarray(edges[a0:a1, b0:b1]).view(np.uint8)
+    ys, xs = model.points[:, 1].astype(np.int64), model.points[:, 0].astype(np.int64)
+    at = ((v - a0) * (b1 - b0) + (u - b0))[:, None] + (ys * (b1 - b0) + xs)[None, :]
+    if len(levels) > 8:
+        dist = cv2.distanceTransform(
+            np.where(region, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+        ).ravel()
+        out = np.empty(len(v))
+        for start in range(0, len(v), _CHUNK):
+            d = dist[at[start : start + _CHUNK]].astype(np.float64)
+            out[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
+        return out
+    # code = how many of the lengths below the threshold's reach an edge from the pixel (the
+    # discs are nested): the K-th largest code over a match's points gives its h_K^2 (points
+    # farther than the threshold get code 0, as at the threshold, which cannot move the K-th
+    # largest: at least k points are within it).
+    below = levels[:-1]
+    code = region.copy()
+    for level in below[1:]:
+        code += _within(region, math.sqrt(level))
+    n = model.n_points
+    kth = np.partition(code.ravel()[at], n - k, axis=1)[:, n - k]
+    squared = np.asarray(levels)[len(below) - kth.astype(np.int64)]
+    return np.sqrt(squared).astype(np.float32).astype(np.float64)
+
+
+def _match_arrays(
+    edges: np.ndarray,
+    model: EdgeModel,
+    fraction: float,
+    threshold: float,
+    reverse_fraction: float | None,
+    top: int = _TOP,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The matches of :func:`find_matches` as arrays ``(v, u, count, h_K, reverse)`` over a
+    bool edge map that holds the model's box, in no set order (``reverse`` None unless asked).
+
+    The count of model points within ``threshold`` of an edge comes from :func:`_candidates`
+    on the thresholded map (a dilation, :func:`_within`); the reverse fraction and ``h_K``
+    (a distance transform over the matches' window only) are computed at the matches alone.
+    """
+    W = edges.shape[1]
+    w, h = model.size
+    k = max(1, math.ceil(fraction * model.n_points - 1e-9))
+    near = _within(edges, threshold)
+    v, u, count = _candidates(near, model, k, top)
+    rev = None
+    if reverse_fraction is not None and len(v):
+        e8 = np.ascontiguousarray(edges).view(np.uint8)
+        integral = cv2.integral(e8).astype(np.int64)  # [r, c]: edge pixels above-left of (r, c)
+        inside = integral[v + h, u + w] - integral[v, u + w] - integral[v + h, u] + integral[v, u]
+        ys, xs = np.nonzero(_within(model.mask(), threshold))
+        at = (v * W + u)[:, None] + (ys.astype(np.int64) * W + xs)[None, :]
+        close = e8.ravel()[at].sum(axis=1, dtype=np.int64)
+        rev = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
+        keep = rev >= reverse_fraction - 1e-12
+        v, u, count, rev = v[keep], u[keep], count[keep], rev[keep]
+    if len(v) == 0:
+        empty = np.zeros(0, np.int64)
+        return empty, empty, empty, np.zeros(0), rev
+    hk = _partial_distances(edges, model, k, threshold, v, u)
+    return v, u, count, hk, rev
+
+
+def _arguments(
+    model: object,
+    fraction: object,
+    threshold: object,
+    reverse_fraction: object,
+    what: str,
+) -> tuple[float, float, float | None]:
+    """The matcher's checked arguments ``(fraction, threshold, reverse_fraction)``."""
+    if not isinstance(model, EdgeModel):
+        raise VisionError(f"{what}: expected an EdgeModel, got {type(model).__name__}")
+    f = _number(fraction, f"{what}: fraction", low=0.0, high=1.0, low_open=True)
+    t = _number(threshold, f"{what}: threshold", low=0.0)
+    rf = None
+    if reverse_fraction is not None:
+        rf = _number(
+            reverse_fraction, f"{what}: reverse_fraction", low=0.0, high=1.0, low_open=True
+        )
+    return f, t, rf
 
 
 def find_matches(
@@ -241,15 +487,7 @@ def find_matches(
     [(5, 4, 1.0)]
     """
     e = _edge_map(edges, "find_matches: edges")
-    if not isinstance(model, EdgeModel):
-        raise VisionError(f"find_matches: expected an EdgeModel, got {type(model).__name__}")
-    f = _number(fraction, "find_matches: fraction", low=0.0, high=1.0, low_open=True)
-    t = _number(threshold, "find_matches: threshold", low=0.0)
-    rf = None
-    if reverse_fraction is not None:
-        rf = _number(
-            reverse_fraction, "find_matches: reverse_fraction", low=0.0, high=1.0, low_open=True
-        )
+    f, t, rf = _arguments(model, fraction, threshold, reverse_fraction, "find_matches")
     x0, y0, x1, y1 = (
         (0, 0, e.shape[1], e.shape[0]) if roi is None else _box(roi, "find_matches: roi", e.shape)
     )
@@ -257,64 +495,25 @@ def find_matches(
     w, h = model.size
     if w > sub.shape[1] or h > sub.shape[0] or not sub.any():
         return []
+    vs, us, counts, hks, revs = _match_arrays(sub, model, f, t, rf)
     n = model.n_points
-    k = max(1, math.ceil(f * n - 1e-9))
-    near = _within(sub, t)
-    template = model.mask()
-    # The correlation (computed by FFT for large models) is a float sum of 0/1 products:
-    # rounded, it is exact, but translations one short are re-counted exactly below anyway.
-    ok = _correlate(near, template, exact=False) >= k - 1.5
-    reverse_map = None
-    if rf is not None:
-        model_near = _within(template, t)
-        inside = _correlate(sub, np.ones_like(template))
-        close = _correlate(sub, model_near)
-        reverse_map = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
-        ok &= reverse_map >= rf - 1e-12
-    vs, us = np.divmod(np.flatnonzero(ok), ok.shape[1])  # np.nonzero is 10x slower in 2-D
-    xs, ys = model.points[:, 0], model.points[:, 1]
-    # Exact counts at the candidate translations, then the distances (a distance transform
-    # over the matches' window only: h_K <= threshold, so edges farther out do not matter).
-    kept_v, kept_u, kept_n = [], [], []
-    for start in range(0, len(vs), _CHUNK):
-        cv, cu = vs[start : start + _CHUNK], us[start : start + _CHUNK]
-        counts = near[cv[:, None] + ys[None, :], cu[:, None] + xs[None, :]].sum(axis=1)
-        keep = counts >= k
-        kept_v.append(cv[keep])
-        kept_u.append(cu[keep])
-        kept_n.append(counts[keep])
-    mv = np.concatenate(kept_v) if kept_v else np.zeros(0, np.int64)
-    if len(mv) == 0:
-        return []
-    mu, mn = np.concatenate(kept_u), np.concatenate(kept_n)
-    window = (int(mv.min()), int(mv.max()) + h, int(mu.min()), int(mu.max()) + w)
-    dist = _distances(sub, window, math.isqrt(_limit(t)) + 1)
-    out: list[Match] = []
     ax, ay = model.anchor
-    for start in range(0, len(mv), _CHUNK):
-        cv, cu, counts = (
-            mv[start : start + _CHUNK],
-            mu[start : start + _CHUNK],
-            mn[start : start + _CHUNK],
-        )
-        rows = cv[:, None] + ys[None, :] - window[0]
-        cols = cu[:, None] + xs[None, :] - window[2]
-        d = dist[rows, cols].astype(np.float64)
-        hk = np.partition(d, k - 1, axis=1)[:, k - 1]
-        for i in range(len(cv)):
-            v, u = int(cv[i]), int(cu[i])
-            rev = None if reverse_map is None else float(reverse_map[v, u])
-            out.append(
-                Match(
-                    u + x0,
-                    v + y0,
-                    int(counts[i]) / n,
-                    float(hk[i]),
-                    rev,
-                    (u + x0, v + y0, u + x0 + w, v + y0 + h),
-                    (u + x0 + ax, v + y0 + ay),
-                )
+    out: list[Match] = []
+    rev_list = [None] * len(vs) if revs is None else revs.tolist()
+    for v, u, c, hk, rev in zip(
+        vs.tolist(), us.tolist(), counts.tolist(), hks.tolist(), rev_list, strict=True
+    ):
+        out.append(
+            Match(
+                u + x0,
+                v + y0,
+                c / n,
+                hk,
+                rev,
+                (u + x0, v + y0, u + x0 + w, v + y0 + h),
+                (u + x0 + ax, v + y0 + ay),
             )
+        )
     out.sort(key=_rank)
     return out
 
@@ -491,15 +690,65 @@ def locate(
         In frame coordinates, best first; empty when the target is not seen.
     """
     img = _image(frame, "locate: frame")
+    f, t, rf = _arguments(model, fraction, threshold, reverse_fraction, "locate")
+    assert isinstance(model, EdgeModel)
     if expected is None:
         crop, (ox, oy) = img, (0, 0)
     else:
         crop, (ox, oy) = crop_to_expected(img, expected)
     edges = intensity_edges(crop, low=low, high=high, blur=blur)
-    matches = find_matches(
-        edges, model, fraction=fraction, threshold=threshold, reverse_fraction=reverse_fraction
-    )
-    return group_matches([m._shifted(ox, oy) for m in matches])
+    w, h = model.size
+    if w > edges.shape[1] or h > edges.shape[0] or not edges.any():
+        return []
+    return _detections(*_match_arrays(edges, model, f, t, rf), model, (ox, oy))
+
+
+def _detections(
+    v: np.ndarray,
+    u: np.ndarray,
+    count: np.ndarray,
+    hk: np.ndarray,
+    rev: np.ndarray | None,
+    model: EdgeModel,
+    offset: tuple[int, int],
+) -> list[Detection]:
+    """:func:`group_matches` of the matches given as arrays (:func:`_match_arrays`), shifted
+    by ``offset`` ``(dx, dy)`` [px]: the 8-connected components of the matching translations
+    (``cv2.connectedComponents`` on their window), each with its best match by :func:`_rank`
+    (only the best of each group is made a :class:`Match`)."""
+    if len(v) == 0:
+        return []
+    # Rank order, best first: the keys of _rank, the last one given the primary.
+    minus_rev = np.full(len(v), 1.0) if rev is None else -rev
+    order = np.lexsort((u, v, minus_rev, hk, -count))
+    v0, u0 = int(v.min()), int(u.min())
+    mask = np.zeros((int(v.max()) - v0 + 1, int(u.max()) - u0 + 1), np.uint8)
+    mask[v - v0, u - u0] = 1
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
+    label = labels[v - v0, u - u0]
+    # Each group's best is its first translation in rank order; groups go by their best.
+    _, first = np.unique(label[order], return_index=True)
+    dx, dy = offset
+    w, h = model.size
+    ax, ay = model.anchor
+    n = model.n_points
+    out = []
+    for i in np.sort(first).tolist():
+        j = int(order[i])
+        left, top, width, height, size = stats[label[j]].tolist()
+        bu, bv = int(u[j]), int(v[j])
+        best = Match(
+            bu + dx,
+            bv + dy,
+            int(count[j]) / n,
+            float(hk[j]),
+            None if rev is None else float(rev[j]),
+            (bu + dx, bv + dy, bu + dx + w, bv + dy + h),
+            (bu + ax + dx, bv + ay + dy),
+        )
+        x0, y0 = u0 + left + dx, v0 + top + dy
+        out.append(Detection(best, size, (x0, y0, x0 + width, y0 + height)))
+    return out
 
 
 def bearing_of(
