@@ -338,7 +338,8 @@ def _partial_distances(
     radius ``l`` (:func:`_within`), tried for each such ``l`` up to the threshold on the
     matches' window only (at most ``threshold`` from a point, so edges farther out do not
     matter); the count at the threshold itself is ``k`` or more by hypothesis. With many
-    lengths below the threshold (above 2.9 px), one distance transform of the window instead.
+    lengths below the threshold (more than 8 lengths, from sqrt(13) = 3.61 px on), one distance
+    transform of the window instead.
     """
     h, w = edges.shape
     bh, bw = model.size[1], model.size[0]
