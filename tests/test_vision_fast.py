@@ -140,6 +140,25 @@ def test_random_maps_give_the_exact_path_matches_on_every_path(seed, top, budget
     assert_same(got, want, model)
 
 
+@pytest.mark.parametrize("top", [2, 4, 8, 16])
+@pytest.mark.parametrize("size", [(1, 1), (1, 5), (5, 1), (2, 3), (3, 17)])
+def test_models_narrower_than_a_block_give_each_translation_once(top, size, monkeypatch):
+    """A block's right quarters lie past the last column when the model is narrower than the
+    block: they must not wrap round to the next row (another block, seen twice)."""
+    monkeypatch.setattr(vision, "_TOP", top)
+    monkeypatch.setattr(vision, "_GATHER_BUDGET", math.inf)
+    rng = np.random.default_rng(top * 100 + size[0] * 10 + size[1])
+    w, h = size
+    flat = rng.choice(w * h, size=max(1, (w * h) // 2), replace=False)
+    flat[0] = 0
+    pts = np.column_stack([flat % w, flat // w])
+    pts = np.vstack([pts, [[w - 1, h - 1]]])
+    model = EdgeModel(pts, 4.0, (w, h), (w / 2, h / 2))
+    edges = rng.random((23, 21)) < 0.3
+    got = find_matches(edges, model, fraction=0.5, threshold=1.0)
+    assert_same(got, exact_matches(edges, model.points, model.size, 0.5, 1.0), model)
+
+
 def test_dense_clutter_takes_the_full_correlation_and_a_sparse_frame_does_not(
     base_model, monkeypatch
 ):
@@ -176,7 +195,8 @@ def test_the_block_bound_keeps_every_translation_with_k_points(seed):
             found = vision._pyramid(near, model, k, top)
             if found is None:
                 continue
-            kept = set(zip(found[0].tolist(), found[1].tolist(), strict=True))
+            v, u = np.divmod(found, W)
+            kept = set(zip(v.tolist(), u.tolist(), strict=True))
             need = {tuple(t) for t in np.argwhere(counts >= k).tolist()}
             assert need <= kept, (top, k)
 

@@ -95,11 +95,17 @@ _TOP = 4
 #: matches, so the choice changes no result, only the time).
 _GATHER_BUDGET = 4.0
 
+#: The quarters of a block of translations: row and column offsets in units of their side.
+_DV = np.array([0, 0, 1, 1])
+_DU = np.array([0, 1, 0, 1])
+
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
 
 #: Derived data of each model, kept across frames: {step: (x, y, weights, coarse template)}.
-_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[int, _Level]] = weakref.WeakKeyDictionary()
+_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[object, _Level | np.ndarray]] = (
+    weakref.WeakKeyDictionary()
+)
 
 
 # -- matching ----------------------------------------------------------------------------------
@@ -228,7 +234,9 @@ def _level(model: EdgeModel, step: int) -> _Level:
         template = np.zeros((int(y.max()) + 1, int(x.max()) + 1), np.uint8)
         template[y, x] = weights  # at most step^2 <= 255 points share a cell
         levels[step] = _Level(x, y, weights.astype(np.float32), template)
-    return levels[step]
+    out = levels[step]
+    assert isinstance(out, _Level)
+    return out
 
 
 def _grown(near: np.ndarray, step: int) -> np.ndarray:
@@ -269,53 +277,59 @@ def _candidates(
     found = _pyramid(near, model, k, top) if top > 1 else None
     if found is None:  # top == 1, or dense clutter
         ok = _correlate(near, model.mask(), exact=False) >= k - 1.5
-        found = np.divmod(np.flatnonzero(ok), ok.shape[1])
-    v, u = found
+        v, u = np.divmod(np.flatnonzero(ok), ok.shape[1])
+        found = v * W + u
     # The exact counts (the bound at step 1).
-    ys, xs = model.points[:, 1].astype(np.int64), model.points[:, 0].astype(np.int64)
-    at = (v * W + u)[:, None] + (ys * W + xs)[None, :]
-    count = near.ravel()[at].sum(axis=1, dtype=np.int64)
+    count = near.ravel()[found[:, None] + _offsets(model, 1, W)[None, :]].sum(
+        axis=1, dtype=np.int64
+    )
     keep = count >= k
-    return v[keep], u[keep], count[keep]
+    v, u = np.divmod(found[keep], W)
+    return v, u, count[keep]
 
 
-def _pyramid(
-    near: np.ndarray, model: EdgeModel, k: int, top: int
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """The translations ``(v, u)`` whose bound at step 1 (see :func:`_candidates`) is still to
-    be checked, or None when the gathers would cost more than one full correlation."""
+def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
+    """Flat offsets, in an image ``width`` px wide, of the model's cells at ``step`` (scaled
+    back to pixels: the cell ``q`` starts at pixel ``step q``); kept across frames."""
+    levels = _PYRAMIDS.setdefault(model, {})
+    key = (step, width)
+    if key not in levels:
+        lv = _level(model, step)
+        levels[key] = (lv.y * width + lv.x) * step
+    out = levels[key]
+    assert isinstance(out, np.ndarray)
+    return out
+
+
+def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray | None:
+    """The translations (flat pixel indices ``v W + u``) whose bound at step 1 (see
+    :func:`_candidates`) is still to be checked, or None when the gathers would cost more than
+    one full correlation."""
     H, W = near.shape
     w, h = model.size
     nv, nu = H - h + 1, W - w + 1
     coarse = np.ascontiguousarray(_grown(near, top)[::top, ::top])
     bound = cv2.matchTemplate(coarse, _level(model, top).template, cv2.TM_CCORR)
     bound = bound[: -(-nv // top), : -(-nu // top)]
-    v, u = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
-    v, u = v * top, u * top
+    jv, ju = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
+    q = (jv * W + ju) * top
     step = top
     while step > 1:
         step //= 2
-        v, u = _quarters(v, u, step, nv, nu)
+        # The four quarters of each block left, those that start on a translation.
+        # (Columns are checked on the parent's: a quarter past the last column must not wrap
+        # round to the next row, where it would be another block, maybe twice.)
+        pv, pu = np.divmod(q, W)
+        ok = (pv[:, None] + _DV * step < nv) & (pu[:, None] + _DU * step < nu)
+        q = (q[:, None] + (_DV * (step * W) + _DU * step))[ok]
         lv = _level(model, step)
-        if len(v) * len(lv.x) > _GATHER_BUDGET * nv * nu:
+        if len(q) * len(lv.x) > _GATHER_BUDGET * nv * nu:
             return None  # dense clutter: one full correlation costs less than the gathers
         if step > 1:
             grown = _grown(near, step).ravel()
-            at = (v * W + u)[:, None] + (lv.y * (step * W) + lv.x * step)[None, :]
-            keep = grown[at].astype(np.float32) @ lv.weights >= k - 0.5
-            v, u = v[keep], u[keep]
-    return v, u
-
-
-def _quarters(
-    v: np.ndarray, u: np.ndarray, step: int, nv: int, nu: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """The four ``step``-blocks of each ``2 step``-block at ``(v, u)`` that start on one of the
-    ``nv x nu`` translations."""
-    v = (v[:, None] + np.array([0, 0, step, step])).ravel()
-    u = (u[:, None] + np.array([0, step, 0, step])).ravel()
-    inside = (v < nv) & (u < nu)
-    return v[inside], u[inside]
+            at = q[:, None] + _offsets(model, step, W)[None, :]
+            q = q[grown[at].astype(np.float32) @ lv.weights >= k - 0.5]
+    return q
 
 
 @functools.lru_cache(maxsize=8)
