@@ -17,14 +17,21 @@ random clutter and noise, as in tests/test_vision.py), with models of about 200 
   threshold accumulated by adding one shifted copy of the thresholded map per model point (the
   direct way, without correlation); timed in full and checked to give the same matches.
 
-Each figure is the best of several repetitions (wall clock); the machine's load average is
-printed because other processes share it.
+Each figure is the best of several runs (wall clock); ``locate`` and ``Canny`` are timed
+interleaved, call for call, in three repetitions, and the ratio of each repetition is printed
+(the lowest and highest of the three). The machine's load average and OpenCV's thread count
+(left at OpenCV's default, as the vision loop leaves it) are printed because other processes
+share the cores. ``--profile`` also prints the top of a cProfile of ``locate`` per model.
 """
 
 from __future__ import annotations
 
+import argparse
+import cProfile
+import io
 import math
 import os
+import pstats
 import sys
 import time
 from functools import partial
@@ -89,6 +96,28 @@ def best_of(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]
     return min(times)
 
 
+def interleaved(fns: list, rounds: int) -> list[float]:  # type: ignore[type-arg]
+    """Best time [s] of each function over ``rounds`` rounds, one call of each per round."""
+    best = [math.inf] * len(fns)
+    for _ in range(rounds):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best
+
+
+def profile(fn, calls: int, top: int = 12) -> str:  # type: ignore[no-untyped-def]
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(calls):
+        fn()
+    prof.disable()
+    out = io.StringIO()
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(top)
+    return out.getvalue()
+
+
 def brute_h_k(edges: np.ndarray, model: EdgeModel, translations: np.ndarray) -> np.ndarray:
     """h_K at each translation (u, v): all model points against all image edge points."""
     img = np.argwhere(edges)[:, ::-1].astype(float)
@@ -118,7 +147,13 @@ def shift_and_add(edges: np.ndarray, model: EdgeModel) -> set[tuple[int, int]]:
 
 
 def main() -> None:
-    print(f"load average: {', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--profile", action="store_true", help="also profile locate")
+    args = parser.parse_args()
+    print(
+        f"load average: {', '.join(f'{x:.2f}' for x in os.getloadavg())}; "
+        f"OpenCV threads: {cv2.getNumThreads()}"
+    )
     model_img = np.empty((100, 120, 3), np.uint8)
     model_img[:] = GREY
     draw_lily(model_img, (60, 50), 1.0)
@@ -131,6 +166,7 @@ def main() -> None:
         f"{'shift+add':>9} {'ratio':>6}"
     )
     print(header)
+    profiles = []
     for distance in (4.0, 2.5, 1.5):
         model = scale_model(base, distance)
         img = frame(4.0 / distance)
@@ -139,8 +175,11 @@ def main() -> None:
         t_match = best_of(
             partial(find_matches, edges, model, fraction=FRACTION, threshold=THRESHOLD), 20
         )
-        t_locate = best_of(partial(locate, img, model), 20)
-        t_canny = best_of(partial(intensity_edges, img), 20)
+        ratios, t_locate, t_canny = [], math.inf, math.inf
+        for _ in range(3):
+            t_l, t_c = interleaved([partial(locate, img, model), partial(intensity_edges, img)], 20)
+            ratios.append(t_l / t_c)
+            t_locate, t_canny = min(t_locate, t_l), min(t_canny, t_c)
         w, h = model.size
         n_t = (edges.shape[1] - w + 1) * (edges.shape[0] - h + 1)
         sample = np.column_stack(
@@ -161,20 +200,26 @@ def main() -> None:
         )
         t_shift = best_of(partial(shift_and_add, edges, model), 3)
         same = shift_and_add(edges, model) == found
+        spread = f"{min(ratios):.2f}-{max(ratios):.2f}x"
         print(
             f"{distance:>7.1f}m {model.n_points:>6} {w:>3}x{h:<3} {int(edges.sum()):>5} "
             f"{len(matches):>7} {t_match * 1e3:>10.2f}ms {t_locate * 1e3:>6.2f}ms "
-            f"{t_canny * 1e3:>5.2f}ms {t_locate / t_canny:>11.2f}x "
+            f"{t_canny * 1e3:>5.2f}ms {spread:>12} "
             f"{t_brute:>11.1f}s {t_brute / t_match:>6.0f}x {t_shift * 1e3:>7.1f}ms "
             f"{t_shift / t_match:>5.1f}x"
         )
         if not (agree and same):
             print(f"  MISMATCH: brute-force sample agrees={agree}, shift-and-add agrees={same}")
+        if args.profile:
+            profiles.append((distance, profile(partial(locate, img, model), 2000)))
     print(
         f"(brute force timed on {SAMPLE} translations and extrapolated to all; "
         "ratios = baseline time / find_matches time; Canny = intensity_edges alone on the frame, "
-        "the floor of locate)"
+        "the floor of locate; locate/Canny: lowest-highest of 3 interleaved repetitions)"
     )
+    for distance, text in profiles:
+        print(f"\n-- cProfile of 2000 locate calls, model at {distance:.1f} m --")
+        print("\n".join(line for line in text.splitlines() if line.strip())[:3000])
 
 
 if __name__ == "__main__":
