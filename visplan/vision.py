@@ -95,7 +95,7 @@ _TOP = 4
 #: matches, so the choice changes no result, only the time).
 _GATHER_BUDGET = 4.0
 
-#: The quarters of a block of translations: row and column offsets in units of their side.
+#: The quarters of a block of translations: row and column offsets of their blocks.
 _DV = np.array([0, 0, 1, 1])
 _DU = np.array([0, 1, 0, 1])
 
@@ -239,15 +239,22 @@ def _level(model: EdgeModel, step: int) -> _Level:
     return out
 
 
-def _grown(near: np.ndarray, step: int) -> np.ndarray:
-    """``out[a, b] = max of near[a : a + 2 step - 1, b : b + 2 step - 1]`` (0 past the edge)."""
-    return cv2.dilate(
-        near,
-        np.ones((2 * step - 1, 2 * step - 1), np.uint8),
-        anchor=(0, 0),
-        borderType=cv2.BORDER_CONSTANT,
-        borderValue=0,
-    )
+def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
+    """``[S_1, S_2, S_4, ..., S_top]``: ``S_s[a, b]`` is the max of ``near`` over the
+    ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s - 2]`` (0 past the edge), so
+    ``S_1 = near``. Each map comes from the one before by a 3 x 3 max anchored at the top-left,
+    sampled every other pixel: the three squares of side ``2 s - 1`` at ``s a``, ``s (a + 1)``
+    and ``s (a + 2)`` cover ``[s a, s a + 4 s - 2]``, the square of side ``4 s - 1`` at
+    ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near`` is full size.
+    """
+    maps = [near]
+    square = np.ones((3, 3), np.uint8)
+    for _ in range(top.bit_length() - 1):
+        grown = cv2.dilate(
+            maps[-1], square, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
+        )
+        maps.append(np.ascontiguousarray(grown[::2, ::2]))
+    return maps
 
 
 def _candidates(
@@ -259,19 +266,18 @@ def _candidates(
     A branch-and-bound over blocks of translations (Huttenlocher and Rucklidge's
     coarse-to-fine search, with exact integer bounds). Write a model point as ``p = s q + r``
     with its cell ``q = p // s`` and ``0 <= r < s``. For every translation ``t = s J + d``
-    (``0 <= d < s``) of the ``s x s`` block at ``s J``, ``t + p = s (J + q) + (d + r)`` with
-    ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= grown_s[s (J + q)]``, where ``grown_s`` is
-    ``near`` dilated by a ``(2 s - 1)``-square anchored at its top-left (:func:`_grown`).
-    Summed over the points, ``count(t) <= sum over cells q of weight(q) grown_s[s (J + q)]``
-    for the whole block. At the top step the bound of every block is one small correlation
-    (the grown map sampled every ``s`` pixels against the cells' weights, ``s^2`` times fewer
-    pixels than the full correlation); a block whose bound reaches ``k`` is split in four and
-    its quarters bounded at step ``s / 2`` by gathering the grown map at their cells, and so on
-    down to step 1, where the bound is the exact count. A translation with ``k`` points has
-    every block around it bounded by at least ``k``, so none is lost; the bounds are sums of
-    small integers (float32 sums exact, and the correlation's rounding is below 0.5).
-    ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every translation by one full
-    correlation instead.
+    (``0 <= d < s``) of the ``s x s`` block ``J``, ``t + p = s (J + q) + (d + r)`` with
+    ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= S_s[J + q]``, the max of ``near`` over the
+    ``(2 s - 1)``-square at ``s (J + q)`` (:func:`_sampled_maps`). Summed over the points,
+    ``count(t) <= sum over cells q of weight(q) S_s[J + q]`` for the whole block. At the top
+    step the bound of every block is one small correlation (``S_top`` against the cells'
+    weights, ``top^2`` times fewer pixels than the full correlation); a block whose bound
+    reaches ``k`` is split in four and its quarters bounded at step ``s / 2`` by gathering
+    ``S_{s/2}`` at their cells, and so on down to step 1, where the bound is the exact count. A
+    translation with ``k`` points has every block around it bounded by at least ``k``, so none
+    is lost; the bounds are sums of small integers (float32 sums exact, and the correlation's
+    rounding is below 0.5). ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every
+    translation by one full correlation instead.
     """
     W = near.shape[1]
     found = _pyramid(near, model, k, top) if top > 1 else None
@@ -289,13 +295,13 @@ def _candidates(
 
 
 def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
-    """Flat offsets, in an image ``width`` px wide, of the model's cells at ``step`` (scaled
-    back to pixels: the cell ``q`` starts at pixel ``step q``); kept across frames."""
+    """Flat offsets of the model's cells at ``step`` in a map ``width`` px wide sampled every
+    ``step`` pixels (at step 1: of its points in the image); kept across frames."""
     levels = _PYRAMIDS.setdefault(model, {})
     key = (step, width)
     if key not in levels:
         lv = _level(model, step)
-        levels[key] = (lv.y * width + lv.x) * step
+        levels[key] = lv.y * width + lv.x
     out = levels[key]
     assert isinstance(out, np.ndarray)
     return out
@@ -308,28 +314,26 @@ def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray
     H, W = near.shape
     w, h = model.size
     nv, nu = H - h + 1, W - w + 1
-    coarse = np.ascontiguousarray(_grown(near, top)[::top, ::top])
-    bound = cv2.matchTemplate(coarse, _level(model, top).template, cv2.TM_CCORR)
+    maps = _sampled_maps(near, top)
+    bound = cv2.matchTemplate(maps[-1], _level(model, top).template, cv2.TM_CCORR)
     bound = bound[: -(-nv // top), : -(-nu // top)]
-    jv, ju = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
-    q = (jv * W + ju) * top
-    step = top
+    bj, bi = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
+    step, level = top, len(maps) - 1
     while step > 1:
-        step //= 2
+        step, level = step // 2, level - 1
         # The four quarters of each block left, those that start on a translation.
-        # (Columns are checked on the parent's: a quarter past the last column must not wrap
-        # round to the next row, where it would be another block, maybe twice.)
-        pv, pu = np.divmod(q, W)
-        ok = (pv[:, None] + _DV * step < nv) & (pu[:, None] + _DU * step < nu)
-        q = (q[:, None] + (_DV * (step * W) + _DU * step))[ok]
+        bj, bi = (2 * bj[:, None] + _DV).ravel(), (2 * bi[:, None] + _DU).ravel()
+        inside = (bj * step < nv) & (bi * step < nu)
+        bj, bi = bj[inside], bi[inside]
         lv = _level(model, step)
-        if len(q) * len(lv.x) > _GATHER_BUDGET * nv * nu:
+        if len(bj) * len(lv.x) > _GATHER_BUDGET * nv * nu:
             return None  # dense clutter: one full correlation costs less than the gathers
         if step > 1:
-            grown = _grown(near, step).ravel()
-            at = q[:, None] + _offsets(model, step, W)[None, :]
-            q = q[grown[at].astype(np.float32) @ lv.weights >= k - 0.5]
-    return q
+            width = maps[level].shape[1]
+            at = (bj * width + bi)[:, None] + _offsets(model, step, width)[None, :]
+            keep = maps[level].ravel()[at].astype(np.float32) @ lv.weights >= k - 0.5
+            bj, bi = bj[keep], bi[keep]
+    return bj * W + bi
 
 
 @functools.lru_cache(maxsize=8)
@@ -338,6 +342,17 @@ def _squared_levels(limit: int) -> tuple[int, ...]:
     r = math.isqrt(limit)
     lengths = {dx * dx + dy * dy for dx in range(r + 1) for dy in range(r + 1)}
     return tuple(sorted(x for x in lengths if x <= limit))
+
+
+@functools.lru_cache(maxsize=8)
+def _lengths_by_code(limit: int) -> np.ndarray:
+    """``out[c]`` = the length [px] of the squared length ``c`` places below the largest one
+    up to ``limit`` (code ``c`` of :func:`_partial_distances`), as the float32 value of the
+    distance transform, in float64 (read-only)."""
+    levels = _squared_levels(limit)
+    out = np.sqrt(np.array(levels[::-1], np.float64)).astype(np.float32).astype(np.float64)
+    out.setflags(write=False)
+    return out
 
 
 def _partial_distances(
@@ -350,21 +365,20 @@ def _partial_distances(
     ``h_K^2`` is the least squared length ``l`` of an integer offset such that ``k`` points
     have an edge within ``sqrt(l)``: the count at ``l`` is a dilation by the disc of squared
     radius ``l`` (:func:`_within`), tried for each such ``l`` up to the threshold on the
-    matches' window only (at most ``threshold`` from a point, so edges farther out do not
+    rows of the matches' points only (edges farther than ``threshold`` from a point do not
     matter); the count at the threshold itself is ``k`` or more by hypothesis. With many
     lengths below the threshold (more than 8 lengths, from sqrt(13) = 3.61 px on), one distance
-    transform of the window instead.
+    transform of those rows instead. ``edges`` must be C-contiguous.
     """
     h, w = edges.shape
-    bh, bw = model.size[1], model.size[0]
     limit = _limit(threshold)
     r = math.isqrt(limit)
     levels = _squared_levels(limit)
-    a0, a1 = max(0, int(v.min()) - r), min(h, int(v.max()) + bh + r)
-    b0, b1 = max(0, int(u.min()) - r), min(w, int(u.max()) + bw + r)
-    region = np.ascontiguousarray(edges[a0:a1, b0:b1]).view(np.uint8)
-    ys, xs = model.points[:, 1].astype(np.int64), model.points[:, 0].astype(np.int64)
-    at = ((v - a0) * (b1 - b0) + (u - b0))[:, None] + (ys * (b1 - b0) + xs)[None, :]
+    # The rows the matches' points lie on, and r more each side, in full width: an offset in
+    # the region is the same as in the image.
+    a0, a1 = max(0, int(v.min()) - r), min(h, int(v.max()) + model.size[1] + r)
+    region = edges[a0:a1].view(np.uint8)
+    at = ((v - a0) * w + u)[:, None] + _offsets(model, 1, w)[None, :]
     if len(levels) > 8:
         dist = cv2.distanceTransform(
             np.where(region, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
@@ -384,8 +398,7 @@ def _partial_distances(
         code += _within(region, math.sqrt(level))
     n = model.n_points
     kth = np.partition(code.ravel()[at], n - k, axis=1)[:, n - k]
-    squared = np.asarray(levels)[len(below) - kth.astype(np.int64)]
-    return np.sqrt(squared).astype(np.float32).astype(np.float64)
+    return _lengths_by_code(limit)[kth]
 
 
 def _match_arrays(
@@ -403,6 +416,7 @@ def _match_arrays(
     on the thresholded map (a dilation, :func:`_within`); the reverse fraction and ``h_K``
     (a distance transform over the matches' window only) are computed at the matches alone.
     """
+    edges = np.ascontiguousarray(edges)
     W = edges.shape[1]
     w, h = model.size
     k = max(1, math.ceil(fraction * model.n_points - 1e-9))
@@ -733,24 +747,31 @@ def _detections(
     (only the best of each group is made a :class:`Match`)."""
     if len(v) == 0:
         return []
-    # Rank order, best first: the keys of _rank, the last one given the primary.
-    minus_rev = np.full(len(v), 1.0) if rev is None else -rev
-    order = np.lexsort((u, v, minus_rev, hk, -count))
+    # Rank order, best first: the keys of _rank, the last one given the primary (the reverse
+    # fraction is a key only when it was computed).
+    keys = (u, v, hk, -count) if rev is None else (u, v, -rev, hk, -count)
+    order = np.lexsort(keys)
     v0, u0 = int(v.min()), int(u.min())
     mask = np.zeros((int(v.max()) - v0 + 1, int(u.max()) - u0 + 1), np.uint8)
     mask[v - v0, u - u0] = 1
-    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
-    label = labels[v - v0, u - u0]
+    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(
+        mask, connectivity=8, ltype=cv2.CV_32S
+    )
+    label = labels[v - v0, u - u0].tolist()
     # Each group's best is its first translation in rank order; groups go by their best.
-    _, first = np.unique(label[order], return_index=True)
+    bests: dict[int, int] = {}
+    for j in order.tolist():
+        if label[j] not in bests:
+            bests[label[j]] = j
+            if len(bests) == n_labels - 1:  # label 0 is the background
+                break
     dx, dy = offset
     w, h = model.size
     ax, ay = model.anchor
     n = model.n_points
     out = []
-    for i in np.sort(first).tolist():
-        j = int(order[i])
-        left, top, width, height, size = stats[label[j]].tolist()
+    for group, j in bests.items():
+        left, top, width, height, size = stats[group].tolist()
         bu, bv = int(u[j]), int(v[j])
         best = Match(
             bu + dx,
