@@ -257,11 +257,10 @@ def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     return maps
 
 
-def _candidates(
-    near: np.ndarray, model: EdgeModel, k: int, top: int = _TOP
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Every translation ``(v, u)`` at which at least ``k`` model points land on ``near``
-    (a uint8 0/1 map), with its count: ``(v, u, count)`` int64 arrays, in no set order.
+def _candidates(near: np.ndarray, model: EdgeModel, k: int, top: int = _TOP) -> np.ndarray:
+    """The translations, as flat pixel indices ``v W + u`` (int64, no set order), that may
+    have at least ``k`` model points on ``near`` (a uint8 0/1 map): a superset of those that
+    have, which :func:`_counts_and_distances` counts exactly.
 
     A branch-and-bound over blocks of translations (Huttenlocher and Rucklidge's
     coarse-to-fine search, with exact integer bounds). Write a model point as ``p = s q + r``
@@ -273,7 +272,7 @@ def _candidates(
     step the bound of every block is one small correlation (``S_top`` against the cells'
     weights, ``top^2`` times fewer pixels than the full correlation); a block whose bound
     reaches ``k`` is split in four and its quarters bounded at step ``s / 2`` by gathering
-    ``S_{s/2}`` at their cells, and so on down to step 1, where the bound is the exact count. A
+    ``S_{s/2}`` at their cells, and so on down to single translations. A
     translation with ``k`` points has every block around it bounded by at least ``k``, so none
     is lost; the bounds are sums of small integers (float32 sums exact, and the correlation's
     rounding is below 0.5). ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every
@@ -285,13 +284,7 @@ def _candidates(
         ok = _correlate(near, model.mask(), exact=False) >= k - 1.5
         v, u = np.divmod(np.flatnonzero(ok), ok.shape[1])
         found = v * W + u
-    # The exact counts (the bound at step 1).
-    count = near.ravel()[found[:, None] + _offsets(model, 1, W)[None, :]].sum(
-        axis=1, dtype=np.int64
-    )
-    keep = count >= k
-    v, u = np.divmod(found[keep], W)
-    return v, u, count[keep]
+    return found
 
 
 def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
@@ -346,59 +339,75 @@ def _squared_levels(limit: int) -> tuple[int, ...]:
 
 @functools.lru_cache(maxsize=8)
 def _lengths_by_code(limit: int) -> np.ndarray:
-    """``out[c]`` = the length [px] of the squared length ``c`` places below the largest one
-    up to ``limit`` (code ``c`` of :func:`_partial_distances`), as the float32 value of the
-    distance transform, in float64 (read-only)."""
+    """``out[c]`` [px] for a code ``c >= 1`` of :func:`_counts_and_distances`: the length of the
+    ``c``-th largest squared length up to ``limit``, as the distance transform's float32 value,
+    in float64 (``out[0]``, beyond the threshold, is inf; read-only)."""
     levels = _squared_levels(limit)
-    out = np.sqrt(np.array(levels[::-1], np.float64)).astype(np.float32).astype(np.float64)
+    out = np.sqrt(np.array([np.inf, *levels[::-1]])).astype(np.float32).astype(np.float64)
     out.setflags(write=False)
     return out
 
 
-def _partial_distances(
-    edges: np.ndarray, model: EdgeModel, k: int, threshold: float, v: np.ndarray, u: np.ndarray
-) -> np.ndarray:
-    """``h_K`` [px] at the matches ``(v, u)`` (translations with ``k`` points within
-    ``threshold``), as float32 ``cv2.distanceTransform`` values (``DIST_MASK_PRECISE`` gives
-    exactly ``sqrt`` of the integer squared distance, rounded to float32), in float64.
+def _counts_and_distances(
+    edges: np.ndarray,
+    near: np.ndarray,
+    model: EdgeModel,
+    k: int,
+    threshold: float,
+    found: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(v, u, count, h_K)`` at the translations of ``found`` (flat indices, from
+    :func:`_candidates`) with at least ``k`` model points within ``threshold`` of an edge:
+    ``count`` exact, ``h_K`` [px] as float32 ``cv2.distanceTransform`` values
+    (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the integer squared distance, rounded to
+    float32), in float64. ``edges`` (bool) and ``near`` (:func:`_within`) are C-contiguous.
 
-    ``h_K^2`` is the least squared length ``l`` of an integer offset such that ``k`` points
-    have an edge within ``sqrt(l)``: the count at ``l`` is a dilation by the disc of squared
-    radius ``l`` (:func:`_within`), tried for each such ``l`` up to the threshold on the
-    rows of the matches' points only (edges farther than ``threshold`` from a point do not
-    matter); the count at the threshold itself is ``k`` or more by hypothesis. With many
-    lengths below the threshold (more than 8 lengths, from sqrt(13) = 3.61 px on), one distance
-    transform of those rows instead. ``edges`` must be C-contiguous.
+    Only the rows the translations' points lie on are used, and ``r = floor(threshold)`` more
+    each side (edges farther than ``threshold`` from a point do not matter), in full width, so
+    that an offset there is the same as in the image. Over them a *code* counts, at each
+    pixel, how many of the squared lengths ``l <= threshold^2`` of integer offsets reach an
+    edge (a dilation by the disc of squared radius ``l`` each, :func:`_within`; the discs are
+    nested, the largest is ``near``): a point is within the threshold when its code is not 0,
+    and ``h_K^2`` is the length of the K-th largest code over a translation's points (points
+    beyond the threshold have code 0, which cannot move the K-th largest when ``k`` points are
+    within). One gather gives both. With more than 8 such lengths (thresholds from
+    ``sqrt(13) = 3.61`` px on), the count comes from ``near`` and ``h_K`` from a distance
+    transform of those rows instead.
     """
-    h, w = edges.shape
+    H, W = edges.shape
     limit = _limit(threshold)
     r = math.isqrt(limit)
     levels = _squared_levels(limit)
-    # The rows the matches' points lie on, and r more each side, in full width: an offset in
-    # the region is the same as in the image.
-    a0, a1 = max(0, int(v.min()) - r), min(h, int(v.max()) + model.size[1] + r)
-    region = edges[a0:a1].view(np.uint8)
-    at = ((v - a0) * w + u)[:, None] + _offsets(model, 1, w)[None, :]
-    if len(levels) > 8:
-        dist = cv2.distanceTransform(
-            np.where(region, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
-        ).ravel()
-        out = np.empty(len(v))
-        for start in range(0, len(v), _CHUNK):
-            d = dist[at[start : start + _CHUNK]].astype(np.float64)
-            out[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
-        return out
-    # code = how many of the lengths below the threshold's reach an edge from the pixel (the
-    # discs are nested): the K-th largest code over a match's points gives its h_K^2 (points
-    # farther than the threshold get code 0, as at the threshold, which cannot move the K-th
-    # largest: at least k points are within it).
-    below = levels[:-1]
-    code = region.copy()
-    for level in below[1:]:
-        code += _within(region, math.sqrt(level))
+    v, u = np.divmod(found, W)
+    if len(v) == 0:
+        empty = np.zeros(0, np.int64)
+        return empty, empty, empty, np.zeros(0)
+    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + model.size[1] + r)
+    band = edges[a0:a1].view(np.uint8)
+    at = ((v - a0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
     n = model.n_points
-    kth = np.partition(code.ravel()[at], n - k, axis=1)[:, n - k]
-    return _lengths_by_code(limit)[kth]
+    if len(levels) <= 8:
+        code = band.copy()
+        for level in levels[1:-1]:
+            code += _within(band, math.sqrt(level))
+        if len(levels) > 1:
+            code += near[a0:a1]
+        got = code.ravel()[at]
+        count = np.count_nonzero(got, axis=1)
+        keep = count >= k
+        kth = np.partition(got[keep], n - k, axis=1)[:, n - k]
+        return v[keep], u[keep], count[keep], _lengths_by_code(limit)[kth]
+    count = near[a0:a1].ravel()[at].sum(axis=1, dtype=np.int64)
+    keep = count >= k
+    at = at[keep]
+    dist = cv2.distanceTransform(
+        np.where(band, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+    ).ravel()
+    hk = np.empty(len(at))
+    for start in range(0, len(at), _CHUNK):
+        d = dist[at[start : start + _CHUNK]].astype(np.float64)
+        hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
+    return v[keep], u[keep], count[keep], hk
 
 
 def _match_arrays(
@@ -412,19 +421,20 @@ def _match_arrays(
     """The matches of :func:`find_matches` as arrays ``(v, u, count, h_K, reverse)`` over a
     bool edge map that holds the model's box, in no set order (``reverse`` None unless asked).
 
-    The count of model points within ``threshold`` of an edge comes from :func:`_candidates`
-    on the thresholded map (a dilation, :func:`_within`); the reverse fraction and ``h_K``
-    (a distance transform over the matches' window only) are computed at the matches alone.
+    The translations that may match come from :func:`_candidates` on the thresholded map (a
+    dilation, :func:`_within`); their counts and ``h_K`` from :func:`_counts_and_distances`;
+    the reverse fraction is computed at the matches alone.
     """
     edges = np.ascontiguousarray(edges)
     W = edges.shape[1]
     w, h = model.size
     k = max(1, math.ceil(fraction * model.n_points - 1e-9))
     near = _within(edges, threshold)
-    v, u, count = _candidates(near, model, k, top)
+    found = _candidates(near, model, k, top)
+    v, u, count, hk = _counts_and_distances(edges, near, model, k, threshold, found)
     rev = None
-    if reverse_fraction is not None and len(v):
-        e8 = np.ascontiguousarray(edges).view(np.uint8)
+    if reverse_fraction is not None:
+        e8 = edges.view(np.uint8)
         integral = cv2.integral(e8).astype(np.int64)  # [r, c]: edge pixels above-left of (r, c)
         inside = integral[v + h, u + w] - integral[v, u + w] - integral[v + h, u] + integral[v, u]
         ys, xs = np.nonzero(_within(model.mask(), threshold))
@@ -432,11 +442,7 @@ def _match_arrays(
         close = e8.ravel()[at].sum(axis=1, dtype=np.int64)
         rev = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
         keep = rev >= reverse_fraction - 1e-12
-        v, u, count, rev = v[keep], u[keep], count[keep], rev[keep]
-    if len(v) == 0:
-        empty = np.zeros(0, np.int64)
-        return empty, empty, empty, np.zeros(0), rev
-    hk = _partial_distances(edges, model, k, threshold, v, u)
+        v, u, count, hk, rev = v[keep], u[keep], count[keep], hk[keep], rev[keep]
     return v, u, count, hk, rev
 
 
