@@ -159,6 +159,29 @@ def test_models_narrower_than_a_block_give_each_translation_once(top, size, monk
     assert_same(got, exact_matches(edges, model.points, model.size, 0.5, 1.0), model)
 
 
+@pytest.mark.parametrize("above", [True, False])
+def test_h_k_sees_edges_beyond_the_rows_of_the_translations_checked(above):
+    """One translation checked, its farthest point 1 px from an edge in the row just above
+    (or below) its box: the distances must look beyond the box's rows by the threshold."""
+    pts = np.array([[0, 0]] + [[x, 4] for x in range(10)])
+    if not above:
+        pts = np.array([[x, 0] for x in range(10)] + [[0, 4]])
+    model = EdgeModel(pts, 4.0, (10, 5), (5.0, 2.5))
+    edges = np.zeros((30, 20), bool)
+    if above:
+        edges[14, 0:10] = True  # under the line of ten points at v = 10
+        edges[9, 0] = True  # 1 px above the lone point at (0, 10)
+    else:
+        edges[10, 0:10] = True
+        edges[15, 0] = True  # 1 px below the lone point at (0, 14)
+    near = vision._within(edges, 1.5)
+    found = np.array([10 * edges.shape[1]])
+    v, u, count, hk = vision._counts_and_distances(edges, near, model, 11, 1.5, found)
+    assert (v.tolist(), u.tolist(), count.tolist(), hk.tolist()) == ([10], [0], [11], [1.0])
+    want = exact_matches(edges, model.points, model.size, 1.0, 1.5)
+    assert want[(0, 10)] == (11, 1.0, None)
+
+
 def test_dense_clutter_takes_the_full_correlation_and_a_sparse_frame_does_not(
     base_model, monkeypatch
 ):
