@@ -58,7 +58,8 @@ def _edge_map(edges: object, what: str) -> np.ndarray:
         )
     if edges.shape[0] < 1 or edges.shape[1] < 1:
         raise VisionError(f"{what}: empty edge map of shape {tuple(edges.shape)}")
-    return np.ascontiguousarray(edges != 0)
+    # A bool map is used as it is (no copy unless it is not contiguous).
+    return np.ascontiguousarray(edges if edges.dtype == np.bool_ else edges != 0)
 
 
 def _number(
