@@ -177,7 +177,7 @@ def main() -> None:
         )
         ratios, t_locate, t_canny = [], math.inf, math.inf
         for _ in range(3):
-            t_l, t_c = interleaved([partial(locate, img, model), partial(intensity_edges, img)], 20)
+            t_l, t_c = interleaved([partial(locate, img, model), partial(intensity_edges, img)], 60)
             ratios.append(t_l / t_c)
             t_locate, t_canny = min(t_locate, t_l), min(t_canny, t_c)
         w, h = model.size
