@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from oracles_vision import exact_matches, lily_frame, lily_model_image, squared_distances
 
-from visplan import vision
+from visplan import hausdorff_search, vision
 from visplan.vision import (
     EdgeModel,
     Match,
@@ -61,7 +61,7 @@ def test_the_disc_dilation_is_the_thresholded_distance_transform(threshold):
         edges = rng.random((60, 80)) < density
         edges[0, 5] = edges[59, 79] = True  # edges on the border too
         want = squared_distances(edges) <= math.floor(threshold * threshold + 1e-9)
-        got = vision._within(edges, threshold) != 0
+        got = hausdorff_search._within(edges, threshold) != 0
         assert np.array_equal(got, want)
 
 
@@ -97,7 +97,7 @@ def test_a_threshold_with_many_lengths_takes_the_distance_transform_and_agrees(s
     img, _ = lily_frame(50 + seed, 1.6)
     edges = intensity_edges(img)
     for threshold in (3.7, 4.0):
-        assert len(vision._squared_levels(vision._limit(threshold))) > 8
+        assert len(hausdorff_search._squared_levels(hausdorff_search._limit(threshold))) > 8
         got = find_matches(edges, model, fraction=0.8, threshold=threshold)
         want = exact_matches(edges, model.points, model.size, 0.8, threshold)
         assert want
@@ -128,8 +128,16 @@ def random_case(seed: int) -> tuple[np.ndarray, EdgeModel]:
 def test_random_maps_give_the_exact_path_matches_on_every_path(seed, top, budget, monkeypatch):
     """``top=1`` or a zero gather budget: one full correlation; an infinite budget: the pyramid
     all the way down; the default: whichever is cheaper."""
-    monkeypatch.setattr(vision, "_TOP", top)
-    monkeypatch.setattr(vision, "_GATHER_BUDGET", budget)
+    monkeypatch.setattr(hausdorff_search, "_TOP", top)
+    monkeypatch.setattr(hausdorff_search, "_GATHER_BUDGET", budget)
+    calls = []
+    real = hausdorff_search._correlate
+
+    def spy(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(hausdorff_search, "_correlate", spy)
     edges, model = random_case(seed)
     rng = np.random.default_rng(seed)
     fraction = float(rng.choice([0.5, 0.7, 0.8, 1.0]))
@@ -138,6 +146,10 @@ def test_random_maps_give_the_exact_path_matches_on_every_path(seed, top, budget
     got = find_matches(edges, model, fraction=fraction, threshold=threshold, reverse_fraction=rf)
     want = exact_matches(edges, model.points, model.size, fraction, threshold, rf)
     assert_same(got, want, model)
+    if top == 1:
+        assert calls, "top 1: one full correlation"
+    elif budget == math.inf:
+        assert not calls, "an infinite budget: the pyramid all the way down"
 
 
 @pytest.mark.parametrize("top", [2, 4, 8, 16])
@@ -145,8 +157,8 @@ def test_random_maps_give_the_exact_path_matches_on_every_path(seed, top, budget
 def test_models_narrower_than_a_block_give_each_translation_once(top, size, monkeypatch):
     """A block's right quarters lie past the last column when the model is narrower than the
     block: they must not wrap round to the next row (another block, seen twice)."""
-    monkeypatch.setattr(vision, "_TOP", top)
-    monkeypatch.setattr(vision, "_GATHER_BUDGET", math.inf)
+    monkeypatch.setattr(hausdorff_search, "_TOP", top)
+    monkeypatch.setattr(hausdorff_search, "_GATHER_BUDGET", math.inf)
     rng = np.random.default_rng(top * 100 + size[0] * 10 + size[1])
     w, h = size
     flat = rng.choice(w * h, size=max(1, (w * h) // 2), replace=False)
@@ -174,9 +186,9 @@ def test_h_k_sees_edges_beyond_the_rows_of_the_translations_checked(above):
     else:
         edges[10, 0:10] = True
         edges[15, 0] = True  # 1 px below the lone point at (0, 14)
-    near = vision._within(edges, 1.5)
+    near = hausdorff_search._within(edges, 1.5)
     found = np.array([10 * edges.shape[1]])
-    v, u, count, hk = vision._counts_and_distances(edges, near, model, 11, 1.5, found)
+    v, u, count, hk = hausdorff_search._counts_and_distances(edges, near, model, 11, 1.5, found)
     assert (v.tolist(), u.tolist(), count.tolist(), hk.tolist()) == ([10], [0], [11], [1.0])
     want = exact_matches(edges, model.points, model.size, 1.0, 1.5)
     assert want[(0, 10)] == (11, 1.0, None)
@@ -186,13 +198,13 @@ def test_dense_clutter_takes_the_full_correlation_and_a_sparse_frame_does_not(
     base_model, monkeypatch
 ):
     calls = []
-    real = vision._correlate
+    real = hausdorff_search._correlate
 
     def spy(*args, **kwargs):
         calls.append(1)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(vision, "_correlate", spy)
+    monkeypatch.setattr(hausdorff_search, "_correlate", spy)
     model = scale_model(base_model, 4.0)
     img, _ = lily_frame(3)
     edges = intensity_edges(img)
@@ -207,7 +219,7 @@ def test_dense_clutter_takes_the_full_correlation_and_a_sparse_frame_does_not(
 def test_the_block_bound_keeps_every_translation_with_k_points(seed):
     """At every k, the pyramid keeps (at least) every translation with k points on the map."""
     edges, model = random_case(200 + seed)
-    near = vision._within(edges, 1.5)
+    near = hausdorff_search._within(edges, 1.5)
     H, W = near.shape
     w, h = model.size
     counts = np.zeros((H - h + 1, W - w + 1), np.int64)
@@ -215,7 +227,7 @@ def test_the_block_bound_keeps_every_translation_with_k_points(seed):
         counts += near[y : y + H - h + 1, x : x + W - w + 1]
     for top in (2, 4, 8):
         for k in range(1, model.n_points + 1):
-            found = vision._pyramid(near, model, k, top)
+            found = hausdorff_search._pyramid(near, model, k, top)
             if found is None:
                 continue
             v, u = np.divmod(found, W)
@@ -271,7 +283,7 @@ def test_the_model_caches_do_not_keep_models_alive():
     edges = np.zeros((20, 20), bool)
     edges[5 + pts[:, 1], 5 + pts[:, 0]] = True
     assert [(m.u, m.v) for m in find_matches(edges, model, fraction=1.0, threshold=0.0)] == [(5, 5)]
-    assert model in vision._PYRAMIDS
+    assert model in hausdorff_search._PYRAMIDS
     ref = weakref.ref(model)
     del model
     gc.collect()
