@@ -28,7 +28,7 @@ import numpy as np
 
 from visplan.edge_model import EdgeModel
 
-#: Side [px] of the blocks of translations that the one coarse correlation bounds (a power of
+#: Side [px] of the blocks of translations whose bounds one small correlation gives (a power of
 #: two): the pyramid in :func:`_candidates` halves the blocks down to single translations.
 _TOP = 4
 
@@ -45,7 +45,8 @@ _DU = np.array([0, 1, 0, 1])
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
 
-#: Derived data of each model, kept across frames: {step: (x, y, weights, coarse template)}.
+#: Derived data of each model, kept across frames while the model lives: ``{step: _Level}`` and
+#: ``{(step, width): flat offsets of its cells}`` (benign if two threads fill one entry at once).
 _PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[object, _Level | np.ndarray]] = (
     weakref.WeakKeyDictionary()
 )
@@ -77,7 +78,8 @@ def _within(edges: np.ndarray, threshold: float) -> np.ndarray:
 
     A dilation by the disc of the offsets ``dx^2 + dy^2 <= threshold^2``: exactly the pixels
     whose distance transform is within the threshold, without computing the distances (the
-    matcher needs them only at the few translations that match, see :func:`_distances`).
+    matcher needs them only at the few translations that match, see
+    :func:`_counts_and_distances`).
     """
     src = edges.view(np.uint8) if edges.dtype == np.bool_ else edges
     return cv2.dilate(src, _disc(_limit(threshold)), borderType=cv2.BORDER_CONSTANT, borderValue=0)
