@@ -25,9 +25,14 @@ Here:
   points) over the image edge set ``I``, the *forward partial distance* is
   ``h_K(t) = K-th smallest over m in M of min over i in I of |m + t - i|`` with
   ``K = ceil(fraction * N)``; ``t`` is a match when ``h_K(t) <= threshold``, that is, when at
-  least ``K`` translated model points lie within ``threshold`` of an image edge. Computed for
-  every translation at once: the Euclidean distance transform of the image edges, thresholded,
-  correlated with the model's point image. An optional *reverse* check (the fraction of the
+  least ``K`` translated model points lie within ``threshold`` of an image edge. The map of
+  pixels within ``threshold`` of an edge is a dilation by the exact pixel disc (the
+  thresholded Euclidean distance transform, without the distances); the translations with
+  ``K`` points on it are found by a coarse-to-fine search over blocks of translations with
+  exact integer bounds (Huttenlocher and Rucklidge's cell decomposition: one small
+  correlation bounds every 4 x 4 block, gathers refine the few that may match, see
+  :func:`_candidates`), and their counts and ``h_K`` are exact (one full correlation in dense
+  clutter instead, the same result). An optional *reverse* check (the fraction of the
   image edge points inside the translated model's box that lie within ``threshold`` of a model
   point) rejects translations where the model only fits inside clutter;
 - :func:`group_matches`: adjacent matching translations are one sighting (a
@@ -36,7 +41,9 @@ Here:
   one frame) and :func:`bearing_of` (the rotational correction that centres the target: "An
   estimated value for the focal length of the camera was used to perform a rotation").
 
-Pure numpy and OpenCV (``cv2.Canny``, ``cv2.distanceTransform``, ``cv2.matchTemplate``).
+Pure numpy and OpenCV (``cv2.Canny``, ``cv2.dilate``, ``cv2.matchTemplate``,
+``cv2.connectedComponentsWithStats``; ``cv2.distanceTransform`` for thresholds above 3.6 px).
+Models keep derived data (their points by cell, offsets) across frames in a weak cache.
 
 Frames and units: image pixel coordinates ``(x, y)`` (also written ``(u, v)``) with x to the
 right and y down; integer coordinates name pixels (column, row), continuous ones treat pixel
@@ -66,6 +73,7 @@ from visplan.edge_model import (
     scale_model,
 )
 from visplan.errors import VisionError
+from visplan.hausdorff_search import _candidates, _counts_and_distances, _within
 
 __all__ = [
     "Detection",
@@ -82,10 +90,6 @@ __all__ = [
     "locate",
     "scale_model",
 ]
-
-#: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
-_CHUNK = 2048
-
 
 # -- matching ----------------------------------------------------------------------------------
 
@@ -139,50 +143,60 @@ def _rank(match: Match) -> tuple[float, float, float, int, int]:
     return (-match.fraction, match.distance, -rev, match.v, match.u)
 
 
-def _limit(threshold: float) -> int:
-    """The largest squared pixel distance counted as a fit: distances between pixels are
-    square roots of integers, so comparisons are made exactly on squared distances."""
-    return math.floor(threshold * threshold + 1e-9)
+def _match_arrays(
+    edges: np.ndarray,
+    model: EdgeModel,
+    fraction: float,
+    threshold: float,
+    reverse_fraction: float | None,
+    top: int | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The matches of :func:`find_matches` as arrays ``(v, u, count, h_K, reverse)`` over a
+    bool edge map that holds the model's box, in no set order (``reverse`` None unless asked).
 
-
-def _within(edges: np.ndarray, threshold: float) -> np.ndarray:
-    """Whether each pixel is at most ``threshold`` [px] from an edge pixel (Euclidean).
-
-    A dilation by the disc of the offsets ``dx^2 + dy^2 <= threshold^2``: exactly the pixels
-    whose distance transform is within the threshold, without computing the distances (the
-    matcher needs them only at the few translations that match, see :func:`_distances`).
+    The translations that may match come from :func:`_candidates` on the thresholded map (a
+    dilation, :func:`_within`); their counts and ``h_K`` from :func:`_counts_and_distances`;
+    the reverse fraction is computed at the matches alone.
     """
-    limit = _limit(threshold)
-    r = math.isqrt(limit)
-    offsets = np.arange(-r, r + 1)
-    disc = (offsets[:, None] ** 2 + offsets[None, :] ** 2 <= limit).astype(np.uint8)
-    grown = cv2.dilate(
-        (edges != 0).astype(np.uint8), disc, borderType=cv2.BORDER_CONSTANT, borderValue=0
-    )
-    return grown != 0
+    edges = np.ascontiguousarray(edges)
+    W = edges.shape[1]
+    w, h = model.size
+    k = max(1, math.ceil(fraction * model.n_points - 1e-9))
+    near = _within(edges, threshold)
+    found = _candidates(near, model, k, top)
+    v, u, count, hk = _counts_and_distances(edges, near, model, k, threshold, found)
+    rev = None
+    if reverse_fraction is not None:
+        e8 = edges.view(np.uint8)
+        integral = cv2.integral(e8).astype(np.int64)  # [r, c]: edge pixels above-left of (r, c)
+        inside = integral[v + h, u + w] - integral[v, u + w] - integral[v + h, u] + integral[v, u]
+        ys, xs = np.nonzero(_within(model.mask(), threshold))
+        at = (v * W + u)[:, None] + (ys.astype(np.int64) * W + xs)[None, :]
+        close = e8.ravel()[at].sum(axis=1, dtype=np.int64)
+        rev = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
+        keep = rev >= reverse_fraction - 1e-12
+        v, u, count, hk, rev = v[keep], u[keep], count[keep], hk[keep], rev[keep]
+    return v, u, count, hk, rev
 
 
-def _distances(edges: np.ndarray, window: tuple[int, int, int, int], margin: int) -> np.ndarray:
-    """Exact Euclidean distance [px] to the nearest edge pixel over ``window`` ``(v0, v1, u0,
-    u1)`` of ``edges``, correct wherever it is at most ``margin`` (edges up to ``margin``
-    outside the window are included); returned as the window's ``(v1 - v0, u1 - u0)`` array."""
-    v0, v1, u0, u1 = window
-    h, w = edges.shape
-    a0, a1 = max(0, v0 - margin), min(h, v1 + margin)
-    b0, b1 = max(0, u0 - margin), min(w, u1 + margin)
-    part = edges[a0:a1, b0:b1]
-    dist = cv2.distanceTransform(
-        np.where(part, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
-    )
-    return dist[v0 - a0 : v1 - a0, u0 - b0 : u1 - b0]
-
-
-def _correlate(image: np.ndarray, template: np.ndarray, *, exact: bool = True) -> np.ndarray:
-    """``out[v, u] = sum over (y, x) of image[v + y, u + x] * template[y, x]`` for every
-    translation keeping the template inside the image (inputs are 0/1): integers, or with
-    ``exact=False`` the float sums themselves (within 0.5 of them, cheaper to threshold)."""
-    out = cv2.matchTemplate(image.astype(np.float32), template.astype(np.float32), cv2.TM_CCORR)
-    return np.rint(out).astype(np.int64) if exact else out
+def _arguments(
+    model: object,
+    fraction: object,
+    threshold: object,
+    reverse_fraction: object,
+    what: str,
+) -> tuple[float, float, float | None]:
+    """The matcher's checked arguments ``(fraction, threshold, reverse_fraction)``."""
+    if not isinstance(model, EdgeModel):
+        raise VisionError(f"{what}: expected an EdgeModel, got {type(model).__name__}")
+    f = _number(fraction, f"{what}: fraction", low=0.0, high=1.0, low_open=True)
+    t = _number(threshold, f"{what}: threshold", low=0.0)
+    rf = None
+    if reverse_fraction is not None:
+        rf = _number(
+            reverse_fraction, f"{what}: reverse_fraction", low=0.0, high=1.0, low_open=True
+        )
+    return f, t, rf
 
 
 def find_matches(
@@ -241,15 +255,7 @@ def find_matches(
     [(5, 4, 1.0)]
     """
     e = _edge_map(edges, "find_matches: edges")
-    if not isinstance(model, EdgeModel):
-        raise VisionError(f"find_matches: expected an EdgeModel, got {type(model).__name__}")
-    f = _number(fraction, "find_matches: fraction", low=0.0, high=1.0, low_open=True)
-    t = _number(threshold, "find_matches: threshold", low=0.0)
-    rf = None
-    if reverse_fraction is not None:
-        rf = _number(
-            reverse_fraction, "find_matches: reverse_fraction", low=0.0, high=1.0, low_open=True
-        )
+    f, t, rf = _arguments(model, fraction, threshold, reverse_fraction, "find_matches")
     x0, y0, x1, y1 = (
         (0, 0, e.shape[1], e.shape[0]) if roi is None else _box(roi, "find_matches: roi", e.shape)
     )
@@ -257,64 +263,25 @@ def find_matches(
     w, h = model.size
     if w > sub.shape[1] or h > sub.shape[0] or not sub.any():
         return []
+    vs, us, counts, hks, revs = _match_arrays(sub, model, f, t, rf)
     n = model.n_points
-    k = max(1, math.ceil(f * n - 1e-9))
-    near = _within(sub, t)
-    template = model.mask()
-    # The correlation (computed by FFT for large models) is a float sum of 0/1 products:
-    # rounded, it is exact, but translations one short are re-counted exactly below anyway.
-    ok = _correlate(near, template, exact=False) >= k - 1.5
-    reverse_map = None
-    if rf is not None:
-        model_near = _within(template, t)
-        inside = _correlate(sub, np.ones_like(template))
-        close = _correlate(sub, model_near)
-        reverse_map = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
-        ok &= reverse_map >= rf - 1e-12
-    vs, us = np.divmod(np.flatnonzero(ok), ok.shape[1])  # np.nonzero is 10x slower in 2-D
-    xs, ys = model.points[:, 0], model.points[:, 1]
-    # Exact counts at the candidate translations, then the distances (a distance transform
-    # over the matches' window only: h_K <= threshold, so edges farther out do not matter).
-    kept_v, kept_u, kept_n = [], [], []
-    for start in range(0, len(vs), _CHUNK):
-        cv, cu = vs[start : start + _CHUNK], us[start : start + _CHUNK]
-        counts = near[cv[:, None] + ys[None, :], cu[:, None] + xs[None, :]].sum(axis=1)
-        keep = counts >= k
-        kept_v.append(cv[keep])
-        kept_u.append(cu[keep])
-        kept_n.append(counts[keep])
-    mv = np.concatenate(kept_v) if kept_v else np.zeros(0, np.int64)
-    if len(mv) == 0:
-        return []
-    mu, mn = np.concatenate(kept_u), np.concatenate(kept_n)
-    window = (int(mv.min()), int(mv.max()) + h, int(mu.min()), int(mu.max()) + w)
-    dist = _distances(sub, window, math.isqrt(_limit(t)) + 1)
-    out: list[Match] = []
     ax, ay = model.anchor
-    for start in range(0, len(mv), _CHUNK):
-        cv, cu, counts = (
-            mv[start : start + _CHUNK],
-            mu[start : start + _CHUNK],
-            mn[start : start + _CHUNK],
-        )
-        rows = cv[:, None] + ys[None, :] - window[0]
-        cols = cu[:, None] + xs[None, :] - window[2]
-        d = dist[rows, cols].astype(np.float64)
-        hk = np.partition(d, k - 1, axis=1)[:, k - 1]
-        for i in range(len(cv)):
-            v, u = int(cv[i]), int(cu[i])
-            rev = None if reverse_map is None else float(reverse_map[v, u])
-            out.append(
-                Match(
-                    u + x0,
-                    v + y0,
-                    int(counts[i]) / n,
-                    float(hk[i]),
-                    rev,
-                    (u + x0, v + y0, u + x0 + w, v + y0 + h),
-                    (u + x0 + ax, v + y0 + ay),
-                )
+    out: list[Match] = []
+    rev_list = [None] * len(vs) if revs is None else revs.tolist()
+    for v, u, c, hk, rev in zip(
+        vs.tolist(), us.tolist(), counts.tolist(), hks.tolist(), rev_list, strict=True
+    ):
+        out.append(
+            Match(
+                u + x0,
+                v + y0,
+                c / n,
+                hk,
+                rev,
+                (u + x0, v + y0, u + x0 + w, v + y0 + h),
+                (u + x0 + ax, v + y0 + ay),
             )
+        )
     out.sort(key=_rank)
     return out
 
@@ -491,15 +458,72 @@ def locate(
         In frame coordinates, best first; empty when the target is not seen.
     """
     img = _image(frame, "locate: frame")
+    f, t, rf = _arguments(model, fraction, threshold, reverse_fraction, "locate")
+    assert isinstance(model, EdgeModel)
     if expected is None:
         crop, (ox, oy) = img, (0, 0)
     else:
         crop, (ox, oy) = crop_to_expected(img, expected)
     edges = intensity_edges(crop, low=low, high=high, blur=blur)
-    matches = find_matches(
-        edges, model, fraction=fraction, threshold=threshold, reverse_fraction=reverse_fraction
+    w, h = model.size
+    if w > edges.shape[1] or h > edges.shape[0] or not edges.any():
+        return []
+    return _detections(*_match_arrays(edges, model, f, t, rf), model, (ox, oy))
+
+
+def _detections(
+    v: np.ndarray,
+    u: np.ndarray,
+    count: np.ndarray,
+    hk: np.ndarray,
+    rev: np.ndarray | None,
+    model: EdgeModel,
+    offset: tuple[int, int],
+) -> list[Detection]:
+    """:func:`group_matches` of the matches given as arrays (:func:`_match_arrays`), shifted
+    by ``offset`` ``(dx, dy)`` [px]: the 8-connected components of the matching translations
+    (``cv2.connectedComponents`` on their window), each with its best match by :func:`_rank`
+    (only the best of each group is made a :class:`Match`)."""
+    if len(v) == 0:
+        return []
+    # Rank order, best first: the keys of _rank, the last one given the primary (the reverse
+    # fraction is a key only when it was computed).
+    keys = (u, v, hk, -count) if rev is None else (u, v, -rev, hk, -count)
+    order = np.lexsort(keys)
+    v0, u0 = int(v.min()), int(u.min())
+    mask = np.zeros((int(v.max()) - v0 + 1, int(u.max()) - u0 + 1), np.uint8)
+    mask[v - v0, u - u0] = 1
+    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(
+        mask, connectivity=8, ltype=cv2.CV_32S
     )
-    return group_matches([m._shifted(ox, oy) for m in matches])
+    label = labels[v - v0, u - u0].tolist()
+    # Each group's best is its first translation in rank order; groups go by their best.
+    bests: dict[int, int] = {}
+    for j in order.tolist():
+        if label[j] not in bests:
+            bests[label[j]] = j
+            if len(bests) == n_labels - 1:  # label 0 is the background
+                break
+    dx, dy = offset
+    w, h = model.size
+    ax, ay = model.anchor
+    n = model.n_points
+    out = []
+    for group, j in bests.items():
+        left, top, width, height, size = stats[group].tolist()
+        bu, bv = int(u[j]), int(v[j])
+        best = Match(
+            bu + dx,
+            bv + dy,
+            int(count[j]) / n,
+            float(hk[j]),
+            None if rev is None else float(rev[j]),
+            (bu + dx, bv + dy, bu + dx + w, bv + dy + h),
+            (bu + ax + dx, bv + ay + dy),
+        )
+        x0, y0 = u0 + left + dx, v0 + top + dy
+        out.append(Detection(best, size, (x0, y0, x0 + width, y0 + height)))
+    return out
 
 
 def bearing_of(
