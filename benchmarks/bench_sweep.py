@@ -27,7 +27,6 @@ memory sweep, ``--help`` for the options.
 from __future__ import annotations
 
 import argparse
-
 import json
 import os
 import resource
