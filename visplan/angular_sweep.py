@@ -325,8 +325,7 @@ class SweepContext:
         self.vertex_tree = vertex_tree
         self.target_seg = target_seg
         self.seg = np.concatenate([env_seg, target_seg], axis=0)
-        # The target's edges join the environment's in one tree for the ray casts.
-        self.all_tree = shapely.STRtree(shapely.linestrings(self.seg)) if len(target_seg) else tree
+        self._all_tree: shapely.STRtree | None = None if len(target_seg) else tree
         self.n_env = len(env_seg)
         self.tol = tol
         self.reach = reach
@@ -335,6 +334,17 @@ class SweepContext:
         # Few segments: every ray against every segment, as one array operation, is cheaper
         # than any tree.
         self.dense = len(self.seg) <= _DENSE and self.start_radius >= reach
+
+    @property
+    def all_tree(self) -> shapely.STRtree:
+        """The environment's and the target's edges in one tree, for the ray casts of large maps.
+
+        Built on first use: dense sweeps (small maps) test every segment and never ask for it,
+        and it holds this call's target, so it cannot be kept on the environment.
+        """
+        if self._all_tree is None:
+            self._all_tree = shapely.STRtree(shapely.linestrings(self.seg))
+        return self._all_tree
 
     def _candidates(
         self, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: np.ndarray

@@ -1,0 +1,86 @@
+"""The batched angular sweep's context (paper 3.2.1): its lazily built ray-cast tree.
+
+``SweepContext`` builds the tree of the environment's and the target's edges only when a ray
+cast of a large map asks for it. Checked here:
+
+* a sweep of a small map (every ray against every segment) never builds it;
+* the sweeps of a large map, swept outwards from a small radius so that the tree is used, find
+  for every piece the segment a brute-force cast of its middle ray meets first (shapely
+  intersections with every edge of the room and of the target, nearest taken), target edges
+  included.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from random_scenes import random_scene
+from shapely.geometry import LineString, Point
+
+import visplan.visibility_graph as vg
+from visplan.angular_sweep import SweepContext
+
+
+def _context(seed: int, *, progressive: bool) -> tuple[SweepContext, np.ndarray]:
+    """A context for a random scene's target, as the sweep builds it, and apexes to sweep at."""
+    env, target = random_scene(seed)
+    idx = vg._env_index(env)
+    tc = np.asarray(shapely.geometry.polygon.orient(target, 1.0).exterior.coords)[:-1]
+    tseg = np.stack([tc, np.roll(tc, -1, axis=0)], axis=1)
+    reach = 2.0 * idx.scale
+    start = 2.0 * idx.median_edge if progressive else reach
+    ctx = SweepContext(
+        idx.ab, idx.tree, idx.ab[:, 0], idx.vertex_tree, tseg, idx.tol, reach, start, start
+    )
+    # Apexes: a few free points around the target, each swept all round.
+    rng = np.random.default_rng(seed)
+    free = env.free_space.difference(target)
+    x0, y0, x1, y1 = free.bounds
+    apexes = []
+    while len(apexes) < 6:
+        p = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)])
+        if free.buffer(-1e-3).contains(Point(p)):
+            apexes.append(p)
+    return ctx, np.asarray(apexes)
+
+
+def _first_hit(ctx: SweepContext, v: np.ndarray, theta: float) -> tuple[float, np.ndarray]:
+    """Distance to, and the set of, the segments first met by the ray (brute force, shapely)."""
+    far = v + 4.0 * ctx.reach * np.array([math.cos(theta), math.sin(theta)])
+    ray = LineString([v, far])
+    dist = np.full(len(ctx.seg), np.inf)
+    for j, (a, b) in enumerate(ctx.seg):
+        x = ray.intersection(LineString([a, b]))
+        if not x.is_empty:
+            d = Point(v).distance(x)
+            if d > ctx.tol:
+                dist[j] = d
+    best = float(dist.min())
+    return best, np.flatnonzero(dist <= best + 1e-9)
+
+
+def test_small_map_sweeps_without_the_tree() -> None:
+    ctx, apexes = _context(1, progressive=False)
+    assert ctx.dense
+    n = len(apexes)
+    p = ctx.sweep(apexes, np.full(n, -math.pi), np.full(n, math.pi))
+    assert len(p) > 0
+    assert ctx._all_tree is None
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_large_map_rays_meet_the_target_through_the_tree(seed: int) -> None:
+    ctx, apexes = _context(seed, progressive=True)
+    assert not ctx.dense
+    n = len(apexes)
+    p = ctx.sweep(apexes, np.full(n, -math.pi), np.full(n, math.pi))
+    on_target = 0
+    for job, b0, b1, hit in zip(p.job, p.b0, p.b1, p.hit, strict=True):
+        best, nearest = _first_hit(ctx, apexes[job], 0.5 * (b0 + b1))
+        assert math.isfinite(best), "every ray leaves a closed room through a wall"
+        assert hit in nearest, (job, b0, b1, hit, nearest)
+        on_target += hit >= ctx.n_env
+    assert on_target > 0  # the target's edges were found through the tree
