@@ -133,3 +133,38 @@ def test_clip_to_the_flagged_edges_drops_nothing(
     a = shapely.union_all(clipped.region_fans())
     b = shapely.union_all(unclipped.region_fans())
     assert a.symmetric_difference(b).area < 1e-9 * max(b.area, 1.0), seed
+
+
+def _nonconvex_scenes(k: int) -> list[int]:
+    """The first ``k`` seeds whose random target is not convex (no silhouette arcs)."""
+    seeds = [
+        s
+        for s in range(60)
+        if not vg._convex(np.asarray(orient(random_scene(s)[1], 1.0).exterior.coords)[:-1])
+    ][:k]
+    assert len(seeds) == k
+    return seeds
+
+
+@pytest.mark.parametrize("seed", _nonconvex_scenes(8))
+def test_region_only_keeps_the_direct_and_backward_triangles(seed: int) -> None:
+    """``region_only`` drops the forward triangles and the rays and nothing else: for a
+    non-convex target (no silhouette arcs: every sweep is over the same arcs as the full
+    sweep), with every edge or a random set of edges flagged, its triangles are the full
+    sweep's direct and backward ones, bit for bit and in the same order, and so are its fans."""
+    env, target = random_scene(seed)
+    target = orient(target, sign=1.0)
+    rng = np.random.default_rng(200 + seed)
+    m = len(target.exterior.coords) - 1
+    for flags in (None, _random_flags(rng, m)):
+        full = sweep_visibility_triangles(env, target, flags)
+        only = sweep_visibility_triangles(env, target, flags, region_only=True)
+        assert (full.kind == KIND_FORWARD).any() and not (only.kind == KIND_FORWARD).any(), seed
+        assert len(only.rays) == 0 and len(full.rays) > 0, seed
+        keep = full.kind != KIND_FORWARD
+        for name in ("apex", "p0", "p1", "angle0", "angle1", "kind", "far_polygon"):
+            assert np.array_equal(getattr(full, name)[keep], getattr(only, name)), (seed, name)
+        fans = full.region_fans()
+        assert len(fans) == len(only.fans), seed
+        for x, y in zip(fans, only.fans, strict=True):
+            assert shapely.equals_exact(x, y, tolerance=0.0), seed

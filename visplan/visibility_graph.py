@@ -340,11 +340,16 @@ def _env_index(env: Environment) -> _EnvIndex:
 
 
 class _Builder:
-    """Accumulates the triangles of every run, their fans and the visibility rays."""
+    """Accumulates the triangles of every run, their fans and the visibility rays.
 
-    def __init__(self, seg: np.ndarray, poly: np.ndarray) -> None:
+    With ``region_only`` it keeps only what the union of the region's fans needs: no forward
+    triangles and no rays (see :func:`sweep_visibility_triangles`).
+    """
+
+    def __init__(self, seg: np.ndarray, poly: np.ndarray, region_only: bool = False) -> None:
         self.seg = seg
         self.poly = poly
+        self.region_only = region_only
         self.parts: list[tuple[np.ndarray, ...]] = []
         self.rays: list[np.ndarray] = []
         self.n_runs = 0
@@ -643,6 +648,8 @@ def _direct(ctx: SweepContext, out: _Builder, tgt: _Target) -> None:
         return
     v = apex[sel.job]
     out.add(v, sel, run, KIND_DIRECT)
+    if out.region_only:
+        return
     piece, angle, _ = _boundaries(sel, run)
     pts = points_on(v[piece], angle, out.seg[sel.hit[piece]])
     out.rays.append(np.stack([v[piece], pts], axis=1))
@@ -665,7 +672,8 @@ def _forward_and_backward(
     if len(fwd) == 0:
         return
     v_f = apex[fwd.job]
-    out.add(v_f, fwd, run, KIND_FORWARD)
+    if not out.region_only:
+        out.add(v_f, fwd, run, KIND_FORWARD)
     # One backward sweep per forward run, over the opposite directions; the forward
     # breakpoints stay as sides (they are rays).
     first = np.r_[0, np.flatnonzero(run[1:] != run[:-1]) + 1]
@@ -683,6 +691,8 @@ def _forward_and_backward(
     back, b_run = runs(bw_m, bw_m.hit >= 0)
     if len(back):
         out.add(v_r[back.job], back, b_run, KIND_BACKWARD)
+    if out.region_only:
+        return
     # Rays: every side of a forward or backward triangle, from behind v to the target.
     _, f_ang, f_run = _boundaries(fwd, run)
     m_last = _run_ends(bw_m, bw_m.job)
@@ -815,7 +825,9 @@ def sweep_visibility_triangles(
         edge ending there is flagged, over that edge's outward side (and, if the next edge is
         flagged too, not outward of it), and a convex body, which stops no sight line to its
         own edges, needs no grazing sweeps. Environment vertices on the target keep their
-        whole arcs.
+        whole arcs. The result then holds no forward triangles (the region's fans leave them
+        out) and no rays; its direct and backward triangles are those of the full sweep over
+        the same arcs, bit for bit.
 
     Returns
     -------
@@ -860,7 +872,7 @@ def sweep_visibility_triangles(
     ctx = SweepContext(
         idx.ab, idx.tree, idx.ab[:, 0], idx.vertex_tree, tseg, tol, reach, start, step
     )
-    out = _Builder(seg, poly)
+    out = _Builder(seg, poly, region_only)
     silhouette = region_only and _convex(tc)
     _apexes_on_target(idx, target, tgt, silhouette)
     _direct(ctx, out, tgt)
