@@ -84,3 +84,65 @@ def test_large_map_rays_meet_the_target_through_the_tree(seed: int) -> None:
         assert hit in nearest, (job, b0, b1, hit, nearest)
         on_target += hit >= ctx.n_env
     assert on_target > 0  # the target's edges were found through the tree
+
+
+def _triangles_equal(x: vg.VisibilityTriangles, y: vg.VisibilityTriangles) -> None:
+    for name in ("apex", "p0", "p1", "angle0", "angle1", "kind", "far_polygon", "run", "rays"):
+        assert np.array_equal(getattr(x, name), getattr(y, name)), name
+    assert len(x.fans) == len(y.fans)
+    for a, b in zip(x.fans, y.fans, strict=True):
+        assert shapely.equals_exact(a, b, tolerance=0.0)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_cached_vertex_angles_change_no_sweep(seed: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The pass-through sweeps that read the environment's cached angles give the triangles,
+    rays and fans of the sweeps that compute them, bit for bit (every edge, and a random set
+    of edges, flagged; the full and the region-only sweep)."""
+    env, target = random_scene(seed)
+    assert vg._env_index(env).n < vg._PROGRESSIVE  # a dense map: the cache is used
+    target = shapely.geometry.polygon.orient(target, 1.0)
+    rng = np.random.default_rng(300 + seed)
+    m = len(target.exterior.coords) - 1
+    flags = rng.random(m) < 0.5
+    flags[0] = True
+    cases = [(None, False), (flags, False), (None, True), (flags, True)]
+    used: list[bool] = []
+    real = SweepContext._angular_hits
+
+    def spy(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        used.append(self.angles is not None and args[-1] is not None)
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(SweepContext, "_angular_hits", spy)
+    cached = [vg.sweep_visibility_triangles(env, target, f, region_only=o) for f, o in cases]
+    assert any(used)  # the pass-through sweeps read the cache
+    used.clear()
+    monkeypatch.setattr(vg, "_vertex_angles", lambda env: None)
+    for (f, o), c in zip(cases, cached, strict=True):
+        _triangles_equal(c, vg.sweep_visibility_triangles(env, target, f, region_only=o))
+    assert not any(used)  # the reference sweeps computed every angle
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_vertex_angles_against_atan2(seed: int) -> None:
+    """The cached directions are ``math.atan2`` of the vertex differences, and each edge's
+    span contains the directions of points spread along the edge (none through the vertex)."""
+    env, _ = random_scene(seed)
+    idx = vg._env_index(env)
+    ang = vg._vertex_angles(env)
+    v = idx.ab[:, 0]
+    for i in range(0, len(v), 7):
+        for j in range(len(v)):
+            want = math.atan2(v[j, 1] - v[i, 1], v[j, 0] - v[i, 0])
+            assert abs(ang.vertex[i, j] - want) <= 1e-15 * max(1.0, abs(want))
+        for j, (a, b) in enumerate(idx.ab):
+            if min(np.hypot(*(a - v[i])), np.hypot(*(b - v[i]))) < 1e-9:
+                continue
+            width = ang.span_width[i, j]
+            assert 0.0 <= width <= math.pi + 1e-12
+            for t in (0.0, 0.3, 0.7, 1.0):
+                x = a + t * (b - a)
+                d = math.atan2(x[1] - v[i, 1], x[0] - v[i, 0])
+                rel = (d - ang.span_start[i, j]) % (2 * math.pi)
+                assert rel <= width + 1e-9 or rel >= 2 * math.pi - 1e-9, (i, j, t)

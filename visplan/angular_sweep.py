@@ -34,6 +34,7 @@ import shapely
 __all__ = [
     "Pieces",
     "SweepContext",
+    "VertexAngles",
     "beside",
     "clip_arcs",
     "free_arcs",
@@ -292,6 +293,52 @@ def _ray_params(
     return t, s, denom
 
 
+@dataclass(frozen=True)
+class VertexAngles:
+    """What a dense sweep at an environment vertex computes from the environment alone.
+
+    Row ``i`` is seen from vertex ``i``; the arithmetic is that of :meth:`SweepContext._events`
+    and :meth:`SweepContext._angular_hits`, element by element, so a sweep that reads a row
+    gets the same floats as one that computes it.
+
+    Attributes
+    ----------
+    vertex : ndarray, shape (V, V)
+        Direction from vertex ``i`` to vertex ``j`` [rad], in ``(-pi, pi]``.
+    span_start, span_width : ndarray, shape (V, N)
+        The angular span of environment edge ``j`` seen from vertex ``i`` [rad]: its start and
+        its width (at most ``pi`` unless the edge passes through the vertex).
+    """
+
+    vertex: np.ndarray
+    span_start: np.ndarray
+    span_width: np.ndarray
+
+
+def vertex_angles(vertices: np.ndarray, env_seg: np.ndarray) -> VertexAngles:
+    """The :class:`VertexAngles` of ``vertices`` (V, 2) and the edges ``env_seg`` (N, 2, 2) [m]."""
+    vx = vertices[None, :, 0] - vertices[:, None, 0]
+    vy = vertices[None, :, 1] - vertices[:, None, 1]
+    start, width = _spans(vertices, env_seg[:, 0], env_seg[:, 1])
+    for arr in (start, width):
+        arr.setflags(write=False)
+    vertex = np.arctan2(vy, vx)
+    vertex.setflags(write=False)
+    return VertexAngles(vertex, start, width)
+
+
+def _spans(apex: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and width [rad] of the angular span of each segment ``a b`` (columns) seen from
+    each apex (rows): a segment not through the apex spans less than pi."""
+    ang_a = np.arctan2(a[None, :, 1] - apex[:, None, 1], a[None, :, 0] - apex[:, None, 0])
+    ang_b = np.arctan2(b[None, :, 1] - apex[:, None, 1], b[None, :, 0] - apex[:, None, 0])
+    width = np.mod(ang_b - ang_a, TWO_PI)
+    flip = width > math.pi
+    start = np.where(flip, ang_b, ang_a)
+    width = np.where(flip, TWO_PI - width, width)
+    return start, width
+
+
 def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
     """For each group ``0..n-1``, the row with the smallest value (-1 for an empty group)."""
     out = np.full(n, -1, dtype=np.int64)
@@ -318,6 +365,7 @@ class SweepContext:
         reach: float,
         start_radius: float,
         ray_step: float,
+        angles: VertexAngles | None = None,
     ) -> None:
         self.env_seg = env_seg
         self.tree = tree
@@ -334,6 +382,8 @@ class SweepContext:
         # Few segments: every ray against every segment, as one array operation, is cheaper
         # than any tree.
         self.dense = len(self.seg) <= _DENSE and self.start_radius >= reach
+        # Dense sweeps at environment vertices read the environment's part of their angles.
+        self.angles = angles if self.dense else None
 
     @property
     def all_tree(self) -> shapely.STRtree:
@@ -379,23 +429,36 @@ class SweepContext:
         r: np.ndarray,
         extra_iv: np.ndarray,
         extra_angle: np.ndarray,
+        vid: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Sorted ``(interval, angle)`` of the piece boundaries of every interval."""
+        """Sorted ``(interval, angle)`` of the piece boundaries of every interval (``vid``:
+        the environment vertex at each interval's apex, for the cached angles)."""
         n = len(apex)
-        if self.dense:
-            nv = len(self.vertices)
-            qi = np.repeat(np.arange(n), nv)
-            ends = np.tile(self.vertices, (n, 1))
-        else:
-            qi, vj = self._candidates(apex, lo, hi, r)
-            ends = self.vertices[vj]
-        owner = qi
         m = len(self.target_seg)
-        if m:
-            tv = self.target_seg[:, 0]
-            ends = np.concatenate([ends, np.tile(tv, (n, 1))])
-            owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
-        rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
+        if vid is not None and self.angles is not None:
+            nv = len(self.vertices)
+            owner = np.repeat(np.arange(n), nv)
+            rel_ang = self.angles.vertex[vid].ravel()
+            if m:
+                tv = np.tile(self.target_seg[:, 0], (n, 1))
+                t_owner = np.repeat(np.arange(n), m)
+                t_ang = np.arctan2(tv[:, 1] - apex[t_owner, 1], tv[:, 0] - apex[t_owner, 0])
+                owner = np.concatenate([owner, t_owner])
+                rel_ang = np.concatenate([rel_ang, t_ang])
+        else:
+            if self.dense:
+                nv = len(self.vertices)
+                qi = np.repeat(np.arange(n), nv)
+                ends = np.tile(self.vertices, (n, 1))
+            else:
+                qi, vj = self._candidates(apex, lo, hi, r)
+                ends = self.vertices[vj]
+            owner = qi
+            if m:
+                tv = self.target_seg[:, 0]
+                ends = np.concatenate([ends, np.tile(tv, (n, 1))])
+                owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
+            rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
         rel = np.mod(rel_ang - lo[owner], TWO_PI)
         if len(extra_iv):
             owner = np.concatenate([owner, extra_iv])
@@ -459,6 +522,7 @@ class SweepContext:
         group: np.ndarray,
         theta: np.ndarray,
         r: np.ndarray,
+        vid: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_hits` for few segments: each ray against the segments whose angular span,
         seen from its interval's apex, contains the ray's direction.
@@ -471,13 +535,16 @@ class SweepContext:
         k = len(theta)
         n_iv = len(apex)
         a = self.seg[:, 0]
-        b = self.seg[:, 1]
-        ang_a = np.arctan2(a[None, :, 1] - apex[:, None, 1], a[None, :, 0] - apex[:, None, 0])
-        ang_b = np.arctan2(b[None, :, 1] - apex[:, None, 1], b[None, :, 0] - apex[:, None, 0])
-        width = np.mod(ang_b - ang_a, TWO_PI)
-        flip = width > math.pi
-        start = np.where(flip, ang_b, ang_a)
-        width = np.where(flip, TWO_PI - width, width)
+        if vid is not None and self.angles is not None:
+            # The environment's edges as seen from environment vertices: cached, the same floats.
+            start = self.angles.span_start[vid]
+            width = self.angles.span_width[vid]
+            if len(self.target_seg):
+                ts, tw = _spans(apex, self.target_seg[:, 0], self.target_seg[:, 1])
+                start = np.concatenate([start, ts], axis=1)
+                width = np.concatenate([width, tw], axis=1)
+        else:
+            start, width = _spans(apex, a, self.seg[:, 1])
         eps = 1e-9
         # Spans in each interval's frame: relative to its lo, widened by eps.
         rel0 = np.mod(start - lo[:, None] - eps, TWO_PI)
@@ -559,11 +626,14 @@ class SweepContext:
         hi: np.ndarray,
         extra_job: np.ndarray | None = None,
         extra_angle: np.ndarray | None = None,
+        apex_vertex: np.ndarray | None = None,
     ) -> Pieces:
         """The pieces and first hits of the sweeps ``[lo[j], hi[j]]`` at ``apex[j]``.
 
         ``extra_job`` / ``extra_angle`` add breakpoints of one's own to a job (kept even where
-        the first hit does not change).
+        the first hit does not change). ``apex_vertex``, when every apex is an environment
+        vertex, gives its index in ``vertices``: a dense sweep then reads the environment's
+        part of its angles from the context's :class:`VertexAngles` (the same numbers).
         """
         n_jobs = len(apex)
         if n_jobs == 0:
@@ -590,7 +660,8 @@ class SweepContext:
                 e_ang = ex_ang[rep]
             else:
                 e_iv, e_ang = np.zeros(0, dtype=np.int64), np.zeros(0)
-            owner, rel = self._events(v, iv_lo, iv_hi, iv_r, e_iv, e_ang)
+            vid = None if apex_vertex is None else apex_vertex[iv_job]
+            owner, rel = self._events(v, iv_lo, iv_hi, iv_r, e_iv, e_ang, vid)
             same = owner[1:] == owner[:-1]
             k = np.flatnonzero(same)
             p_iv = owner[k]
@@ -598,7 +669,7 @@ class SweepContext:
             b1 = iv_lo[p_iv] + rel[k + 1]
             mid = 0.5 * (b0 + b1)
             if self.dense:
-                hit, t_mid = self._angular_hits(v, iv_lo, iv_hi, p_iv, mid, iv_r)
+                hit, t_mid = self._angular_hits(v, iv_lo, iv_hi, p_iv, mid, iv_r, vid)
             else:
                 hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
             final = iv_r[p_iv] >= self.reach

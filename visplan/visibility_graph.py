@@ -43,6 +43,7 @@ from visplan.angular_sweep import (
     TWO_PI,
     Pieces,
     SweepContext,
+    VertexAngles,
     beside,
     clip_arcs,
     free_arcs,
@@ -52,6 +53,7 @@ from visplan.angular_sweep import (
     pass_through_arcs,
     points_on,
     runs,
+    vertex_angles,
     wedge,
 )
 from visplan.environment import Environment
@@ -334,6 +336,18 @@ def _distinct(points: np.ndarray, tol: float) -> np.ndarray:
 def _env_index(env: Environment) -> _EnvIndex:
     """The environment's edge index, built once and kept on the (immutable) environment."""
     return env.derived("visibility_graph.index", _EnvIndex)
+
+
+def _vertex_angles(env: Environment) -> VertexAngles:
+    """The directions among the vertices and edges of a small map, seen from its vertices,
+    kept on the environment: the part of every pass-through sweep (forward and backward) that
+    depends on the room alone; each target adds only its own edges' angles."""
+
+    def build(e: Environment) -> VertexAngles:
+        idx = _env_index(e)
+        return vertex_angles(idx.ab[:, 0], idx.ab)
+
+    return env.derived("visibility_graph.vertex_angles", build)
 
 
 # -- assembling triangles, fans and rays --------------------------------------------------------
@@ -662,12 +676,14 @@ def _forward_and_backward(
     lo: np.ndarray,
     hi: np.ndarray,
     seen: np.ndarray,
+    vertex: np.ndarray | None = None,
 ) -> None:
     """Forward sweeps towards the target from pass-through apexes, and behind each run that
-    sees a flagged target edge, the backward sweep away from it (paper 3.2.1)."""
+    sees a flagged target edge, the backward sweep away from it (paper 3.2.1). ``vertex``:
+    the environment vertex at each apex, if every apex is one (see ``SweepContext.sweep``)."""
     if len(apex) == 0:
         return
-    p = merge(ctx.sweep(apex, lo, hi))
+    p = merge(ctx.sweep(apex, lo, hi, apex_vertex=vertex))
     fwd, run = runs(p, (p.hit >= 0) & seen[np.maximum(p.hit, 0)])
     if len(fwd) == 0:
         return
@@ -686,6 +702,7 @@ def _forward_and_backward(
         fwd.b1[last] + math.pi,
         run[interior],
         fwd.b0[interior] + math.pi,
+        apex_vertex=None if vertex is None else vertex[fwd.job[first]],
     )
     bw_m = merge(bw)
     back, b_run = runs(bw_m, bw_m.hit >= 0)
@@ -727,7 +744,7 @@ def _pass_through(
     v = idx.ab[vert, 0]
     s0, s1 = _towards_seen(tgt, v, idx.tol)
     row, lo, hi = clip_arcs(vert, a_lo, a_hi, s0, s1)
-    _forward_and_backward(ctx, out, v[row], lo, hi, seen)
+    _forward_and_backward(ctx, out, v[row], lo, hi, seen, vert[row])
 
 
 def _towards_seen(tgt: _Target, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
@@ -870,7 +887,16 @@ def sweep_visibility_triangles(
     start = reach if idx.n < _PROGRESSIVE else 8.0 * idx.median_edge
     step = 8.0 * idx.median_edge
     ctx = SweepContext(
-        idx.ab, idx.tree, idx.ab[:, 0], idx.vertex_tree, tseg, tol, reach, start, step
+        idx.ab,
+        idx.tree,
+        idx.ab[:, 0],
+        idx.vertex_tree,
+        tseg,
+        tol,
+        reach,
+        start,
+        step,
+        _vertex_angles(env) if start >= reach else None,
     )
     out = _Builder(seg, poly, region_only)
     silhouette = region_only and _convex(tc)
