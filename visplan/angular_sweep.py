@@ -274,7 +274,7 @@ def points_on(v: np.ndarray, angles: np.ndarray, seg: np.ndarray) -> np.ndarray:
     num_s = w[:, 0] * u[:, 1] - w[:, 1] * u[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(np.abs(denom) > 1e-300, num_s / denom, 0.0)
-    s = np.clip(np.nan_to_num(s), 0.0, 1.0)
+    s = np.clip(np.where(np.isnan(s), 0.0, s), 0.0, 1.0)  # as nan_to_num (inf clips to 1)
     return a + s[:, None] * e
 
 
@@ -346,7 +346,7 @@ def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray
         return out
     order = np.lexsort((value, group))
     g = group[order]
-    first = np.r_[True, g[1:] != g[:-1]]
+    first = np.concatenate(([True], g[1:] != g[:-1]))
     out[g[first]] = order[first]
     return out
 
@@ -469,7 +469,7 @@ class SweepContext:
         rel = np.concatenate([rel[inside], np.zeros(n), width])
         order = np.lexsort((rel, owner))
         owner, rel = owner[order], rel[order]
-        keep = np.r_[True, (owner[1:] != owner[:-1]) | (rel[1:] != rel[:-1])]
+        keep = np.concatenate(([True], (owner[1:] != owner[:-1]) | (rel[1:] != rel[:-1])))
         return owner[keep], rel[keep]
 
     def _hits(
@@ -680,9 +680,11 @@ class SweepContext:
             un = np.flatnonzero(~settled)
             if len(un) == 0:
                 break
-            start = np.r_[True, (p_iv[un[1:]] != p_iv[un[:-1]]) | (b0[un[1:]] != b1[un[:-1]])]
+            start = np.concatenate(
+                ([True], (p_iv[un[1:]] != p_iv[un[:-1]]) | (b0[un[1:]] != b1[un[:-1]]))
+            )
             first = un[start]
-            last = un[np.r_[start[1:], True]]
+            last = un[np.concatenate((start[1:], [True]))]
             iv_job = iv_job[p_iv[first]]
             iv_r = np.minimum(iv_r[p_iv[first]] * 4.0, self.reach)
             iv_lo, iv_hi = b0[first], b1[last]
@@ -700,9 +702,9 @@ def merge(p: Pieces) -> Pieces:
     """Join consecutive pieces of a job that hit the same segment (their side is no ray)."""
     if len(p) <= 1:
         return p
-    start = np.r_[True, (p.job[1:] != p.job[:-1]) | (p.hit[1:] != p.hit[:-1])]
+    start = np.concatenate(([True], (p.job[1:] != p.job[:-1]) | (p.hit[1:] != p.hit[:-1])))
     first = np.flatnonzero(start)
-    last = np.r_[first[1:] - 1, len(p) - 1]
+    last = np.concatenate((first[1:] - 1, [len(p) - 1]))
     return Pieces(p.job[first], p.b0[first], p.b1[last], p.hit[first])
 
 
@@ -712,5 +714,5 @@ def runs(p: Pieces, good: np.ndarray) -> tuple[Pieces, np.ndarray]:
     idx = np.flatnonzero(good)
     if len(idx) == 0:
         return p.take(idx), np.zeros(0, dtype=np.int64)
-    start = np.r_[True, (np.diff(idx) > 1) | (p.job[idx[1:]] != p.job[idx[:-1]])]
+    start = np.concatenate(([True], (np.diff(idx) > 1) | (p.job[idx[1:]] != p.job[idx[:-1]])))
     return p.take(idx), np.cumsum(start) - 1

@@ -128,7 +128,7 @@ class VisibilityTriangles:
         """The kind of each fan (of its run's triangles), shape (len(fans),)."""
         if len(self) == 0:
             return np.zeros(0, dtype=int)
-        first = np.r_[True, self.run[1:] != self.run[:-1]]
+        first = np.concatenate(([True], self.run[1:] != self.run[:-1]))
         return self.kind[first]
 
     def region_fans(self) -> np.ndarray:
@@ -400,7 +400,7 @@ class _Builder:
         cols = [np.concatenate([part[c] for part in self.parts]) for c in range(8)]
         apex, p0, p1, run = cols[0], cols[1], cols[2], cols[7].astype(int)
         # One fan per run: the apex, then the far corners of its triangles in angular order.
-        first = np.r_[True, run[1:] != run[:-1]]
+        first = np.concatenate(([True], run[1:] != run[:-1]))
         starts = np.flatnonzero(first)
         k = len(run)
         coords = np.empty((k * 2 + len(starts), 2))
@@ -432,7 +432,7 @@ class _Builder:
 
 def _run_ends(p: Pieces, run: np.ndarray) -> np.ndarray:
     """For each run, the index of its last piece."""
-    return np.r_[np.flatnonzero(run[1:] != run[:-1]), len(run) - 1]
+    return np.concatenate((np.flatnonzero(run[1:] != run[:-1]), [len(run) - 1]))
 
 
 def _boundaries(p: Pieces, run: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -692,10 +692,10 @@ def _forward_and_backward(
         out.add(v_f, fwd, run, KIND_FORWARD)
     # One backward sweep per forward run, over the opposite directions; the forward
     # breakpoints stay as sides (they are rays).
-    first = np.r_[0, np.flatnonzero(run[1:] != run[:-1]) + 1]
+    first = np.concatenate(([0], np.flatnonzero(run[1:] != run[:-1]) + 1))
     last = _run_ends(fwd, run)
     v_r = v_f[first]
-    interior = np.flatnonzero(np.r_[False, run[1:] == run[:-1]])
+    interior = np.flatnonzero(np.concatenate(([False], run[1:] == run[:-1])))
     bw = ctx.sweep(
         v_r,
         fwd.b0[first] + math.pi,
@@ -719,7 +719,7 @@ def _forward_and_backward(
     side = np.concatenate([f_ang, b_ang])
     order = np.lexsort((side, side_run))
     side_run, side = side_run[order], side[order]
-    uniq = np.r_[True, (side_run[1:] != side_run[:-1]) | (side[1:] != side[:-1])]
+    uniq = np.concatenate(([True], (side_run[1:] != side_run[:-1]) | (side[1:] != side[:-1])))
     side_run, side = side_run[uniq], side[uniq]
     kf = _locate(run, fwd.b0, side_run, side)
     kb = _locate(bw.job, bw.b0, side_run, side + math.pi)
