@@ -673,8 +673,14 @@ class SweepContext:
             else:
                 hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
             final = iv_r[p_iv] >= self.reach
-            near = np.maximum(self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit))
-            settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
+            if final.all():
+                # Swept out to the whole room (always so in a dense sweep): all settled.
+                settled = final
+            else:
+                near = np.maximum(
+                    self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit)
+                )
+                settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
             done.append(Pieces(iv_job[p_iv[settled]], b0[settled], b1[settled], hit[settled]))
             # Unsettled pieces, joined where contiguous, are swept again farther out.
             un = np.flatnonzero(~settled)
