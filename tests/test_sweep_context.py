@@ -1,13 +1,17 @@
-"""The batched angular sweep's context (paper 3.2.1): its lazily built ray-cast tree.
+"""The batched angular sweep's context (paper 3.2.1): its lazy tree and its cached angles.
 
 ``SweepContext`` builds the tree of the environment's and the target's edges only when a ray
-cast of a large map asks for it. Checked here:
+cast of a large map asks for it, and in a small map reads the environment's part of the
+pass-through sweeps' angles from a per-environment cache. Checked here:
 
-* a sweep of a small map (every ray against every segment) never builds it;
+* a sweep of a small map (every ray against every segment) never builds the tree;
 * the sweeps of a large map, swept outwards from a small radius so that the tree is used, find
   for every piece the segment a brute-force cast of its middle ray meets first (shapely
   intersections with every edge of the room and of the target, nearest taken), target edges
-  included.
+  included;
+* the sweeps that read the cached angles give the triangles, rays and fans of the sweeps that
+  compute them, bit for bit, and the cache holds ``math.atan2`` of the vertex differences and
+  edge spans that contain points spread along each edge.
 """
 
 from __future__ import annotations
