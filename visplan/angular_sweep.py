@@ -34,6 +34,7 @@ import shapely
 __all__ = [
     "Pieces",
     "SweepContext",
+    "VertexAngles",
     "beside",
     "clip_arcs",
     "free_arcs",
@@ -273,7 +274,7 @@ def points_on(v: np.ndarray, angles: np.ndarray, seg: np.ndarray) -> np.ndarray:
     num_s = w[:, 0] * u[:, 1] - w[:, 1] * u[:, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(np.abs(denom) > 1e-300, num_s / denom, 0.0)
-    s = np.clip(np.nan_to_num(s), 0.0, 1.0)
+    s = np.clip(np.where(np.isnan(s), 0.0, s), 0.0, 1.0)  # as nan_to_num (inf clips to 1)
     return a + s[:, None] * e
 
 
@@ -292,6 +293,52 @@ def _ray_params(
     return t, s, denom
 
 
+@dataclass(frozen=True)
+class VertexAngles:
+    """What a dense sweep at an environment vertex computes from the environment alone.
+
+    Row ``i`` is seen from vertex ``i``; the arithmetic is that of :meth:`SweepContext._events`
+    and :meth:`SweepContext._angular_hits`, element by element, so a sweep that reads a row
+    gets the same floats as one that computes it.
+
+    Attributes
+    ----------
+    vertex : ndarray, shape (V, V)
+        Direction from vertex ``i`` to vertex ``j`` [rad], in ``(-pi, pi]``.
+    span_start, span_width : ndarray, shape (V, N)
+        The angular span of environment edge ``j`` seen from vertex ``i`` [rad]: its start and
+        its width (at most ``pi`` unless the edge passes through the vertex).
+    """
+
+    vertex: np.ndarray
+    span_start: np.ndarray
+    span_width: np.ndarray
+
+
+def vertex_angles(vertices: np.ndarray, env_seg: np.ndarray) -> VertexAngles:
+    """The :class:`VertexAngles` of ``vertices`` (V, 2) and the edges ``env_seg`` (N, 2, 2) [m]."""
+    vx = vertices[None, :, 0] - vertices[:, None, 0]
+    vy = vertices[None, :, 1] - vertices[:, None, 1]
+    start, width = _spans(vertices, env_seg[:, 0], env_seg[:, 1])
+    for arr in (start, width):
+        arr.setflags(write=False)
+    vertex = np.arctan2(vy, vx)
+    vertex.setflags(write=False)
+    return VertexAngles(vertex, start, width)
+
+
+def _spans(apex: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and width [rad] of the angular span of each segment ``a b`` (columns) seen from
+    each apex (rows): a segment not through the apex spans less than pi."""
+    ang_a = np.arctan2(a[None, :, 1] - apex[:, None, 1], a[None, :, 0] - apex[:, None, 0])
+    ang_b = np.arctan2(b[None, :, 1] - apex[:, None, 1], b[None, :, 0] - apex[:, None, 0])
+    width = np.mod(ang_b - ang_a, TWO_PI)
+    flip = width > math.pi
+    start = np.where(flip, ang_b, ang_a)
+    width = np.where(flip, TWO_PI - width, width)
+    return start, width
+
+
 def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
     """For each group ``0..n-1``, the row with the smallest value (-1 for an empty group)."""
     out = np.full(n, -1, dtype=np.int64)
@@ -299,7 +346,7 @@ def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray
         return out
     order = np.lexsort((value, group))
     g = group[order]
-    first = np.r_[True, g[1:] != g[:-1]]
+    first = np.concatenate(([True], g[1:] != g[:-1]))
     out[g[first]] = order[first]
     return out
 
@@ -318,6 +365,7 @@ class SweepContext:
         reach: float,
         start_radius: float,
         ray_step: float,
+        angles: VertexAngles | None = None,
     ) -> None:
         self.env_seg = env_seg
         self.tree = tree
@@ -325,8 +373,7 @@ class SweepContext:
         self.vertex_tree = vertex_tree
         self.target_seg = target_seg
         self.seg = np.concatenate([env_seg, target_seg], axis=0)
-        # The target's edges join the environment's in one tree for the ray casts.
-        self.all_tree = shapely.STRtree(shapely.linestrings(self.seg)) if len(target_seg) else tree
+        self._all_tree: shapely.STRtree | None = None if len(target_seg) else tree
         self.n_env = len(env_seg)
         self.tol = tol
         self.reach = reach
@@ -335,6 +382,19 @@ class SweepContext:
         # Few segments: every ray against every segment, as one array operation, is cheaper
         # than any tree.
         self.dense = len(self.seg) <= _DENSE and self.start_radius >= reach
+        # Dense sweeps at environment vertices read the environment's part of their angles.
+        self.angles = angles if self.dense else None
+
+    @property
+    def all_tree(self) -> shapely.STRtree:
+        """The environment's and the target's edges in one tree, for the ray casts of large maps.
+
+        Built on first use: dense sweeps (small maps) test every segment and never ask for it,
+        and it holds this call's target, so it cannot be kept on the environment.
+        """
+        if self._all_tree is None:
+            self._all_tree = shapely.STRtree(shapely.linestrings(self.seg))
+        return self._all_tree
 
     def _candidates(
         self, apex: np.ndarray, lo: np.ndarray, hi: np.ndarray, r: np.ndarray
@@ -369,23 +429,36 @@ class SweepContext:
         r: np.ndarray,
         extra_iv: np.ndarray,
         extra_angle: np.ndarray,
+        vid: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Sorted ``(interval, angle)`` of the piece boundaries of every interval."""
+        """Sorted ``(interval, angle)`` of the piece boundaries of every interval (``vid``:
+        the environment vertex at each interval's apex, for the cached angles)."""
         n = len(apex)
-        if self.dense:
-            nv = len(self.vertices)
-            qi = np.repeat(np.arange(n), nv)
-            ends = np.tile(self.vertices, (n, 1))
-        else:
-            qi, vj = self._candidates(apex, lo, hi, r)
-            ends = self.vertices[vj]
-        owner = qi
         m = len(self.target_seg)
-        if m:
-            tv = self.target_seg[:, 0]
-            ends = np.concatenate([ends, np.tile(tv, (n, 1))])
-            owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
-        rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
+        if vid is not None and self.angles is not None:
+            nv = len(self.vertices)
+            owner = np.repeat(np.arange(n), nv)
+            rel_ang = self.angles.vertex[vid].ravel()
+            if m:
+                tv = np.tile(self.target_seg[:, 0], (n, 1))
+                t_owner = np.repeat(np.arange(n), m)
+                t_ang = np.arctan2(tv[:, 1] - apex[t_owner, 1], tv[:, 0] - apex[t_owner, 0])
+                owner = np.concatenate([owner, t_owner])
+                rel_ang = np.concatenate([rel_ang, t_ang])
+        else:
+            if self.dense:
+                nv = len(self.vertices)
+                qi = np.repeat(np.arange(n), nv)
+                ends = np.tile(self.vertices, (n, 1))
+            else:
+                qi, vj = self._candidates(apex, lo, hi, r)
+                ends = self.vertices[vj]
+            owner = qi
+            if m:
+                tv = self.target_seg[:, 0]
+                ends = np.concatenate([ends, np.tile(tv, (n, 1))])
+                owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
+            rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
         rel = np.mod(rel_ang - lo[owner], TWO_PI)
         if len(extra_iv):
             owner = np.concatenate([owner, extra_iv])
@@ -396,7 +469,7 @@ class SweepContext:
         rel = np.concatenate([rel[inside], np.zeros(n), width])
         order = np.lexsort((rel, owner))
         owner, rel = owner[order], rel[order]
-        keep = np.r_[True, (owner[1:] != owner[:-1]) | (rel[1:] != rel[:-1])]
+        keep = np.concatenate(([True], (owner[1:] != owner[:-1]) | (rel[1:] != rel[:-1])))
         return owner[keep], rel[keep]
 
     def _hits(
@@ -449,6 +522,7 @@ class SweepContext:
         group: np.ndarray,
         theta: np.ndarray,
         r: np.ndarray,
+        vid: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`_hits` for few segments: each ray against the segments whose angular span,
         seen from its interval's apex, contains the ray's direction.
@@ -461,13 +535,16 @@ class SweepContext:
         k = len(theta)
         n_iv = len(apex)
         a = self.seg[:, 0]
-        b = self.seg[:, 1]
-        ang_a = np.arctan2(a[None, :, 1] - apex[:, None, 1], a[None, :, 0] - apex[:, None, 0])
-        ang_b = np.arctan2(b[None, :, 1] - apex[:, None, 1], b[None, :, 0] - apex[:, None, 0])
-        width = np.mod(ang_b - ang_a, TWO_PI)
-        flip = width > math.pi
-        start = np.where(flip, ang_b, ang_a)
-        width = np.where(flip, TWO_PI - width, width)
+        if vid is not None and self.angles is not None:
+            # The environment's edges as seen from environment vertices: cached, the same floats.
+            start = self.angles.span_start[vid]
+            width = self.angles.span_width[vid]
+            if len(self.target_seg):
+                ts, tw = _spans(apex, self.target_seg[:, 0], self.target_seg[:, 1])
+                start = np.concatenate([start, ts], axis=1)
+                width = np.concatenate([width, tw], axis=1)
+        else:
+            start, width = _spans(apex, a, self.seg[:, 1])
         eps = 1e-9
         # Spans in each interval's frame: relative to its lo, widened by eps.
         rel0 = np.mod(start - lo[:, None] - eps, TWO_PI)
@@ -549,11 +626,14 @@ class SweepContext:
         hi: np.ndarray,
         extra_job: np.ndarray | None = None,
         extra_angle: np.ndarray | None = None,
+        apex_vertex: np.ndarray | None = None,
     ) -> Pieces:
         """The pieces and first hits of the sweeps ``[lo[j], hi[j]]`` at ``apex[j]``.
 
         ``extra_job`` / ``extra_angle`` add breakpoints of one's own to a job (kept even where
-        the first hit does not change).
+        the first hit does not change). ``apex_vertex``, when every apex is an environment
+        vertex, gives its index in ``vertices``: a dense sweep then reads the environment's
+        part of its angles from the context's :class:`VertexAngles` (the same numbers).
         """
         n_jobs = len(apex)
         if n_jobs == 0:
@@ -580,7 +660,8 @@ class SweepContext:
                 e_ang = ex_ang[rep]
             else:
                 e_iv, e_ang = np.zeros(0, dtype=np.int64), np.zeros(0)
-            owner, rel = self._events(v, iv_lo, iv_hi, iv_r, e_iv, e_ang)
+            vid = None if apex_vertex is None else apex_vertex[iv_job]
+            owner, rel = self._events(v, iv_lo, iv_hi, iv_r, e_iv, e_ang, vid)
             same = owner[1:] == owner[:-1]
             k = np.flatnonzero(same)
             p_iv = owner[k]
@@ -588,20 +669,28 @@ class SweepContext:
             b1 = iv_lo[p_iv] + rel[k + 1]
             mid = 0.5 * (b0 + b1)
             if self.dense:
-                hit, t_mid = self._angular_hits(v, iv_lo, iv_hi, p_iv, mid, iv_r)
+                hit, t_mid = self._angular_hits(v, iv_lo, iv_hi, p_iv, mid, iv_r, vid)
             else:
                 hit, t_mid = self._hits(v[p_iv], mid, iv_r[p_iv])
             final = iv_r[p_iv] >= self.reach
-            near = np.maximum(self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit))
-            settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
+            if final.all():
+                # Swept out to the whole room (always so in a dense sweep): all settled.
+                settled = final
+            else:
+                near = np.maximum(
+                    self._reach_at(v[p_iv], b0, hit), self._reach_at(v[p_iv], b1, hit)
+                )
+                settled = final | ((hit >= 0) & (t_mid <= iv_r[p_iv]) & (near < iv_r[p_iv]))
             done.append(Pieces(iv_job[p_iv[settled]], b0[settled], b1[settled], hit[settled]))
             # Unsettled pieces, joined where contiguous, are swept again farther out.
             un = np.flatnonzero(~settled)
             if len(un) == 0:
                 break
-            start = np.r_[True, (p_iv[un[1:]] != p_iv[un[:-1]]) | (b0[un[1:]] != b1[un[:-1]])]
+            start = np.concatenate(
+                ([True], (p_iv[un[1:]] != p_iv[un[:-1]]) | (b0[un[1:]] != b1[un[:-1]]))
+            )
             first = un[start]
-            last = un[np.r_[start[1:], True]]
+            last = un[np.concatenate((start[1:], [True]))]
             iv_job = iv_job[p_iv[first]]
             iv_r = np.minimum(iv_r[p_iv[first]] * 4.0, self.reach)
             iv_lo, iv_hi = b0[first], b1[last]
@@ -619,9 +708,9 @@ def merge(p: Pieces) -> Pieces:
     """Join consecutive pieces of a job that hit the same segment (their side is no ray)."""
     if len(p) <= 1:
         return p
-    start = np.r_[True, (p.job[1:] != p.job[:-1]) | (p.hit[1:] != p.hit[:-1])]
+    start = np.concatenate(([True], (p.job[1:] != p.job[:-1]) | (p.hit[1:] != p.hit[:-1])))
     first = np.flatnonzero(start)
-    last = np.r_[first[1:] - 1, len(p) - 1]
+    last = np.concatenate((first[1:] - 1, [len(p) - 1]))
     return Pieces(p.job[first], p.b0[first], p.b1[last], p.hit[first])
 
 
@@ -631,5 +720,5 @@ def runs(p: Pieces, good: np.ndarray) -> tuple[Pieces, np.ndarray]:
     idx = np.flatnonzero(good)
     if len(idx) == 0:
         return p.take(idx), np.zeros(0, dtype=np.int64)
-    start = np.r_[True, (np.diff(idx) > 1) | (p.job[idx[1:]] != p.job[idx[:-1]])]
+    start = np.concatenate(([True], (np.diff(idx) > 1) | (p.job[idx[1:]] != p.job[idx[:-1]])))
     return p.take(idx), np.cumsum(start) - 1

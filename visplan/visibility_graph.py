@@ -43,6 +43,7 @@ from visplan.angular_sweep import (
     TWO_PI,
     Pieces,
     SweepContext,
+    VertexAngles,
     beside,
     clip_arcs,
     free_arcs,
@@ -52,6 +53,7 @@ from visplan.angular_sweep import (
     pass_through_arcs,
     points_on,
     runs,
+    vertex_angles,
     wedge,
 )
 from visplan.environment import Environment
@@ -126,7 +128,7 @@ class VisibilityTriangles:
         """The kind of each fan (of its run's triangles), shape (len(fans),)."""
         if len(self) == 0:
             return np.zeros(0, dtype=int)
-        first = np.r_[True, self.run[1:] != self.run[:-1]]
+        first = np.concatenate(([True], self.run[1:] != self.run[:-1]))
         return self.kind[first]
 
     def region_fans(self) -> np.ndarray:
@@ -336,15 +338,32 @@ def _env_index(env: Environment) -> _EnvIndex:
     return env.derived("visibility_graph.index", _EnvIndex)
 
 
+def _vertex_angles(env: Environment) -> VertexAngles:
+    """The directions among the vertices and edges of a small map, seen from its vertices,
+    kept on the environment: the part of every pass-through sweep (forward and backward) that
+    depends on the room alone; each target adds only its own edges' angles."""
+
+    def build(e: Environment) -> VertexAngles:
+        idx = _env_index(e)
+        return vertex_angles(idx.ab[:, 0], idx.ab)
+
+    return env.derived("visibility_graph.vertex_angles", build)
+
+
 # -- assembling triangles, fans and rays --------------------------------------------------------
 
 
 class _Builder:
-    """Accumulates the triangles of every run, their fans and the visibility rays."""
+    """Accumulates the triangles of every run, their fans and the visibility rays.
 
-    def __init__(self, seg: np.ndarray, poly: np.ndarray) -> None:
+    With ``region_only`` it keeps only what the union of the region's fans needs: no forward
+    triangles and no rays (see :func:`sweep_visibility_triangles`).
+    """
+
+    def __init__(self, seg: np.ndarray, poly: np.ndarray, region_only: bool = False) -> None:
         self.seg = seg
         self.poly = poly
+        self.region_only = region_only
         self.parts: list[tuple[np.ndarray, ...]] = []
         self.rays: list[np.ndarray] = []
         self.n_runs = 0
@@ -381,7 +400,7 @@ class _Builder:
         cols = [np.concatenate([part[c] for part in self.parts]) for c in range(8)]
         apex, p0, p1, run = cols[0], cols[1], cols[2], cols[7].astype(int)
         # One fan per run: the apex, then the far corners of its triangles in angular order.
-        first = np.r_[True, run[1:] != run[:-1]]
+        first = np.concatenate(([True], run[1:] != run[:-1]))
         starts = np.flatnonzero(first)
         k = len(run)
         coords = np.empty((k * 2 + len(starts), 2))
@@ -413,7 +432,7 @@ class _Builder:
 
 def _run_ends(p: Pieces, run: np.ndarray) -> np.ndarray:
     """For each run, the index of its last piece."""
-    return np.r_[np.flatnonzero(run[1:] != run[:-1]), len(run) - 1]
+    return np.concatenate((np.flatnonzero(run[1:] != run[:-1]), [len(run) - 1]))
 
 
 def _boundaries(p: Pieces, run: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -643,6 +662,8 @@ def _direct(ctx: SweepContext, out: _Builder, tgt: _Target) -> None:
         return
     v = apex[sel.job]
     out.add(v, sel, run, KIND_DIRECT)
+    if out.region_only:
+        return
     piece, angle, _ = _boundaries(sel, run)
     pts = points_on(v[piece], angle, out.seg[sel.hit[piece]])
     out.rays.append(np.stack([v[piece], pts], axis=1))
@@ -655,34 +676,40 @@ def _forward_and_backward(
     lo: np.ndarray,
     hi: np.ndarray,
     seen: np.ndarray,
+    vertex: np.ndarray | None = None,
 ) -> None:
     """Forward sweeps towards the target from pass-through apexes, and behind each run that
-    sees a flagged target edge, the backward sweep away from it (paper 3.2.1)."""
+    sees a flagged target edge, the backward sweep away from it (paper 3.2.1). ``vertex``:
+    the environment vertex at each apex, if every apex is one (see ``SweepContext.sweep``)."""
     if len(apex) == 0:
         return
-    p = merge(ctx.sweep(apex, lo, hi))
+    p = merge(ctx.sweep(apex, lo, hi, apex_vertex=vertex))
     fwd, run = runs(p, (p.hit >= 0) & seen[np.maximum(p.hit, 0)])
     if len(fwd) == 0:
         return
     v_f = apex[fwd.job]
-    out.add(v_f, fwd, run, KIND_FORWARD)
+    if not out.region_only:
+        out.add(v_f, fwd, run, KIND_FORWARD)
     # One backward sweep per forward run, over the opposite directions; the forward
     # breakpoints stay as sides (they are rays).
-    first = np.r_[0, np.flatnonzero(run[1:] != run[:-1]) + 1]
+    first = np.concatenate(([0], np.flatnonzero(run[1:] != run[:-1]) + 1))
     last = _run_ends(fwd, run)
     v_r = v_f[first]
-    interior = np.flatnonzero(np.r_[False, run[1:] == run[:-1]])
+    interior = np.flatnonzero(np.concatenate(([False], run[1:] == run[:-1])))
     bw = ctx.sweep(
         v_r,
         fwd.b0[first] + math.pi,
         fwd.b1[last] + math.pi,
         run[interior],
         fwd.b0[interior] + math.pi,
+        apex_vertex=None if vertex is None else vertex[fwd.job[first]],
     )
     bw_m = merge(bw)
     back, b_run = runs(bw_m, bw_m.hit >= 0)
     if len(back):
         out.add(v_r[back.job], back, b_run, KIND_BACKWARD)
+    if out.region_only:
+        return
     # Rays: every side of a forward or backward triangle, from behind v to the target.
     _, f_ang, f_run = _boundaries(fwd, run)
     m_last = _run_ends(bw_m, bw_m.job)
@@ -692,7 +719,7 @@ def _forward_and_backward(
     side = np.concatenate([f_ang, b_ang])
     order = np.lexsort((side, side_run))
     side_run, side = side_run[order], side[order]
-    uniq = np.r_[True, (side_run[1:] != side_run[:-1]) | (side[1:] != side[:-1])]
+    uniq = np.concatenate(([True], (side_run[1:] != side_run[:-1]) | (side[1:] != side[:-1])))
     side_run, side = side_run[uniq], side[uniq]
     kf = _locate(run, fwd.b0, side_run, side)
     kb = _locate(bw.job, bw.b0, side_run, side + math.pi)
@@ -717,7 +744,7 @@ def _pass_through(
     v = idx.ab[vert, 0]
     s0, s1 = _towards_seen(tgt, v, idx.tol)
     row, lo, hi = clip_arcs(vert, a_lo, a_hi, s0, s1)
-    _forward_and_backward(ctx, out, v[row], lo, hi, seen)
+    _forward_and_backward(ctx, out, v[row], lo, hi, seen, vert[row])
 
 
 def _towards_seen(tgt: _Target, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
@@ -815,7 +842,9 @@ def sweep_visibility_triangles(
         edge ending there is flagged, over that edge's outward side (and, if the next edge is
         flagged too, not outward of it), and a convex body, which stops no sight line to its
         own edges, needs no grazing sweeps. Environment vertices on the target keep their
-        whole arcs.
+        whole arcs. The result then holds no forward triangles (the region's fans leave them
+        out) and no rays; its direct and backward triangles are those of the full sweep over
+        the same arcs, bit for bit.
 
     Returns
     -------
@@ -858,9 +887,18 @@ def sweep_visibility_triangles(
     start = reach if idx.n < _PROGRESSIVE else 8.0 * idx.median_edge
     step = 8.0 * idx.median_edge
     ctx = SweepContext(
-        idx.ab, idx.tree, idx.ab[:, 0], idx.vertex_tree, tseg, tol, reach, start, step
+        idx.ab,
+        idx.tree,
+        idx.ab[:, 0],
+        idx.vertex_tree,
+        tseg,
+        tol,
+        reach,
+        start,
+        step,
+        _vertex_angles(env) if start >= reach else None,
     )
-    out = _Builder(seg, poly)
+    out = _Builder(seg, poly, region_only)
     silhouette = region_only and _convex(tc)
     _apexes_on_target(idx, target, tgt, silhouette)
     _direct(ctx, out, tgt)
