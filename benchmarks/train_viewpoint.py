@@ -57,10 +57,11 @@ from typing import Any
 import numpy as np
 
 import sim.envs
+from sim.envs.demonstrations import Demonstrations, collect, rollout
 from sim.envs.evaluation import Evaluation, evaluate
 from sim.envs.expert import ViewpointExpert
 from sim.envs.viewpoint import env_config
-from sim.envs.wrappers import LearnedPolicy, learning_env
+from sim.envs.wrappers import FEATURES, LearnedPolicy, learning_env
 from visplan import atomic
 
 try:
@@ -259,6 +260,8 @@ def _model(args: argparse.Namespace, policy: str, venv: Any, run: Run) -> Any:
 def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
     """Train, save and evaluate one run; returns (and writes) its results."""
     torch.set_num_threads(1)
+    if args.algo == "bc":
+        return train_bc(args, name)
     run = RUNS[name]
     timesteps = args.cnn_timesteps if run.camera else args.timesteps
     eval_kwargs = {"camera": True} if run.camera else {}
@@ -343,6 +346,204 @@ def train(args: argparse.Namespace, name: str) -> dict[str, Any]:
     return results
 
 
+# -- behaviour cloning (and DAgger) from the expert -------------------------------------------
+
+#: Seeds of the demonstration episodes: far from the evaluation's (0-99) and the curve's
+#: (1,000,000 on), so no evaluated start was demonstrated. DAgger round r uses DAGGER_SEED + r *
+#: 10,000.
+DEMO_SEED = 100_000
+DAGGER_SEED = 200_000
+
+
+def mlp(hidden: tuple[int, ...]) -> Any:
+    """The network of Stable-Baselines3's ``MlpPolicy`` actor: tanh hidden layers, a linear
+    output (the Gaussian's mean, 2 normalised actions) from the 8 features."""
+    layers: list[Any] = []
+    width = len(FEATURES)
+    for h in hidden:
+        layers += [torch.nn.Linear(width, h), torch.nn.Tanh()]
+        width = h
+    layers.append(torch.nn.Linear(width, 2))
+    return torch.nn.Sequential(*layers)
+
+
+class ClonedPolicy:
+    """A fitted network with Stable-Baselines3's ``predict``, for :class:`LearnedPolicy`."""
+
+    def __init__(self, net: Any) -> None:
+        self.net = net
+
+    def predict(self, observation: Any, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """The normalised action (the network's output; deterministic either way)."""
+        x = np.asarray(observation, dtype=np.float32)
+        with torch.no_grad():
+            a = self.net(torch.from_numpy(x.reshape(-1, x.shape[-1]))).numpy()
+        return (a[0] if x.ndim == 1 else a), None
+
+
+def fit(
+    data: Demonstrations, hidden: tuple[int, ...], epochs: int, batch: int, lr: float, seed: int
+) -> tuple[ClonedPolicy, float]:
+    """A freshly initialised :func:`mlp` fitted by mean-squared error on the normalised actions
+    (Adam, shuffled mini-batches, all seeded); returns it and the last epoch's mean loss."""
+    torch.manual_seed(seed)
+    net = mlp(hidden)
+    opt = torch.optim.Adam(net.parameters(), lr=lr)
+    x = torch.from_numpy(data.features)
+    y = torch.from_numpy(data.actions)
+    gen = torch.Generator().manual_seed(seed)
+    loss_sum = 0.0
+    for _ in range(epochs):
+        order = torch.randperm(len(x), generator=gen)
+        loss_sum = 0.0
+        for k in range(0, len(x), batch):
+            idx = order[k : k + batch]
+            loss = torch.nn.functional.mse_loss(net(x[idx]), y[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            loss_sum += float(loss) * len(idx)
+    net.eval()
+    return ClonedPolicy(net), loss_sum / len(x)
+
+
+def train_bc(args: argparse.Namespace, name: str) -> dict[str, Any]:
+    """Behaviour cloning of the expert on a run's train id, then ``--dagger`` rounds of DAgger;
+    evaluated, written and returned as :func:`train` does for PPO."""
+    run = RUNS[name]
+    if run.camera:
+        raise SystemExit(
+            f"{name}: --algo bc clones the feature vector; camera runs are not supported"
+        )
+    algo = "dagger" if args.dagger else "bc"  # separate folders, so that the table shows both
+    out = atomic.inside(args.out, f"{name}-{algo}")
+    out.mkdir(parents=True, exist_ok=True)
+    hidden = run.net_arch or (64, 64)  # Stable-Baselines3's MlpPolicy default for PPO
+    kwargs = dict(run.train_kwargs)
+    print(
+        f"{name}: bc on {args.demos} expert episodes, {args.epochs} epochs, "
+        f"{args.dagger} DAgger rounds, seed {args.seed}",
+        flush=True,
+    )
+    cpu0, wall0 = cpu_seconds(), time.perf_counter()
+    data = collect(run.train_id, args.demos, seed=DEMO_SEED + args.seed, **kwargs)
+    expert_steps = len(data)
+    print(
+        f"  demonstrations: {args.demos} episodes, {len(data)} steps, "
+        f"expert success {data.success.mean():.2f}",
+        flush=True,
+    )
+
+    def refit() -> tuple[ClonedPolicy, float]:
+        return fit(data, hidden, args.epochs, args.bc_batch, args.bc_learning_rate, args.seed)
+
+    model, loss = refit()
+    rounds: list[dict[str, Any]] = [
+        {"round": 0, "samples": len(data), "loss": loss, "driver": "expert"}
+    ]
+    curve: dict[str, list[dict[str, Any]]] = {i: [] for i in run.eval_ids}
+    learner_steps = 0
+
+    def measure(r: int) -> None:
+        line = [f"  round {r}: {len(data)} samples, loss {rounds[-1]['loss']:.4f}"]
+        for env_id in run.eval_ids:
+            n = 1 if deterministic(env_id) else args.curve_episodes
+            ev = evaluate(LearnedPolicy(model, env_id), env_id, episodes=n, seed=1_000_000)
+            d = ev.to_dict()
+            curve[env_id].append(
+                {
+                    "timesteps": expert_steps + learner_steps,
+                    "round": r,
+                    "cpu_s": cpu_seconds() - cpu0,
+                    **{k: v for k, v in d.items() if k not in ("env_id", "seed")},
+                }
+            )
+            line.append(f"{env_id.split('/')[-1]}: success {d['success_rate']:.2f}")
+        line.append(f"cpu {(cpu_seconds() - cpu0) / 60:5.1f} min")
+        print(" | ".join(line), flush=True)
+
+    measure(0)
+    for r in range(1, args.dagger + 1):
+        if _STOP["signal"]:
+            break
+        # The learner drives (deterministic), the expert labels every state it visits.
+        driver = LearnedPolicy(model, run.train_id, **kwargs)
+        visited = rollout(
+            run.train_id,
+            args.dagger_episodes,
+            lambda obs, features, drive=driver: drive(obs),
+            seed=DAGGER_SEED + r * 10_000 + args.seed,
+            **kwargs,
+        )
+        learner_steps += len(visited)
+        data = Demonstrations.concatenate([data, visited])
+        model, loss = refit()
+        rounds.append(
+            {
+                "round": r,
+                "samples": len(data),
+                "loss": loss,
+                "driver": "learner",
+                "learner_success": float(visited.success.mean()),
+            }
+        )
+        measure(r)
+    cpu_s, wall_s = cpu_seconds() - cpu0, time.perf_counter() - wall0
+
+    buffer = io.BytesIO()
+    torch.save({"hidden": list(hidden), "state_dict": model.net.state_dict()}, buffer)
+    atomic.write_bytes(out / "model.pt", buffer.getvalue())
+
+    evaluations = {}
+    for env_id in run.eval_ids:
+        learned = evaluate(LearnedPolicy(model, env_id), env_id, episodes=args.eval_episodes)
+        expert = evaluate(ViewpointExpert.for_id(env_id), env_id, episodes=args.eval_episodes)
+        evaluations[env_id] = {
+            "learned": learned.to_dict(),
+            "expert": expert.to_dict(),
+            "curve": curve[env_id],
+        }
+        _print_pair(env_id, learned, expert)
+    results = {
+        "run": name,
+        "train_id": run.train_id,
+        "train_kwargs": kwargs,
+        "camera": False,
+        "label": run.label,
+        "net_arch": list(hidden),
+        "algo": algo,
+        "policy": "MLP " + "x".join(map(str, hidden)) + " (tanh), MSE on normalised actions",
+        "seed": args.seed,
+        "budget": {
+            "demonstrations": args.demos,
+            "demo_seed": DEMO_SEED + args.seed,
+            "expert_steps": expert_steps,
+            "learner_steps": learner_steps,
+            "samples": len(data),
+            "epochs": args.epochs,
+            "dagger_rounds": len(rounds) - 1,
+            "dagger_episodes": args.dagger_episodes if args.dagger else 0,
+            "timesteps": expert_steps + learner_steps,
+            "planned_timesteps": expert_steps + learner_steps,
+            "stopped_by_signal": bool(_STOP["signal"]),
+            "cpu_s": cpu_s,
+            "wall_s": wall_s,
+        },
+        "hyperparameters": {
+            "epochs": args.epochs,
+            "batch_size": args.bc_batch,
+            "learning_rate": args.bc_learning_rate,
+            "optimiser": "Adam",
+        },
+        "rounds": rounds,
+        "evaluations": evaluations,
+        "training_success": [],
+        "command": " ".join([Path(sys.argv[0]).name, *sys.argv[1:]]),
+    }
+    atomic.write_text(out / "results.json", json.dumps(results, indent=2) + "\n")
+    return results
+
+
 def _print_pair(env_id: str, learned: Evaluation, expert: Evaluation) -> None:
     for who, ev in (("learned", learned), ("expert", expert)):
         d = ev.to_dict()
@@ -366,8 +567,25 @@ def load_results(out: str | Path) -> list[dict[str, Any]]:
 
 
 def _label(r: dict[str, Any]) -> str:
+    if r["algo"] in ("bc", "dagger"):
+        name = {"bc": "behaviour cloning", "dagger": "DAgger"}[r["algo"]]
+        return name + (f" ({r['label']})" if r.get("label") else "")
     extra = [x for x in ("camera, CNN" if r["camera"] else "", r.get("label", "")) if x]
     return r["algo"].upper() + (f" ({'; '.join(extra)})" if extra else "")
+
+
+def _budget(r: dict[str, Any]) -> str:
+    b = r["budget"]
+    on = r["train_id"].split("/")[-1]
+    if r["algo"] in ("bc", "dagger"):
+        text = f"{b['demonstrations']} expert episodes ({b['expert_steps']:,} steps) on {on}"
+        if b["dagger_rounds"]:
+            text += (
+                f" + {b['dagger_rounds']} DAgger rounds of {b['dagger_episodes']} episodes "
+                f"({b['learner_steps']:,} steps)"
+            )
+        return f"{text}, {b['samples']:,} samples, {b['epochs']} epochs, {b['cpu_s']:.0f} CPU s"
+    return f"{b['timesteps']:,} steps on {on}, {b['cpu_s'] / 60:.0f} CPU min"
 
 
 def table(results: list[dict[str, Any]]) -> str:
@@ -399,11 +617,7 @@ def table(results: list[dict[str, Any]]) -> str:
             if not expert_done:
                 rows.append(row(env_id, "expert (planner + follower)", ev["expert"], "-"))
                 expert_done = True
-            b = r["budget"]
-            budget = (
-                f"{b['timesteps']:,} steps on {r['train_id'].split('/')[-1]}, "
-                f"{b['cpu_s'] / 60:.0f} CPU min"
-            )
+            budget = _budget(r)
             rows.append(row(env_id, _label(r), ev["learned"], budget))
     return "\n".join(rows)
 
@@ -453,7 +667,20 @@ def plot(results: list[dict[str, Any]], path: str | Path) -> Path:
 def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0], allow_abbrev=False)
     p.add_argument("--run", choices=[*RUNS, *SETS], help="what to train (see RUNS and SETS)")
-    p.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
+    p.add_argument(
+        "--algo",
+        choices=("ppo", "sac", "bc"),
+        default="ppo",
+        help="bc: behaviour cloning of the expert (with --dagger R: R rounds of DAgger after)",
+    )
+    p.add_argument("--demos", type=int, default=200, help="bc: expert episodes")
+    p.add_argument("--epochs", type=int, default=100, help="bc: passes over the data, per fit")
+    p.add_argument("--bc-batch", type=int, default=256, help="bc: mini-batch")
+    p.add_argument("--bc-learning-rate", type=float, default=1e-3, help="bc: Adam's step")
+    p.add_argument("--dagger", type=int, default=0, help="bc: DAgger rounds after cloning")
+    p.add_argument(
+        "--dagger-episodes", type=int, default=50, help="bc: learner-driven episodes per round"
+    )
     p.add_argument("--timesteps", type=int, default=600_000, help="environment steps")
     p.add_argument("--cnn-timesteps", type=int, default=200_000, help="steps of a camera run")
     p.add_argument("--seed", type=int, default=0)
@@ -487,9 +714,14 @@ def parse(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--plot", metavar="PNG", help="draw every results.json under --out here")
     args = p.parse_args(argv)
     positive = ("timesteps", "cnn_timesteps", "n_envs", "n_steps", "eval_every", "eval_episodes")
-    for name in (*positive, "curve_episodes"):
+    bc = ("demos", "epochs", "bc_batch", "dagger_episodes")
+    for name in (*positive, *bc, "curve_episodes"):
         if getattr(args, name) < 1:
             p.error(f"--{name.replace('_', '-')} must be >= 1")
+    if args.dagger < 0:
+        p.error("--dagger must be >= 0")
+    if not args.bc_learning_rate > 0:
+        p.error("--bc-learning-rate must be > 0")
     if args.run is None and args.runs is None and args.plot is None:
         p.error("nothing to do: give --run and/or --plot")
     return args
