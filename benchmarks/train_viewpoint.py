@@ -37,6 +37,15 @@ The README's table (the two vector-policy runs side by side at 300,000 steps eac
     nice -n 10 python benchmarks/train_viewpoint.py --run mlp --jobs 2 --timesteps 300000 \
         --out runs/rl --plot docs/img/learning_curve.png
 
+``--algo bc`` clones the expert instead (no reward used): ``--demos`` expert episodes of the
+run's train id (:func:`sim.envs.demonstrations.collect`, seeds from :data:`DEMO_SEED`), an MLP
+of the PPO policy's shape fitted by mean-squared error on the normalised actions for
+``--epochs`` epochs; ``--dagger R`` then runs R rounds of DAgger (the network drives
+``--dagger-episodes`` episodes, the expert labels each state by a fresh plan, the network is
+refitted on everything). Written to ``<run>-bc/`` or ``<run>-dagger/``, read by ``--plot``::
+
+    nice -n 10 python benchmarks/train_viewpoint.py --run lab --algo bc --dagger 4 --out runs/rl
+
 Needs the ``rl`` extra: ``pip install -e '.[rl]'`` (torch and stable-baselines3).
 """
 
