@@ -111,7 +111,7 @@ RUNS: dict[str, Run] = {
     ),
     # The lab again with a wider margin in the shaping potential (the path keeps 0.1 m from
     # the furniture, so it leads the long way round rather than through the 0.6 m gap west of
-    # the coffee table) and a larger network. Not in "all": not trained to a result yet.
+    # the coffee table) and a larger network. Not in "all": the README's one-CPU-hour run.
     "lab-clear": Run(
         "visplan/LabViewpointRandom-v0",
         ("visplan/LabViewpoint-v0", "visplan/LabViewpointRandom-v0"),
