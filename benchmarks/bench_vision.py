@@ -40,6 +40,8 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from visplan.testing import draw_lily
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from visplan.vision import (
@@ -52,22 +54,8 @@ from visplan.vision import (
 )
 
 GREY = (120, 120, 118)
-YELLOW = (242, 199, 25)
-RED = (204, 20, 20)
 FRACTION, THRESHOLD = 0.8, 2.0
 SAMPLE = 300  # translations timed for the brute-force baseline
-
-
-def draw_lily(img: np.ndarray, ref: tuple[int, int], scale: float) -> None:
-    cx, cy = ref
-
-    def p(x: float, y: float) -> tuple[int, int]:
-        return (round(cx + x * scale), round(cy + y * scale))
-
-    cv2.rectangle(img, p(-12, 0), p(12, 17), YELLOW, -1)
-    cv2.ellipse(img, p(0, 17), (round(12 * scale), round(3 * scale)), 0, 0, 180, YELLOW, -1)
-    cv2.rectangle(img, p(-1.5, -16), p(1.5, 0), RED, -1)
-    cv2.rectangle(img, p(-15, -20), p(15, -16), RED, -1)
 
 
 def frame(scale: float, seed: int = 0) -> np.ndarray:

@@ -18,10 +18,9 @@ import math
 import cv2
 import numpy as np
 
+from visplan.testing import draw_lily, draw_person
+
 GREY = (120, 120, 118)
-YELLOW = (242, 199, 25)
-RED = (204, 20, 20)
-GREEN = (70, 110, 80)
 
 
 def squared_distances(mask: np.ndarray) -> np.ndarray:
@@ -84,29 +83,6 @@ def exact_matches(
 
 
 # -- synthetic frames --------------------------------------------------------------------------
-
-
-def draw_lily(img: np.ndarray, ref: tuple[int, int], scale: float = 1.0) -> None:
-    """LILY seen from the side (a yellow base, a red mast, a red disc); ``ref`` is where the mast
-    meets the base [px]; 1.0 is her size at 4 m (about 30 x 40 px)."""
-    cx, cy = ref
-
-    def p(x: float, y: float) -> tuple[int, int]:
-        return (round(cx + x * scale), round(cy + y * scale))
-
-    cv2.rectangle(img, p(-12, 0), p(12, 17), YELLOW, -1)
-    cv2.ellipse(img, p(0, 17), (round(12 * scale), round(3 * scale)), 0, 0, 180, YELLOW, -1)
-    cv2.rectangle(img, p(-1.5, -16), p(1.5, 0), RED, -1)
-    cv2.rectangle(img, p(-15, -20), p(15, -16), RED, -1)
-
-
-def draw_person(img: np.ndarray, ref: tuple[int, int], scale: float = 1.0) -> None:
-    """A person: a tall green column and a head."""
-    cx, cy = ref
-    s = scale
-    top, bottom = (round(cx - 15 * s), round(cy - 60 * s)), (round(cx + 15 * s), round(cy + 20 * s))
-    cv2.rectangle(img, top, bottom, GREEN, -1)
-    cv2.circle(img, (round(cx), round(cy - 68 * s)), round(8 * s), (220, 175, 140), -1)
 
 
 def lily_frame(

@@ -11,8 +11,6 @@ import math
 
 import pytest
 
-pytest.importorskip("pybullet")
-
 from sim.drive import BumpMap, DriveSettings, DriveTo
 from sim.guards import StopOnBump
 from sim.motion import FollowPath, Status

@@ -24,6 +24,7 @@ import pytest
 
 import visplan
 from visplan.errors import VisionError, VisplanError
+from visplan.testing import draw_lily, draw_person
 from visplan.vision import (
     Detection,
     EdgeModel,
@@ -190,36 +191,6 @@ def test_an_l_found_at_its_place_by_hand():
 # -- synthetic scenes: a T like LILY's silhouette ------------------------------------------------
 
 GREY = (120, 120, 118)
-YELLOW = (242, 199, 25)
-RED = (204, 20, 20)
-GREEN = (70, 110, 80)
-
-
-def draw_lily(img, ref, scale=1.0):
-    """LILY seen from the side: a yellow base, a red mast, a red disc; ``ref`` = the point
-    where the mast meets the base [px]; 1.0 is her size at 4 m (about 30 x 40 px)."""
-    cx, cy = ref
-
-    def p(x, y):
-        return (round(cx + x * scale), round(cy + y * scale))
-
-    cv2.rectangle(img, p(-12, 0), p(12, 17), YELLOW, -1)
-    cv2.ellipse(img, p(0, 17), (round(12 * scale), round(3 * scale)), 0, 0, 180, YELLOW, -1)
-    cv2.rectangle(img, p(-1.5, -16), p(1.5, 0), RED, -1)
-    cv2.rectangle(img, p(-15, -20), p(15, -16), RED, -1)
-
-
-def draw_person(img, ref, scale=1.0):
-    cx, cy = ref
-    s = scale
-    cv2.rectangle(
-        img,
-        (round(cx - 15 * s), round(cy - 60 * s)),
-        (round(cx + 15 * s), round(cy + 20 * s)),
-        GREEN,
-        -1,
-    )
-    cv2.circle(img, (round(cx), round(cy - 68 * s)), round(8 * s), (220, 175, 140), -1)
 
 
 def draw_box(img, ref, scale=1.0):
@@ -509,7 +480,6 @@ Z_REF = 0.28  # [m] LILY's reference point: on her axis, half her height up
 def sim_model():
     """LILY's model from a frame taken 4 m from TOMMY's camera in open floor, masked by the
     difference from the same view without her (the room behind her is not part of her)."""
-    pytest.importorskip("pybullet")
     from sim.robots import LILY, TOMMY
     from sim.world import World
 

@@ -1,7 +1,9 @@
-"""Helpers for tests and benchmarks: seeded random environments and geometry comparison.
+"""Helpers for tests and benchmarks: seeded random environments, geometry comparison, and the
+synthetic camera images the vision tests and benchmarks draw.
 
 These generate the random scenes the test oracles and the benchmarks run on: rectangular and
-L-shaped rooms, convex and non-convex obstacles, a target that lies in free space.
+L-shaped rooms, convex and non-convex obstacles, a target that lies in free space; and LILY and a
+person drawn into an RGB image (:func:`draw_lily`, :func:`draw_person`).
 """
 
 from __future__ import annotations
@@ -16,7 +18,12 @@ from shapely.ops import unary_union
 from visplan.environment import Environment
 
 __all__ = [
+    "LILY_RED",
+    "LILY_YELLOW",
+    "PERSON_GREEN",
     "assert_geometries_close",
+    "draw_lily",
+    "draw_person",
     "random_environment",
     "random_polygon",
     "random_target",
@@ -173,3 +180,39 @@ def scattered_scene(
     obstacles = np.stack([xs, ys], axis=-1)[far].tolist()
     boundary = [[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]]
     return boundary, obstacles, target
+
+
+#: LILY's colours as the synthetic frames draw them (RGB): her base, and her mast and disc.
+LILY_YELLOW = (242, 199, 25)
+LILY_RED = (204, 20, 20)
+#: A person's clothes in the synthetic frames (RGB).
+PERSON_GREEN = (70, 110, 80)
+
+
+def draw_lily(img: np.ndarray, ref: tuple[int, int], scale: float = 1.0) -> None:
+    """Draw LILY seen from the side into the RGB image ``img`` (in place): a yellow base, a red
+    mast, a red disc. ``ref`` is where the mast meets the base [px]; ``scale`` 1.0 is her size
+    at 4 m from a 320x240 camera (about 30 x 40 px)."""
+    import cv2
+
+    cx, cy = ref
+
+    def p(x: float, y: float) -> tuple[int, int]:
+        return (round(cx + x * scale), round(cy + y * scale))
+
+    cv2.rectangle(img, p(-12, 0), p(12, 17), LILY_YELLOW, -1)
+    cv2.ellipse(img, p(0, 17), (round(12 * scale), round(3 * scale)), 0, 0, 180, LILY_YELLOW, -1)
+    cv2.rectangle(img, p(-1.5, -16), p(1.5, 0), LILY_RED, -1)
+    cv2.rectangle(img, p(-15, -20), p(15, -16), LILY_RED, -1)
+
+
+def draw_person(img: np.ndarray, ref: tuple[int, int], scale: float = 1.0) -> None:
+    """Draw a person into ``img`` (in place): a tall green column standing on ``ref`` [px] and
+    a head, at the same scale as :func:`draw_lily`."""
+    import cv2
+
+    cx, cy = ref
+    s = scale
+    top, bottom = (round(cx - 15 * s), round(cy - 60 * s)), (round(cx + 15 * s), round(cy + 20 * s))
+    cv2.rectangle(img, top, bottom, PERSON_GREEN, -1)
+    cv2.circle(img, (round(cx), round(cy - 68 * s)), round(8 * s), (220, 175, 140), -1)

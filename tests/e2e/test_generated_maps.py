@@ -15,8 +15,6 @@ import shapely
 import yaml
 from shapely.geometry import Point, box
 
-pytest.importorskip("pybullet")
-
 from sim.runner import run_scenario
 from visplan.scenario import load_scenario
 

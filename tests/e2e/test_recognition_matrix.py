@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("pybullet")
-
 from sim.trials import matrix, run_trials, tabulate
 
 pytestmark = pytest.mark.slow

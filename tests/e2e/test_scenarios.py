@@ -31,11 +31,9 @@ import pytest
 import shapely
 from oracles import sees_completely
 
-from visplan.scenario import load_scenario
-
-pytest.importorskip("pybullet")
 from sim.robots import LILY, TOMMY
 from sim.runner import run_scenario
+from visplan.scenario import load_scenario
 
 pytestmark = pytest.mark.slow
 

@@ -14,8 +14,6 @@ import sys
 
 import pytest
 
-pytest.importorskip("pybullet")
-
 pytestmark = pytest.mark.slow
 
 RUN = (

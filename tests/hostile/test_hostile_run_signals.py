@@ -18,8 +18,6 @@ from pathlib import Path
 import pytest
 import yaml
 
-pytest.importorskip("pybullet")
-
 ROOT = Path(__file__).resolve().parents[2]
 
 pytestmark = pytest.mark.slow
