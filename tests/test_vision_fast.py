@@ -122,14 +122,10 @@ def random_case(seed: int) -> tuple[np.ndarray, EdgeModel]:
     return edges, EdgeModel(pts, 4.0, (w, h), (w / 2, h / 2))
 
 
-@pytest.mark.parametrize("seed", range(16))
-@pytest.mark.parametrize("top", [1, 2, 4, 8, 16])
-@pytest.mark.parametrize("budget", [0.0, 4.0, math.inf])
-def test_random_maps_give_the_exact_path_matches_on_every_path(seed, top, budget, monkeypatch):
-    """``top=1`` or a zero gather budget: one full correlation; an infinite budget: the pyramid
-    all the way down; the default: whichever is cheaper."""
-    monkeypatch.setattr(hausdorff_search, "_TOP", top)
-    monkeypatch.setattr(hausdorff_search, "_GATHER_BUDGET", budget)
+@pytest.fixture
+def correlate_calls(monkeypatch):
+    """A list that gets one entry per full correlation the matcher runs (a spy on
+    ``hausdorff_search._correlate``, which still computes)."""
     calls = []
     real = hausdorff_search._correlate
 
@@ -138,6 +134,20 @@ def test_random_maps_give_the_exact_path_matches_on_every_path(seed, top, budget
         return real(*args, **kwargs)
 
     monkeypatch.setattr(hausdorff_search, "_correlate", spy)
+    return calls
+
+
+@pytest.mark.parametrize("seed", range(16))
+@pytest.mark.parametrize("top", [1, 2, 4, 8, 16])
+@pytest.mark.parametrize("budget", [0.0, 4.0, math.inf])
+def test_random_maps_give_the_exact_path_matches_on_every_path(
+    seed, top, budget, monkeypatch, correlate_calls
+):
+    """``top=1`` or a zero gather budget: one full correlation; an infinite budget: the pyramid
+    all the way down; the default: whichever is cheaper."""
+    monkeypatch.setattr(hausdorff_search, "_TOP", top)
+    monkeypatch.setattr(hausdorff_search, "_GATHER_BUDGET", budget)
+    calls = correlate_calls
     edges, model = random_case(seed)
     rng = np.random.default_rng(seed)
     fraction = float(rng.choice([0.5, 0.7, 0.8, 1.0]))
@@ -195,16 +205,9 @@ def test_h_k_sees_edges_beyond_the_rows_of_the_translations_checked(above):
 
 
 def test_dense_clutter_takes_the_full_correlation_and_a_sparse_frame_does_not(
-    base_model, monkeypatch
+    base_model, correlate_calls
 ):
-    calls = []
-    real = hausdorff_search._correlate
-
-    def spy(*args, **kwargs):
-        calls.append(1)
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(hausdorff_search, "_correlate", spy)
+    calls = correlate_calls
     model = scale_model(base_model, 4.0)
     img, _ = lily_frame(3)
     edges = intensity_edges(img)
