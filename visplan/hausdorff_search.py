@@ -42,6 +42,13 @@ _GATHER_BUDGET = 4.0
 _DV = np.array([0, 0, 1, 1])
 _DU = np.array([0, 1, 0, 1])
 
+#: :func:`_bound` uses ``cv2.filter2D`` for templates of fewer cells than this, else
+#: ``cv2.matchTemplate``: the direct filter's time grows with the cells, the DFT-based
+#: ``matchTemplate``'s hardly (on a 60 x 80 map, 13 against 27 us at 88 cells, equal at about
+#: 120; from 130 cells ``filter2D`` itself switches to a slower DFT). Either gives the same
+#: bounds, so this changes only the time.
+_DIRECT_CELLS = 100
+
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
 
@@ -102,6 +109,7 @@ class _Level:
     y: np.ndarray  # (n_cells,) int64, cell row
     weights: np.ndarray  # (n_cells,) float32
     template: np.ndarray  # (rows, cols) uint8 image of the weights
+    ftemplate: np.ndarray  # the same as float32 (for cv2.filter2D)
 
 
 def _level(model: EdgeModel, step: int) -> _Level:
@@ -111,7 +119,9 @@ def _level(model: EdgeModel, step: int) -> _Level:
         x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
         template = np.zeros((int(y.max()) + 1, int(x.max()) + 1), np.uint8)
         template[y, x] = weights  # at most step^2 <= 255 points share a cell
-        levels[step] = _Level(x, y, weights.astype(np.float32), template)
+        levels[step] = _Level(
+            x, y, weights.astype(np.float32), template, template.astype(np.float32)
+        )
     out = levels[step]
     assert isinstance(out, _Level)
     return out
@@ -179,6 +189,26 @@ def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
     return out
 
 
+def _bound(sampled: np.ndarray, level: _Level) -> np.ndarray:
+    """``out[J] = sum over q of template[q] sampled[J + q]`` (float32, within 0.5 of the
+    integer sum) for every ``J`` keeping the level's template inside ``sampled`` (and, by
+    ``cv2.filter2D``, beyond: 0 past the edge), for a uint8 map ``sampled``.
+
+    For a template under :data:`_DIRECT_CELLS` cells a direct ``cv2.filter2D`` (float32 sums
+    of small integers, exact), about half the time of ``cv2.matchTemplate`` there; else
+    ``cv2.matchTemplate``, whose DFT rounding is far below 0.5.
+    """
+    if level.template.size < _DIRECT_CELLS:
+        return cv2.filter2D(
+            sampled.astype(np.float32),
+            -1,
+            level.ftemplate,
+            anchor=(0, 0),
+            borderType=cv2.BORDER_CONSTANT,
+        )
+    return cv2.matchTemplate(sampled, level.template, cv2.TM_CCORR)
+
+
 def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray | None:
     """The translations (flat pixel indices ``v W + u``) whose bound at step 1 (see
     :func:`_candidates`) is still to be checked, or None when the gathers would cost more than
@@ -187,7 +217,7 @@ def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray
     w, h = model.size
     nv, nu = H - h + 1, W - w + 1
     maps = _sampled_maps(near, top)
-    bound = cv2.matchTemplate(maps[-1], _level(model, top).template, cv2.TM_CCORR)
+    bound = _bound(maps[-1], _level(model, top))
     bound = bound[: -(-nv // top), : -(-nu // top)]
     bj, bi = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
     step, level = top, len(maps) - 1
