@@ -73,3 +73,36 @@ def test_lily_frames_give_the_exact_path_matches_through_either_bound(
     have = {(m.u, m.v): (m.fraction, m.distance) for m in got}
     assert len(have) == len(got)
     assert have == {t: (c / model.n_points, hk) for t, (c, hk, _) in want.items()}
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_counts_and_distances_at_any_translations_are_the_oracle_s(seed):
+    """Exact counts and h_K at an arbitrary set of translations, for every k from 1 to N (at
+    the top, often no translation matches: then no distances are computed, and none are
+    returned)."""
+    rng = np.random.default_rng(500 + seed)
+    H, W = int(rng.integers(15, 60)), int(rng.integers(15, 60))
+    w, h = int(rng.integers(2, 12)), int(rng.integers(2, 12))
+    n = int(rng.integers(2, w * h + 1))
+    flat = rng.choice(w * h, size=n, replace=False)
+    pts = np.column_stack([flat % w, flat // w])
+    model = EdgeModel(pts, 4.0, (w, h), (w / 2, h / 2))
+    edges = rng.random((H, W)) < 0.2
+    threshold = float(rng.choice([0.0, 1.0, 1.5, 2.0, 3.0, 4.0]))
+    near = hausdorff_search._within(edges, threshold)
+    nv, nu = H - h + 1, W - w + 1
+    chosen = rng.choice(nv * nu, size=min(nv * nu, 40), replace=False)
+    v, u = np.divmod(chosen, nu)
+    found = v * W + u
+    for k in range(1, n + 1):
+        want = exact_matches(edges, pts, (w, h), k / n, threshold)
+        want = {t: (c, hk) for t, (c, hk, _) in want.items() if t[1] * W + t[0] in set(found)}
+        gv, gu, gc, ghk = hausdorff_search._counts_and_distances(
+            edges, near, model, k, threshold, found
+        )
+        got = {
+            (a, b): (c, d)
+            for b, a, c, d in zip(gv.tolist(), gu.tolist(), gc.tolist(), ghk.tolist(), strict=True)
+        }
+        assert len(got) == len(gv)
+        assert got == want, (k, threshold)

@@ -271,17 +271,17 @@ def _counts_and_distances(
     (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the integer squared distance, rounded to
     float32), in float64. ``edges`` (bool) and ``near`` (:func:`_within`) are C-contiguous.
 
-    Only the rows the translations' points lie on are used, and ``r = floor(threshold)`` more
-    each side (edges farther than ``threshold`` from a point do not matter), in full width, so
-    that an offset there is the same as in the image. Over them a *code* counts, at each
-    pixel, how many of the squared lengths ``l <= threshold^2`` of integer offsets reach an
-    edge (a dilation by the disc of squared radius ``l`` each, :func:`_within`; the discs are
-    nested, the largest is ``near``): a point is within the threshold when its code is not 0,
-    and ``h_K^2`` is the length of the K-th largest code over a translation's points (points
-    beyond the threshold have code 0, which cannot move the K-th largest when ``k`` points are
-    within). One gather gives both. With more than 8 such lengths (thresholds from
-    ``sqrt(13) = 3.61`` px on), the count comes from ``near`` and ``h_K`` from a distance
-    transform of those rows instead.
+    The counts are one gather of ``near`` over the rows the translations' points lie on. The
+    distances only at the translations that match, over their points' rows and
+    ``r = floor(threshold)`` more each side (edges farther than ``threshold`` from a point do
+    not matter), in full width, so that an offset there is the same as in the image (none
+    when nothing matches). Over them a *code* counts, at each pixel, how many of the squared
+    lengths ``l <= threshold^2`` of integer offsets reach an edge (a dilation by the disc of
+    squared radius ``l`` each, :func:`_within`; the discs are nested, the largest is
+    ``near``): ``h_K^2`` is the length of the K-th largest code over a translation's points
+    (points beyond the threshold have code 0, which cannot move the K-th largest when ``k``
+    points are within). With more than 8 such lengths (thresholds from ``sqrt(13) = 3.61`` px
+    on), ``h_K`` comes from a distance transform of those rows instead.
     """
     H, W = edges.shape
     limit = _limit(threshold)
@@ -291,24 +291,30 @@ def _counts_and_distances(
     if len(v) == 0:
         empty = np.zeros(0, np.int64)
         return empty, empty, empty, np.zeros(0)
-    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + model.size[1] + r)
-    band = edges[a0:a1].view(np.uint8)
-    at = ((v - a0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
+    h = model.size[1]
     n = model.n_points
+    # The counts from ``near`` over the candidates' rows (a sum of n values of 0/1: uint16
+    # holds it up to 65,535 points, and is summed faster than int64).
+    b0, b1 = int(v.min()), int(v.max()) + h
+    at = ((v - b0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
+    total = np.uint16 if n < 1 << 16 else np.int64
+    count = near[b0:b1].ravel()[at].sum(axis=1, dtype=total).astype(np.int64)
+    keep = count >= k
+    v, u, count = v[keep], u[keep], count[keep]
+    if len(v) == 0:  # no match: no distances to rank
+        return v, u, count, np.zeros(0)
+    # The distances over the matches' rows only, r more each side.
+    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + h + r)
+    band = edges[a0:a1].view(np.uint8)
+    at = at[keep] + (b0 - a0) * W
     if len(levels) <= 8:
         code = band.copy()
         for level in levels[1:-1]:
             code += _within(band, math.sqrt(level))
         if len(levels) > 1:
             code += near[a0:a1]
-        got = code.ravel()[at]
-        count = np.count_nonzero(got, axis=1)
-        keep = count >= k
-        kth = np.partition(got[keep], n - k, axis=1)[:, n - k]
-        return v[keep], u[keep], count[keep], _lengths_by_code(limit)[kth]
-    count = near[a0:a1].ravel()[at].sum(axis=1, dtype=np.int64)
-    keep = count >= k
-    at = at[keep]
+        kth = np.partition(code.ravel()[at], n - k, axis=1)[:, n - k]
+        return v, u, count, _lengths_by_code(limit)[kth]
     dist = cv2.distanceTransform(
         np.where(band, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
     ).ravel()
@@ -316,4 +322,4 @@ def _counts_and_distances(
     for start in range(0, len(at), _CHUNK):
         d = dist[at[start : start + _CHUNK]].astype(np.float64)
         hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
-    return v[keep], u[keep], count[keep], hk
+    return v, u, count, hk
