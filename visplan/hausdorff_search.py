@@ -49,6 +49,10 @@ _DU = np.array([0, 1, 0, 1])
 #: bounds, so this changes only the time.
 _DIRECT_CELLS = 100
 
+#: The 3 x 3 square of :func:`_sampled_maps` (read-only).
+_SQUARE = np.ones((3, 3), np.uint8)
+_SQUARE.setflags(write=False)
+
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
 
@@ -136,10 +140,9 @@ def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near`` is full size.
     """
     maps = [near]
-    square = np.ones((3, 3), np.uint8)
     for _ in range(top.bit_length() - 1):
         grown = cv2.dilate(
-            maps[-1], square, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
+            maps[-1], _SQUARE, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
         )
         maps.append(np.ascontiguousarray(grown[::2, ::2]))
     return maps
@@ -166,13 +169,19 @@ def _candidates(near: np.ndarray, model: EdgeModel, k: int, top: int | None = No
     rounding is below 0.5). ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every
     translation by one full correlation instead.
     """
-    W = near.shape[1]
+    v, u = _candidate_rows_columns(near, model, k, top)
+    return v * near.shape[1] + u
+
+
+def _candidate_rows_columns(
+    near: np.ndarray, model: EdgeModel, k: int, top: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_candidates` as ``(v, u)`` (int64 arrays), without the flat indices."""
     top = _TOP if top is None else top
-    found = _pyramid(near, model, k, top) if top > 1 else None
+    found = _pyramid_rows_columns(near, model, k, top) if top > 1 else None
     if found is None:  # top == 1, or dense clutter
         ok = _correlate(near, model.mask(), exact=False) >= k - 1.5
-        v, u = np.divmod(np.flatnonzero(ok), ok.shape[1])
-        found = v * W + u
+        found = np.divmod(np.flatnonzero(ok), ok.shape[1])
     return found
 
 
@@ -213,6 +222,14 @@ def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray
     """The translations (flat pixel indices ``v W + u``) whose bound at step 1 (see
     :func:`_candidates`) is still to be checked, or None when the gathers would cost more than
     one full correlation."""
+    found = _pyramid_rows_columns(near, model, k, top)
+    return None if found is None else found[0] * near.shape[1] + found[1]
+
+
+def _pyramid_rows_columns(
+    near: np.ndarray, model: EdgeModel, k: int, top: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_pyramid` as ``(v, u)`` (int64 arrays), without the flat indices."""
     H, W = near.shape
     w, h = model.size
     nv, nu = H - h + 1, W - w + 1
@@ -235,7 +252,7 @@ def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray
             at = (bj * width + bi)[:, None] + _offsets(model, step, width)[None, :]
             keep = maps[level].ravel()[at].astype(np.float32) @ lv.weights >= k - 0.5
             bj, bi = bj[keep], bi[keep]
-    return bj * W + bi
+    return bj, bi
 
 
 @functools.lru_cache(maxsize=8)
@@ -265,48 +282,57 @@ def _counts_and_distances(
     threshold: float,
     found: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(v, u, count, h_K)`` at the translations of ``found`` (flat indices, from
-    :func:`_candidates`) with at least ``k`` model points within ``threshold`` of an edge:
-    ``count`` exact, ``h_K`` [px] as float32 ``cv2.distanceTransform`` values
+    """:func:`_exact_matches` at the translations of ``found`` (flat indices ``v W + u``)."""
+    return _exact_matches(edges, near, model, k, threshold, *np.divmod(found, edges.shape[1]))
+
+
+def _exact_matches(
+    edges: np.ndarray,
+    near: np.ndarray,
+    model: EdgeModel,
+    k: int,
+    threshold: float,
+    v: np.ndarray,
+    u: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(v, u, count, h_K)`` at the translations ``(v, u)`` (int64 arrays, from
+    :func:`_candidate_rows_columns`) with at least ``k`` model points within ``threshold`` of
+    an edge: ``count`` exact, ``h_K`` [px] as float32 ``cv2.distanceTransform`` values
     (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the integer squared distance, rounded to
     float32), in float64. ``edges`` (bool) and ``near`` (:func:`_within`) are C-contiguous.
 
-    The counts are one gather of ``near`` over the rows the translations' points lie on. The
-    distances only at the translations that match, over their points' rows and
-    ``r = floor(threshold)`` more each side (edges farther than ``threshold`` from a point do
-    not matter), in full width, so that an offset there is the same as in the image (none
-    when nothing matches). Over them a *code* counts, at each pixel, how many of the squared
-    lengths ``l <= threshold^2`` of integer offsets reach an edge (a dilation by the disc of
-    squared radius ``l`` each, :func:`_within`; the discs are nested, the largest is
-    ``near``): ``h_K^2`` is the length of the K-th largest code over a translation's points
-    (points beyond the threshold have code 0, which cannot move the K-th largest when ``k``
-    points are within). With more than 8 such lengths (thresholds from ``sqrt(13) = 3.61`` px
-    on), ``h_K`` comes from a distance transform of those rows instead.
+    Only the rows the translations' points lie on are used, and ``r = floor(threshold)`` more
+    each side (edges farther than ``threshold`` from a point do not matter), in full width, so
+    that an offset there is the same as in the image. The counts are one gather of ``near``
+    there; the distances are found only at the translations that match (none when nothing
+    does). Over those rows a *code* counts, at each pixel, how many of the squared lengths
+    ``l <= threshold^2`` of integer offsets reach an edge (a dilation by the disc of squared
+    radius ``l`` each, :func:`_within`; the discs are nested, the largest is ``near``):
+    ``h_K^2`` is the length of the K-th largest code over a translation's points (points
+    beyond the threshold have code 0, which cannot move the K-th largest when ``k`` points are
+    within). With more than 8 such lengths (thresholds from ``sqrt(13) = 3.61`` px on),
+    ``h_K`` comes from a distance transform of those rows instead.
     """
     H, W = edges.shape
     limit = _limit(threshold)
     r = math.isqrt(limit)
     levels = _squared_levels(limit)
-    v, u = np.divmod(found, W)
     if len(v) == 0:
         empty = np.zeros(0, np.int64)
         return empty, empty, empty, np.zeros(0)
-    h = model.size[1]
     n = model.n_points
-    # The counts from ``near`` over the candidates' rows (a sum of n values of 0/1: uint16
-    # holds it up to 65,535 points, and is summed faster than int64).
-    b0, b1 = int(v.min()), int(v.max()) + h
-    at = ((v - b0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
+    # The rows of the candidates' points, r more each side. The counts from ``near`` (a sum
+    # of n values of 0/1: uint16 holds it up to 65,535 points, and is summed faster).
+    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + model.size[1] + r)
+    at = ((v - a0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
     total = np.uint16 if n < 1 << 16 else np.int64
-    count = near[b0:b1].ravel()[at].sum(axis=1, dtype=total).astype(np.int64)
+    count = near[a0:a1].ravel()[at].sum(axis=1, dtype=total).astype(np.int64)
     keep = count >= k
     v, u, count = v[keep], u[keep], count[keep]
     if len(v) == 0:  # no match: no distances to rank
         return v, u, count, np.zeros(0)
-    # The distances over the matches' rows only, r more each side.
-    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + h + r)
     band = edges[a0:a1].view(np.uint8)
-    at = at[keep] + (b0 - a0) * W
+    at = at[keep]
     if len(levels) <= 8:
         code = band.copy()
         for level in levels[1:-1]:
