@@ -6,9 +6,9 @@ random clutter and noise, as in tests/test_vision.py), with models of about 200 
 
 - ``locate`` against ``Canny`` alone (``intensity_edges`` on the same frame, the floor every
   edge-based matcher pays);
-- ``find_matches``: the fractional Hausdorff matcher (distance transform, thresholded, and
-  correlation) on a precomputed edge map, and ``locate`` (Canny + matcher + grouping) on the
-  frame;
+- ``find_matches``: the fractional Hausdorff matcher (a dilation by the threshold's disc, a
+  coarse-to-fine bound over blocks of translations, exact counts and ``h_K`` where it may
+  match) on a precomputed edge map, and ``locate`` (Canny + matcher + grouping) on the frame;
 - baseline 1, *brute force*: for every translation, the distances from every translated model
   point to every image edge point, sorted, the K-th value (the test oracle). It costs the same
   for every translation, so it is timed on a random sample of translations and extrapolated to

@@ -7,9 +7,12 @@ distance transform and without one correlation per frame:
 
 - :func:`_within`: the pixels within ``threshold`` of an edge, a dilation by the exact pixel
   disc (the thresholded Euclidean distance transform, without the distances);
-- :func:`_candidates`: a coarse-to-fine search over blocks of translations with exact integer
-  bounds (Huttenlocher and Rucklidge's cell decomposition), a superset of the matches;
-- :func:`_counts_and_distances`: the exact counts and ``h_K`` at those translations.
+- :func:`_candidates` (:func:`_candidate_rows_columns`): a coarse-to-fine search over blocks
+  of translations with exact integer bounds (Huttenlocher and Rucklidge's cell
+  decomposition; the top blocks' bounds by one small filter, :func:`_bound`), a superset of
+  the matches;
+- :func:`_counts_and_distances` (:func:`_exact_matches`): the exact counts at those
+  translations, and ``h_K`` at those that match.
 
 Private to :mod:`visplan.vision` (its public functions check the input). Frames as there:
 image pixels ``(x, y)`` = ``(u, v)``, x right, y down; a translation ``(u, v)`` puts model point
