@@ -41,7 +41,7 @@ Here:
   one frame) and :func:`bearing_of` (the rotational correction that centres the target: "An
   estimated value for the focal length of the camera was used to perform a rotation").
 
-Pure numpy and OpenCV (``cv2.Canny``, ``cv2.dilate``, ``cv2.matchTemplate``,
+Pure numpy and OpenCV (``cv2.Canny``, ``cv2.dilate``, ``cv2.filter2D``, ``cv2.matchTemplate``,
 ``cv2.connectedComponentsWithStats``; ``cv2.distanceTransform`` for thresholds above 3.6 px).
 Models keep derived data (their points by cell, offsets) across frames in a weak cache.
 
