@@ -2,8 +2,9 @@
 
 Each path here changes only how a value is computed, not the value: the bound of the top
 blocks by ``cv2.filter2D`` or ``cv2.matchTemplate`` (:func:`hausdorff_search._bound`), against
-the same sum written as one shifted copy per cell; and whole frames through either path,
-against the exact distance transform path of tests/oracles_vision.py.
+the same sum written as one shifted copy per cell; whole frames through either path, and the
+exact counts and h_K at arbitrary translations for every k (with and without matches), against
+the exact distance transform path of tests/oracles_vision.py.
 """
 
 from __future__ import annotations
