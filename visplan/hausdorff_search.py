@@ -7,9 +7,12 @@ distance transform and without one correlation per frame:
 
 - :func:`_within`: the pixels within ``threshold`` of an edge, a dilation by the exact pixel
   disc (the thresholded Euclidean distance transform, without the distances);
-- :func:`_candidates`: a coarse-to-fine search over blocks of translations with exact integer
-  bounds (Huttenlocher and Rucklidge's cell decomposition), a superset of the matches;
-- :func:`_counts_and_distances`: the exact counts and ``h_K`` at those translations.
+- :func:`_candidates` (:func:`_candidate_rows_columns`): a coarse-to-fine search over blocks
+  of translations with exact integer bounds (Huttenlocher and Rucklidge's cell
+  decomposition; the top blocks' bounds by one small filter, :func:`_bound`), a superset of
+  the matches;
+- :func:`_counts_and_distances` (:func:`_exact_matches`): the exact counts at those
+  translations, and ``h_K`` at those that match.
 
 Private to :mod:`visplan.vision` (its public functions check the input). Frames as there:
 image pixels ``(x, y)`` = ``(u, v)``, x right, y down; a translation ``(u, v)`` puts model point
@@ -41,6 +44,17 @@ _GATHER_BUDGET = 4.0
 #: The quarters of a block of translations: row and column offsets of their blocks.
 _DV = np.array([0, 0, 1, 1])
 _DU = np.array([0, 1, 0, 1])
+
+#: :func:`_bound` uses ``cv2.filter2D`` for templates of fewer cells than this, else
+#: ``cv2.matchTemplate``: the direct filter's time grows with the cells, the DFT-based
+#: ``matchTemplate``'s hardly (on a 60 x 80 map, 13 against 27 us at 88 cells, equal at about
+#: 120; from 130 cells ``filter2D`` itself switches to a slower DFT). Either gives the same
+#: bounds, so this changes only the time.
+_DIRECT_CELLS = 100
+
+#: The 3 x 3 square of :func:`_sampled_maps` (read-only).
+_SQUARE = np.ones((3, 3), np.uint8)
+_SQUARE.setflags(write=False)
 
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
@@ -102,6 +116,7 @@ class _Level:
     y: np.ndarray  # (n_cells,) int64, cell row
     weights: np.ndarray  # (n_cells,) float32
     template: np.ndarray  # (rows, cols) uint8 image of the weights
+    ftemplate: np.ndarray  # the same as float32 (for cv2.filter2D)
 
 
 def _level(model: EdgeModel, step: int) -> _Level:
@@ -111,7 +126,9 @@ def _level(model: EdgeModel, step: int) -> _Level:
         x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
         template = np.zeros((int(y.max()) + 1, int(x.max()) + 1), np.uint8)
         template[y, x] = weights  # at most step^2 <= 255 points share a cell
-        levels[step] = _Level(x, y, weights.astype(np.float32), template)
+        levels[step] = _Level(
+            x, y, weights.astype(np.float32), template, template.astype(np.float32)
+        )
     out = levels[step]
     assert isinstance(out, _Level)
     return out
@@ -126,10 +143,9 @@ def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near`` is full size.
     """
     maps = [near]
-    square = np.ones((3, 3), np.uint8)
     for _ in range(top.bit_length() - 1):
         grown = cv2.dilate(
-            maps[-1], square, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
+            maps[-1], _SQUARE, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
         )
         maps.append(np.ascontiguousarray(grown[::2, ::2]))
     return maps
@@ -156,13 +172,19 @@ def _candidates(near: np.ndarray, model: EdgeModel, k: int, top: int | None = No
     rounding is below 0.5). ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every
     translation by one full correlation instead.
     """
-    W = near.shape[1]
+    v, u = _candidate_rows_columns(near, model, k, top)
+    return v * near.shape[1] + u
+
+
+def _candidate_rows_columns(
+    near: np.ndarray, model: EdgeModel, k: int, top: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_candidates` as ``(v, u)`` (int64 arrays), without the flat indices."""
     top = _TOP if top is None else top
-    found = _pyramid(near, model, k, top) if top > 1 else None
+    found = _pyramid_rows_columns(near, model, k, top) if top > 1 else None
     if found is None:  # top == 1, or dense clutter
         ok = _correlate(near, model.mask(), exact=False) >= k - 1.5
-        v, u = np.divmod(np.flatnonzero(ok), ok.shape[1])
-        found = v * W + u
+        found = np.divmod(np.flatnonzero(ok), ok.shape[1])
     return found
 
 
@@ -179,15 +201,43 @@ def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
     return out
 
 
+def _bound(sampled: np.ndarray, level: _Level) -> np.ndarray:
+    """``out[J] = sum over q of template[q] sampled[J + q]`` (float32, within 0.5 of the
+    integer sum) for every ``J`` keeping the level's template inside ``sampled`` (and, by
+    ``cv2.filter2D``, beyond: 0 past the edge), for a uint8 map ``sampled``.
+
+    For a template under :data:`_DIRECT_CELLS` cells a direct ``cv2.filter2D`` (float32 sums
+    of small integers, exact), about half the time of ``cv2.matchTemplate`` there; else
+    ``cv2.matchTemplate``, whose DFT rounding is far below 0.5.
+    """
+    if level.template.size < _DIRECT_CELLS:
+        return cv2.filter2D(
+            sampled.astype(np.float32),
+            -1,
+            level.ftemplate,
+            anchor=(0, 0),
+            borderType=cv2.BORDER_CONSTANT,
+        )
+    return cv2.matchTemplate(sampled, level.template, cv2.TM_CCORR)
+
+
 def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray | None:
     """The translations (flat pixel indices ``v W + u``) whose bound at step 1 (see
     :func:`_candidates`) is still to be checked, or None when the gathers would cost more than
     one full correlation."""
+    found = _pyramid_rows_columns(near, model, k, top)
+    return None if found is None else found[0] * near.shape[1] + found[1]
+
+
+def _pyramid_rows_columns(
+    near: np.ndarray, model: EdgeModel, k: int, top: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_pyramid` as ``(v, u)`` (int64 arrays), without the flat indices."""
     H, W = near.shape
     w, h = model.size
     nv, nu = H - h + 1, W - w + 1
     maps = _sampled_maps(near, top)
-    bound = cv2.matchTemplate(maps[-1], _level(model, top).template, cv2.TM_CCORR)
+    bound = _bound(maps[-1], _level(model, top))
     bound = bound[: -(-nv // top), : -(-nu // top)]
     bj, bi = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
     step, level = top, len(maps) - 1
@@ -205,7 +255,7 @@ def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray
             at = (bj * width + bi)[:, None] + _offsets(model, step, width)[None, :]
             keep = maps[level].ravel()[at].astype(np.float32) @ lv.weights >= k - 0.5
             bj, bi = bj[keep], bi[keep]
-    return bj * W + bi
+    return bj, bi
 
 
 @functools.lru_cache(maxsize=8)
@@ -235,50 +285,65 @@ def _counts_and_distances(
     threshold: float,
     found: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(v, u, count, h_K)`` at the translations of ``found`` (flat indices, from
-    :func:`_candidates`) with at least ``k`` model points within ``threshold`` of an edge:
-    ``count`` exact, ``h_K`` [px] as float32 ``cv2.distanceTransform`` values
+    """:func:`_exact_matches` at the translations of ``found`` (flat indices ``v W + u``)."""
+    return _exact_matches(edges, near, model, k, threshold, *np.divmod(found, edges.shape[1]))
+
+
+def _exact_matches(
+    edges: np.ndarray,
+    near: np.ndarray,
+    model: EdgeModel,
+    k: int,
+    threshold: float,
+    v: np.ndarray,
+    u: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(v, u, count, h_K)`` at the translations ``(v, u)`` (int64 arrays, from
+    :func:`_candidate_rows_columns`) with at least ``k`` model points within ``threshold`` of
+    an edge: ``count`` exact, ``h_K`` [px] as float32 ``cv2.distanceTransform`` values
     (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the integer squared distance, rounded to
     float32), in float64. ``edges`` (bool) and ``near`` (:func:`_within`) are C-contiguous.
 
     Only the rows the translations' points lie on are used, and ``r = floor(threshold)`` more
     each side (edges farther than ``threshold`` from a point do not matter), in full width, so
-    that an offset there is the same as in the image. Over them a *code* counts, at each
-    pixel, how many of the squared lengths ``l <= threshold^2`` of integer offsets reach an
-    edge (a dilation by the disc of squared radius ``l`` each, :func:`_within`; the discs are
-    nested, the largest is ``near``): a point is within the threshold when its code is not 0,
-    and ``h_K^2`` is the length of the K-th largest code over a translation's points (points
+    that an offset there is the same as in the image. The counts are one gather of ``near``
+    there; the distances are found only at the translations that match (none when nothing
+    does). Over those rows a *code* counts, at each pixel, how many of the squared lengths
+    ``l <= threshold^2`` of integer offsets reach an edge (a dilation by the disc of squared
+    radius ``l`` each, :func:`_within`; the discs are nested, the largest is ``near``):
+    ``h_K^2`` is the length of the K-th largest code over a translation's points (points
     beyond the threshold have code 0, which cannot move the K-th largest when ``k`` points are
-    within). One gather gives both. With more than 8 such lengths (thresholds from
-    ``sqrt(13) = 3.61`` px on), the count comes from ``near`` and ``h_K`` from a distance
-    transform of those rows instead.
+    within). With more than 8 such lengths (thresholds from ``sqrt(13) = 3.61`` px on),
+    ``h_K`` comes from a distance transform of those rows instead.
     """
     H, W = edges.shape
     limit = _limit(threshold)
     r = math.isqrt(limit)
     levels = _squared_levels(limit)
-    v, u = np.divmod(found, W)
     if len(v) == 0:
         empty = np.zeros(0, np.int64)
         return empty, empty, empty, np.zeros(0)
-    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + model.size[1] + r)
-    band = edges[a0:a1].view(np.uint8)
-    at = ((v - a0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
     n = model.n_points
+    # The rows of the candidates' points, r more each side. The counts from ``near`` (a sum
+    # of n values of 0/1: uint16 holds it up to 65,535 points, and is summed faster).
+    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + model.size[1] + r)
+    at = ((v - a0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
+    total = np.uint16 if n < 1 << 16 else np.int64
+    count = near[a0:a1].ravel()[at].sum(axis=1, dtype=total).astype(np.int64)
+    keep = count >= k
+    v, u, count = v[keep], u[keep], count[keep]
+    if len(v) == 0:  # no match: no distances to rank
+        return v, u, count, np.zeros(0)
+    band = edges[a0:a1].view(np.uint8)
+    at = at[keep]
     if len(levels) <= 8:
         code = band.copy()
         for level in levels[1:-1]:
             code += _within(band, math.sqrt(level))
         if len(levels) > 1:
             code += near[a0:a1]
-        got = code.ravel()[at]
-        count = np.count_nonzero(got, axis=1)
-        keep = count >= k
-        kth = np.partition(got[keep], n - k, axis=1)[:, n - k]
-        return v[keep], u[keep], count[keep], _lengths_by_code(limit)[kth]
-    count = near[a0:a1].ravel()[at].sum(axis=1, dtype=np.int64)
-    keep = count >= k
-    at = at[keep]
+        kth = np.partition(code.ravel()[at], n - k, axis=1)[:, n - k]
+        return v, u, count, _lengths_by_code(limit)[kth]
     dist = cv2.distanceTransform(
         np.where(band, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
     ).ravel()
@@ -286,4 +351,4 @@ def _counts_and_distances(
     for start in range(0, len(at), _CHUNK):
         d = dist[at[start : start + _CHUNK]].astype(np.float64)
         hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
-    return v[keep], u[keep], count[keep], hk
+    return v, u, count, hk
