@@ -340,15 +340,22 @@ def _spans(apex: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, 
 
 
 def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
-    """For each group ``0..n-1``, the row with the smallest value (-1 for an empty group)."""
-    out = np.full(n, -1, dtype=np.int64)
-    if len(group) == 0:
-        return out
-    order = np.lexsort((value, group))
-    g = group[order]
-    first = np.concatenate(([True], g[1:] != g[:-1]))
-    out[g[first]] = order[first]
-    return out
+    """For each group ``0..n-1``, the row with the smallest value, the first such row on a
+    tie (-1 for an empty group). No value may be NaN.
+
+    Two unbuffered minimum reductions instead of a sort: the rows need no order (a stable
+    sort by group and value, as before, picks the same row), and sorting was the slowest step
+    of a sweep's ray casts.
+    """
+    rows = len(group)
+    if rows == 0:
+        return np.full(n, -1, dtype=np.int64)
+    best = np.full(n, np.inf)
+    np.minimum.at(best, group, value)
+    tied = np.flatnonzero(value == best[group])
+    first = np.full(n, rows, dtype=np.int64)
+    np.minimum.at(first, group[tied], tied)
+    return np.where(first < rows, first, -1)
 
 
 class SweepContext:
@@ -535,6 +542,8 @@ class SweepContext:
         k = len(theta)
         n_iv = len(apex)
         a = self.seg[:, 0]
+        if k == 0:
+            return np.full(0, -1, dtype=np.int64), np.full(0, np.inf)
         if vid is not None and self.angles is not None:
             # The environment's edges as seen from environment vertices: cached, the same floats.
             start = self.angles.span_start[vid]
@@ -552,18 +561,32 @@ class SweepContext:
         # Rays in the same frame, keyed so that one searchsorted serves every interval.
         span = 4.0 * math.pi
         key = group * span + np.mod(theta - lo[group], TWO_PI)
-        iv = np.repeat(np.arange(n_iv), len(a))
-        seg_id = np.tile(np.arange(len(a)), n_iv)
-        r0, r1 = rel0.ravel(), rel1.ravel()
-        first = np.searchsorted(key, iv * span + r0, side="left")
-        last = np.searchsorted(key, iv * span + np.minimum(r1, TWO_PI), side="right")
+        # The keys of each interval's rays lie between its first and last ray's (the rays are
+        # sorted by interval, then angle, and a middle ray is more than ANGLE_EPS / 2 inside
+        # its interval, so the keys are sorted): a query of an (interval, segment) pair outside
+        # them finds no ray (the other intervals' keys are more than 2 pi away), so only the
+        # other pairs are searched. The searches, and the order of what they find, are those
+        # of every pair.
+        at = np.arange(n_iv)
+        r_lo = np.searchsorted(group, at, side="left")
+        r_hi = np.searchsorted(group, at, side="right")
+        has = r_hi > r_lo
+        k_min = np.where(has, key[np.minimum(r_lo, k - 1)], np.inf)[:, None]
+        k_max = np.where(has, key[np.maximum(r_hi - 1, 0)], -np.inf)[:, None]
+        base = (at * span)[:, None]
+        q_lo = base + rel0
+        q_hi = base + np.minimum(rel1, TWO_PI)
+        live_iv, live_seg = np.nonzero((q_lo <= k_max) & (q_hi >= k_min))
+        first = np.searchsorted(key, q_lo[live_iv, live_seg], side="left")
+        last = np.searchsorted(key, q_hi[live_iv, live_seg], side="right")
         # A span past 2 pi wraps round to the start of the interval's frame.
-        wrap = r1 > TWO_PI
-        first_w = np.searchsorted(key, iv[wrap] * span, side="left")
-        last_w = np.searchsorted(key, iv[wrap] * span + (r1[wrap] - TWO_PI), side="right")
+        w_hi = base + (rel1 - TWO_PI)
+        wrap_iv, wrap_seg = np.nonzero((rel1 > TWO_PI) & (base <= k_max) & (w_hi >= k_min))
+        first_w = np.searchsorted(key, base[wrap_iv, 0], side="left")
+        last_w = np.searchsorted(key, w_hi[wrap_iv, wrap_seg], side="right")
         starts = np.concatenate([first, first_w])
         counts = np.concatenate([last - first, last_w - first_w])
-        segs = np.concatenate([seg_id, seg_id[wrap]])
+        segs = np.concatenate([live_seg, wrap_seg])
         keep = counts > 0
         starts, counts, segs = starts[keep], counts[keep], segs[keep]
         total = int(counts.sum())
