@@ -4,6 +4,8 @@ Each shortcut is checked against the general computation it stands in for:
 
 * :func:`visplan.visibility_graph.outside_arc` against ``free_arcs`` and ``beside`` of
   :mod:`visplan.angular_sweep` on random wedges: the same floats, bit for bit;
+* :func:`visplan.angular_sweep.ring_wedges` against ``wedge`` at every vertex of random rings
+  (rounded ones with collinear edges and repeated points too): the same floats, bit for bit;
 * the union of :meth:`VisibilityTriangles.region_fans` (forward fans left out) against the
   pairwise union of every triangle, on random scenes with every edge, or a random set of
   edges, to be seen;
@@ -25,7 +27,7 @@ from shapely.geometry.polygon import orient
 
 import visplan
 import visplan.visibility_graph as vg
-from visplan.angular_sweep import beside, free_arcs, wedge
+from visplan.angular_sweep import beside, free_arcs, ring_wedges, wedge
 from visplan.visibility_graph import KIND_FORWARD, outside_arc, sweep_visibility_triangles
 
 
@@ -40,6 +42,18 @@ def test_outside_arc_is_free_arcs_of_one_wedge() -> None:
     cases += [(0.0, 0.0), (1.0, 1.0), (-math.pi, math.pi), (0.5, 0.5 + 2 * math.pi - 1e-15)]
     for lo, hi in cases:
         assert outside_arc(lo, hi) == beside(free_arcs([(lo, hi)]), [(lo, hi)]), (lo, hi)
+
+
+def test_ring_wedges_are_wedge_at_every_vertex() -> None:
+    rng = np.random.default_rng(4)
+    for i in range(3_000):
+        m = int(rng.integers(3, 12))
+        ring = rng.normal(size=(m, 2)) * 10.0 ** rng.uniform(-3, 3)
+        if i % 4 == 0:  # round coordinates: collinear edges, right angles, repeated points
+            ring = np.round(ring, 1)
+        seg = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
+        expected = [wedge(ring[k], seg[k - 1], seg[k]) for k in range(m)]
+        assert ring_wedges(ring) == expected
 
 
 def _pairwise(polys: np.ndarray) -> Polygon:

@@ -43,6 +43,7 @@ __all__ = [
     "merge",
     "pass_through_arcs",
     "points_on",
+    "ring_wedges",
     "runs",
     "wedge",
 ]
@@ -189,6 +190,23 @@ def wedge(v: np.ndarray, incoming: np.ndarray, outgoing: np.ndarray) -> tuple[fl
     hi = math.atan2(back[1], back[0])
     width = (hi - lo) % TWO_PI
     return (lo, lo + width)
+
+
+def ring_wedges(ring: np.ndarray) -> list[tuple[float, float]]:
+    """:func:`wedge` at every vertex of a ring ``(m, 2)`` [m] (its edges ``ring[k]`` to
+    ``ring[k + 1]``, closing round), in plain floats: the same operations on the same numbers,
+    so the same arcs [rad], without a numpy call per vertex."""
+    pts = ring.tolist()
+    m = len(pts)
+    out = []
+    for k in range(m):
+        x0, y0 = pts[k - 1]
+        x1, y1 = pts[k]
+        x2, y2 = pts[(k + 1) % m]
+        lo = math.atan2(y2 - y1, x2 - x1)
+        hi = math.atan2(y0 - y1, x0 - x1)
+        out.append((lo, lo + (hi - lo) % TWO_PI))
+    return out
 
 
 def half_plane(seg: np.ndarray) -> tuple[float, float]:

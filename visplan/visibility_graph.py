@@ -52,6 +52,7 @@ from visplan.angular_sweep import (
     merge,
     pass_through_arcs,
     points_on,
+    ring_wedges,
     runs,
     vertex_angles,
     wedge,
@@ -594,21 +595,25 @@ def _apexes_on_target(
     near_by_vertex: dict[int, list[int]] = {}
     for k, j in zip(qk.tolist(), qj.tolist(), strict=True):
         near_by_vertex.setdefault(k, []).append(j)
+    wedges = ring_wedges(tgt.tc)
     for k in range(m):
         v = tgt.tc[k]
-        own = [wedge(v, tseg[(k - 1) % m], tseg[k])]
-        if k in near_by_vertex:
+        own = [wedges[k]]
+        near = k in near_by_vertex
+        free: list[tuple[float, float]] = []
+        if near:
             near_env = np.asarray(near_by_vertex[k], dtype=np.int64)
             free = beside(free_arcs([*own, *idx.touching_arcs(v, near_env)]), own)
-        else:
-            # Nothing else there: the free arc is the complement of the target's wedge.
+        elif tgt.masked or not silhouette:
+            # Nothing else there: the free arc is the complement of the target's wedge. (A
+            # silhouette sweep of a fully flagged target replaces it by the end arc below.)
             free = outside_arc(*own[0])
         if not tgt.masked:
             if silhouette:
                 # Only towards where the target's silhouette ends at v (see the caller).
                 lo, hi = own[0]
                 end = [(hi, lo + math.pi)]
-                free = end if k not in near_by_vertex else intersect_arcs(free, end)
+                free = intersect_arcs(free, end) if near else end
                 if not free or free[0][1] - free[0][0] <= 0.0:
                     continue
             tgt.direct.append((v, free))
