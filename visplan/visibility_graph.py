@@ -600,7 +600,7 @@ def _apexes_on_target(
         v = tgt.tc[k]
         own = [wedges[k]]
         near = k in near_by_vertex
-        free: list[tuple[float, float]] = []
+        free = []
         if near:
             near_env = np.asarray(near_by_vertex[k], dtype=np.int64)
             free = beside(free_arcs([*own, *idx.touching_arcs(v, near_env)]), own)
