@@ -409,6 +409,10 @@ class SweepContext:
         self.dense = len(self.seg) <= _DENSE and self.start_radius >= reach
         # Dense sweeps at environment vertices read the environment's part of their angles.
         self.angles = angles if self.dense else None
+        # The segments' starts and directions, one contiguous column each (``_ray_params``'s
+        # ``a`` and ``e``): gathering columns is several times faster than rows of pairs.
+        a, b = self.seg[:, 0], self.seg[:, 1]
+        self.columns = (a[:, 0].copy(), a[:, 1].copy(), b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
 
     @property
     def all_tree(self) -> shapely.STRtree:
@@ -615,10 +619,18 @@ class SweepContext:
         offs = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
         ray = np.repeat(starts, counts) + offs
         sj = np.repeat(segs, counts)
-        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-        t, s, den = _ray_params(apex[group[ray]], d[ray], self.seg[sj])
+        # _ray_params on one column at a time: the same operations on the same numbers.
+        ax, ay, ex, ey = self.columns
+        e0, e1 = ex[sj], ey[sj]
+        d0, d1 = np.cos(theta)[ray], np.sin(theta)[ray]
+        w0 = ax[sj] - apex[group, 0][ray]
+        w1 = ay[sj] - apex[group, 1][ray]
+        den = d0 * e1 - d1 * e0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w0 * e1 - w1 * e0) / den
+            s = (w0 * d1 - w1 * d0) / den
         ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
-        ok &= t <= r[group[ray]]
+        ok &= t <= r[group][ray]
         ray, sj, t = ray[ok], sj[ok], t[ok]
         first_hit = _first_per_group(ray, t, k)
         has = first_hit >= 0
