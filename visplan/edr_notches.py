@@ -15,6 +15,7 @@ Units: metres; the target in its body frame, cells in the world frame.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -67,11 +68,12 @@ class Notch:
         ]
         return Polygon(pts)
 
-    @property
+    @cached_property
     def rect(self) -> Polygon:
         """The notch to carve, a little taller than the band: its top then lies clearly
         outside the swept body, which rounding would otherwise close over it. Nothing of the
-        target is there (:func:`_notches` checks it for non-convex targets)."""
+        target is there (:func:`_notches` checks it for non-convex targets). Built once:
+        :func:`_carve` asks for it a dozen times per notch."""
         return self._rect(self.c0, self.c1, self.h0, self.h1 + self.wall)
 
     @property
