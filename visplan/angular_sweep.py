@@ -43,6 +43,7 @@ __all__ = [
     "merge",
     "pass_through_arcs",
     "points_on",
+    "ring_wedges",
     "runs",
     "wedge",
 ]
@@ -189,6 +190,23 @@ def wedge(v: np.ndarray, incoming: np.ndarray, outgoing: np.ndarray) -> tuple[fl
     hi = math.atan2(back[1], back[0])
     width = (hi - lo) % TWO_PI
     return (lo, lo + width)
+
+
+def ring_wedges(ring: np.ndarray) -> list[tuple[float, float]]:
+    """:func:`wedge` at every vertex of a ring ``(m, 2)`` [m] (its edges ``ring[k]`` to
+    ``ring[k + 1]``, closing round), in plain floats: the same operations on the same numbers,
+    so the same arcs [rad], without a numpy call per vertex."""
+    pts = ring.tolist()
+    m = len(pts)
+    out = []
+    for k in range(m):
+        x0, y0 = pts[k - 1]
+        x1, y1 = pts[k]
+        x2, y2 = pts[(k + 1) % m]
+        lo = math.atan2(y2 - y1, x2 - x1)
+        hi = math.atan2(y0 - y1, x0 - x1)
+        out.append((lo, lo + (hi - lo) % TWO_PI))
+    return out
 
 
 def half_plane(seg: np.ndarray) -> tuple[float, float]:
@@ -340,15 +358,22 @@ def _spans(apex: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, 
 
 
 def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
-    """For each group ``0..n-1``, the row with the smallest value (-1 for an empty group)."""
-    out = np.full(n, -1, dtype=np.int64)
-    if len(group) == 0:
-        return out
-    order = np.lexsort((value, group))
-    g = group[order]
-    first = np.concatenate(([True], g[1:] != g[:-1]))
-    out[g[first]] = order[first]
-    return out
+    """For each group ``0..n-1``, the row with the smallest value, the first such row on a
+    tie (-1 for an empty group). No value may be NaN.
+
+    Two unbuffered minimum reductions instead of a sort: the rows need no order (a stable
+    sort by group and value, as before, picks the same row), and sorting was the slowest step
+    of a sweep's ray casts.
+    """
+    rows = len(group)
+    if rows == 0:
+        return np.full(n, -1, dtype=np.int64)
+    best = np.full(n, np.inf)
+    np.minimum.at(best, group, value)
+    tied = np.flatnonzero(value == best[group])
+    first = np.full(n, rows, dtype=np.int64)
+    np.minimum.at(first, group[tied], tied)
+    return np.where(first < rows, first, -1)
 
 
 class SweepContext:
@@ -384,6 +409,10 @@ class SweepContext:
         self.dense = len(self.seg) <= _DENSE and self.start_radius >= reach
         # Dense sweeps at environment vertices read the environment's part of their angles.
         self.angles = angles if self.dense else None
+        # The segments' starts and directions, one contiguous column each (``_ray_params``'s
+        # ``a`` and ``e``): gathering columns is several times faster than rows of pairs.
+        a, b = self.seg[:, 0], self.seg[:, 1]
+        self.columns = (a[:, 0].copy(), a[:, 1].copy(), b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
 
     @property
     def all_tree(self) -> shapely.STRtree:
@@ -535,6 +564,8 @@ class SweepContext:
         k = len(theta)
         n_iv = len(apex)
         a = self.seg[:, 0]
+        if k == 0:
+            return np.full(0, -1, dtype=np.int64), np.full(0, np.inf)
         if vid is not None and self.angles is not None:
             # The environment's edges as seen from environment vertices: cached, the same floats.
             start = self.angles.span_start[vid]
@@ -552,18 +583,32 @@ class SweepContext:
         # Rays in the same frame, keyed so that one searchsorted serves every interval.
         span = 4.0 * math.pi
         key = group * span + np.mod(theta - lo[group], TWO_PI)
-        iv = np.repeat(np.arange(n_iv), len(a))
-        seg_id = np.tile(np.arange(len(a)), n_iv)
-        r0, r1 = rel0.ravel(), rel1.ravel()
-        first = np.searchsorted(key, iv * span + r0, side="left")
-        last = np.searchsorted(key, iv * span + np.minimum(r1, TWO_PI), side="right")
+        # The keys of each interval's rays lie between its first and last ray's (the rays are
+        # sorted by interval, then angle, and a middle ray is more than ANGLE_EPS / 2 inside
+        # its interval, so the keys are sorted): a query of an (interval, segment) pair outside
+        # them finds no ray (the other intervals' keys are more than 2 pi away), so only the
+        # other pairs are searched. The searches, and the order of what they find, are those
+        # of every pair.
+        at = np.arange(n_iv)
+        r_lo = np.searchsorted(group, at, side="left")
+        r_hi = np.searchsorted(group, at, side="right")
+        has = r_hi > r_lo
+        k_min = np.where(has, key[np.minimum(r_lo, k - 1)], np.inf)[:, None]
+        k_max = np.where(has, key[np.maximum(r_hi - 1, 0)], -np.inf)[:, None]
+        base = (at * span)[:, None]
+        q_lo = base + rel0
+        q_hi = base + np.minimum(rel1, TWO_PI)
+        live_iv, live_seg = np.nonzero((q_lo <= k_max) & (q_hi >= k_min))
+        first = np.searchsorted(key, q_lo[live_iv, live_seg], side="left")
+        last = np.searchsorted(key, q_hi[live_iv, live_seg], side="right")
         # A span past 2 pi wraps round to the start of the interval's frame.
-        wrap = r1 > TWO_PI
-        first_w = np.searchsorted(key, iv[wrap] * span, side="left")
-        last_w = np.searchsorted(key, iv[wrap] * span + (r1[wrap] - TWO_PI), side="right")
+        w_hi = base + (rel1 - TWO_PI)
+        wrap_iv, wrap_seg = np.nonzero((rel1 > TWO_PI) & (base <= k_max) & (w_hi >= k_min))
+        first_w = np.searchsorted(key, base[wrap_iv, 0], side="left")
+        last_w = np.searchsorted(key, w_hi[wrap_iv, wrap_seg], side="right")
         starts = np.concatenate([first, first_w])
         counts = np.concatenate([last - first, last_w - first_w])
-        segs = np.concatenate([seg_id, seg_id[wrap]])
+        segs = np.concatenate([live_seg, wrap_seg])
         keep = counts > 0
         starts, counts, segs = starts[keep], counts[keep], segs[keep]
         total = int(counts.sum())
@@ -574,10 +619,18 @@ class SweepContext:
         offs = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
         ray = np.repeat(starts, counts) + offs
         sj = np.repeat(segs, counts)
-        d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-        t, s, den = _ray_params(apex[group[ray]], d[ray], self.seg[sj])
+        # _ray_params on one column at a time: the same operations on the same numbers.
+        ax, ay, ex, ey = self.columns
+        e0, e1 = ex[sj], ey[sj]
+        d0, d1 = np.cos(theta)[ray], np.sin(theta)[ray]
+        w0 = ax[sj] - apex[group, 0][ray]
+        w1 = ay[sj] - apex[group, 1][ray]
+        den = d0 * e1 - d1 * e0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w0 * e1 - w1 * e0) / den
+            s = (w0 * d1 - w1 * d0) / den
         ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
-        ok &= t <= r[group[ray]]
+        ok &= t <= r[group][ray]
         ray, sj, t = ray[ok], sj[ok], t[ok]
         first_hit = _first_per_group(ray, t, k)
         has = first_hit >= 0
