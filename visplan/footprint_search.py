@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import overload
 
 import cv2
 import numpy as np
@@ -279,15 +280,16 @@ class FootprintSearch:
         inv = 1.0 / d_lo + dinv - dinv * np.arange(n)
         self.depths = 1.0 / inv[inv > 1.0 / camera.far]
         self._dinv = dinv
-        contact_mask = target.contact_mask()
-
         # Columns of the anchor where each level's floor line crosses the zone (plus one).
+        # Only the scaled box (size and anchor) is needed to lay the levels out and to size
+        # the crop; the scaled outline itself is built when a frame first tests the level.
+        frame = _box_only(target.edges)
         x0 = math.inf
         x1 = -math.inf
         placed = []
         for d in self.depths:
             span = self._columns_in_zone(float(d))
-            m = scale_model(target.edges, float(d))
+            m = scale_model(frame, float(d))
             top = round(self._anchor_row(float(d)) - m.anchor[1])
             placed.append((float(d), m, top, span))
             if span is not None:
@@ -296,18 +298,10 @@ class FootprintSearch:
             raise VisionError("FootprintSearch: the search zone is not in the camera's view")
         self.c0 = int(x0)
         self.width = int(x1 - x0)
-        disc = _disc(self.threshold)
-        self.levels: list[_Level] = []
         rows = [math.inf, -math.inf]
         cols = [math.inf, -math.inf]
+        layout: list[tuple[float, int, int, int]] = []
         for d, m, top, span in placed:
-            tmpl = m.mask().astype(np.uint8)
-            # Pixels within threshold of a model point (inside the model's box): the reverse
-            # test counts the image edges there.
-            reach = cv2.dilate(tmpl, disc, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-            contact = _scaled_subset(target.edges, contact_mask, m)
-            ry, rx = np.nonzero(reach)
-            py, px = m.points[:, 1].astype(np.intp), m.points[:, 0].astype(np.intp)
             if span is None:
                 tu0 = tu1 = 0
             else:
@@ -315,20 +309,8 @@ class FootprintSearch:
                 tu1 = math.ceil(span[1] - m.anchor[0])
                 rows = [min(rows[0], top), max(rows[1], top + m.size[1])]
                 cols = [min(cols[0], tu0), max(cols[1], tu1 + m.size[0])]
-            self.levels.append(
-                _Level(
-                    depth=d,
-                    model=m,
-                    py=py,
-                    px=px,
-                    contact=contact[py, px],
-                    ry=ry.astype(np.intp),
-                    rx=rx.astype(np.intp),
-                    top=top,
-                    tu0=tu0,
-                    tu1=tu1,
-                )
-            )
+            layout.append((d, top, tu0, tu1))
+        self.levels = _Levels(target, layout, _disc(self.threshold))
         self.crop = (int(cols[0]), int(rows[0]), int(cols[1]), int(rows[1]))  # frame box
         self._grid_floor()
 
@@ -543,6 +525,91 @@ class FootprintSearch:
         tu = math.ceil(self.c0 + j - lv.model.anchor[0])
         w, h = lv.model.size
         return tu, lv.top, tu + w, lv.top + h
+
+
+class _Levels(Sequence[_Level]):
+    """The depth levels of a search, each built on first use (``levels[k]``).
+
+    A frame tests every few levels and grows from those that fit (:meth:`FootprintSearch.
+    score`), so a watch that ends after a few frames builds a fraction of the scaled models;
+    a level built late is the same as one built at once (:func:`_build_level` is pure).
+    """
+
+    def __init__(
+        self,
+        target: TargetModel,
+        layout: list[tuple[float, int, int, int]],
+        disc: np.ndarray,
+    ) -> None:
+        self._target = target
+        self._layout = layout  # (depth [m], top row, first column, one past the last) per level
+        self._disc = disc
+        self._contact = target.contact_mask()
+        self._built: list[_Level | None] = [None] * len(layout)
+
+    def __len__(self) -> int:
+        return len(self._layout)
+
+    @overload
+    def __getitem__(self, k: int) -> _Level: ...
+
+    @overload
+    def __getitem__(self, k: slice) -> list[_Level]: ...
+
+    def __getitem__(self, k: int | slice) -> _Level | list[_Level]:
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(len(self)))]
+        i = range(len(self._layout))[k]  # negative indices; IndexError past the end
+        lv = self._built[i]
+        if lv is None:
+            lv = self._built[i] = _build_level(
+                self._target, self._contact, self._disc, *self._layout[i]
+            )
+        return lv
+
+    @property
+    def built(self) -> int:
+        """How many levels have been built so far."""
+        return sum(lv is not None for lv in self._built)
+
+
+def _build_level(
+    target: TargetModel,
+    contact_mask: np.ndarray,
+    disc: np.ndarray,
+    d: float,
+    top: int,
+    tu0: int,
+    tu1: int,
+) -> _Level:
+    """One depth level: the model scaled to depth ``d`` [m], its points, its ground-contact
+    points, and the pixels within the threshold (``disc``) of a model point in its box."""
+    m = scale_model(target.edges, d)
+    tmpl = m.mask().astype(np.uint8)
+    # Pixels within threshold of a model point (inside the model's box): the reverse test
+    # counts the image edges there.
+    reach = cv2.dilate(tmpl, disc, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    contact = _scaled_subset(target.edges, contact_mask, m)
+    ry, rx = np.nonzero(reach)
+    py, px = m.points[:, 1].astype(np.intp), m.points[:, 0].astype(np.intp)
+    return _Level(
+        depth=d,
+        model=m,
+        py=py,
+        px=px,
+        contact=contact[py, px],
+        ry=ry.astype(np.intp),
+        rx=rx.astype(np.intp),
+        top=top,
+        tu0=tu0,
+        tu1=tu1,
+    )
+
+
+def _box_only(model: EdgeModel) -> EdgeModel:
+    """``model`` with one point: :func:`visplan.vision.scale_model` scales its box and anchor
+    exactly as the whole model's (they do not depend on the points), at a fraction of the cost."""
+    return EdgeModel(model.points[:1], model.distance, model.size, model.anchor)
 
 
 def _disc(radius: float) -> np.ndarray:
