@@ -17,7 +17,8 @@ import math
 
 import numpy as np
 import pytest
-from shapely.geometry import box
+import shapely
+from shapely.geometry import Point, box
 
 from visplan.camera import CameraSpec
 from visplan.footprint_search import FootprintSearch, TargetModel
@@ -130,3 +131,24 @@ def test_scores_do_not_depend_on_when_levels_are_built(stride):
     assert fresh.matching(a).any()  # the planted outline is found
     if stride > 1:
         assert fresh.levels.built < len(fresh.levels)  # and not every level was built
+
+
+def test_cells_in_zone_are_the_cells_whose_four_corners_the_zone_covers():
+    """The corner test (coordinates against the prepared zone) against shapely's ``covers`` of
+    each corner as a Point, one at a time, on a zone whose boundary some corners lie on."""
+    search = _search()
+    corners = search.cell_corners
+    k, w = search.in_zone.shape
+    rng = np.random.default_rng(3)
+    for _ in range(400):
+        i, j = int(rng.integers(k)), int(rng.integers(w))
+        want = all(search.zone.covers(Point(*corners[i, j, c])) for c in range(4))
+        assert bool(search.in_zone[i, j]) == want
+    assert search.in_zone.any() and not search.in_zone.all()
+    every = shapely.covers(search.zone, shapely.points(corners.reshape(-1, 2)))
+    np.testing.assert_array_equal(search.in_zone, every.reshape(k, w, 4).all(axis=2))
+    # Points on the boundary (vertices, edge midpoints) count as covered, as with covers.
+    zone = box(0.0, 0.0, 1.0, 1.0)
+    pts = np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.5], [0.5, 0.5], [1.0 + 1e-12, 0.5]])
+    got = shapely.intersects_xy(zone, pts[:, 0], pts[:, 1])
+    assert got.tolist() == [zone.covers(Point(*p)) for p in pts] == [True] * 4 + [False]

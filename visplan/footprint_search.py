@@ -375,7 +375,10 @@ class FootprintSearch:
                     )
                 )
         self.cell_corners = np.stack(corners, axis=2)  # (k, w, 4, 2)
-        inside = shapely.covers(self.zone, shapely.points(self.cell_corners.reshape(-1, 2)))
+        # A point intersects a closed region exactly when the region covers it; the _xy form
+        # tests the coordinates without making a shapely Point of each (~50k corners).
+        xy = self.cell_corners.reshape(-1, 2)
+        inside = shapely.intersects_xy(self.zone, xy[:, 0], xy[:, 1])
         self.in_zone = inside.reshape(k, self.width, 4).all(axis=2)
 
     # -- scoring ---------------------------------------------------------------------------
