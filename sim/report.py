@@ -166,18 +166,28 @@ def annotate(
 class FrameKeeper:
     """The last ``keep`` frames of the watch, and the files made of them.
 
+    A frame is kept when the run decides to keep it (:meth:`save`) and written as a file at
+    the end (:meth:`write`, with the report's other files): the run's wall time
+    (``timing.wall_s``) is the experiment's, the files are drawn after it.
+
     Parameters
     ----------
     out : Path
         The run's folder.
     keep : int
         Frames kept before the detection.
+
+    Attributes
+    ----------
+    saved : list of str
+        The names of the frames kept, in order (all written once :meth:`write` has run).
     """
 
     def __init__(self, out: Path, keep: int = 3) -> None:
         self.out = out
         self.recent: deque[tuple[float, np.ndarray, tuple[float, ...]]] = deque(maxlen=keep)
         self.saved: list[str] = []
+        self._pending: list[tuple[str, np.ndarray, Any, Any, Any]] = []
 
     def add(self, now: float, frame: np.ndarray, crop: tuple[float, ...]) -> None:
         self.recent.append((now, frame, crop))
@@ -190,10 +200,24 @@ class FrameKeeper:
         box: tuple[int, int, int, int] | None = None,
         pixel: tuple[float, float] | None = None,
     ) -> None:
-        """Write ``frame`` (RGB) as ``name`` with the crop (orange), the match's box (green)
-        and its anchor (a red cross) drawn on it."""
-        write_png(self.out / name, annotate(frame, crop, box, pixel))
+        """Keep ``frame`` (RGB) as ``name``, to be written by :meth:`write` with the crop
+        (orange), the match's box (green) and its anchor (a red cross) drawn on it."""
+        self._pending.append((name, frame, crop, box, pixel))
         self.saved.append(name)
+
+    def write(self) -> None:
+        """Write the frames kept so far (atomically, each as its PNG); a frame that cannot be
+        written raises, and is dropped from :attr:`saved` with the ones not yet written."""
+        while self._pending:
+            name, frame, crop, box, pixel = self._pending[0]
+            try:
+                write_png(self.out / name, annotate(frame, crop, box, pixel))
+            except BaseException:
+                unwritten = {n for n, *_ in self._pending}
+                self.saved = [n for n in self.saved if n not in unwritten]
+                self._pending.clear()
+                raise
+            self._pending.pop(0)
 
     def save_detection(self, box: tuple[int, int, int, int], pixel: tuple[float, float]) -> None:
         """The frames before the detection, and the detection frame with the match."""

@@ -313,7 +313,12 @@ class RunRecord:
 
     def _write_pictures(self) -> dict[str, Any]:
         """The film and the map (a picture that cannot be drawn must not lose the report)."""
-        files: dict[str, Any] = {"report": "report.json", "map": None, "frames": self.frames.saved}
+        files: dict[str, Any] = {"report": "report.json", "map": None}
+        try:
+            self.frames.write()
+        except Exception as exc:
+            files["frames_error"] = f"{type(exc).__name__}: {exc}"
+        files["frames"] = self.frames.saved
         if self.film is not None:
             try:
                 files["video_frames"] = self.film.write(self.out / "run.gif")
