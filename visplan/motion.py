@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 import shapely
-from shapely.geometry import GeometryCollection, LineString, Point
+from shapely.geometry import GeometryCollection
 
 from visplan.environment import Environment
 from visplan.errors import PlanningError, SceneError
@@ -125,21 +125,26 @@ class DiscChecker:
         # of an obstacle, and slip through a point where two obstacles meet.
         self._reach = self.radius - min(env.tolerance, 0.5 * self.radius)
 
+    # The room covers a point exactly when they intersect (the room is closed): the _xy test
+    # takes the coordinates without making a Point, and the point or segment tested against
+    # the obstacles is made by the vectorised constructors; half the cost of shapely.Point and
+    # LineString in a check that OMPL calls thousands of times a plan.
+
     def disc_free(self, x: float, y: float) -> bool:
         """Whether the disc at ``(x, y)`` [m] lies in closed free space."""
-        p = Point(x, y)
         return bool(
-            shapely.covers(self._room, p) and not shapely.dwithin(self._forbidden, p, self._reach)
+            shapely.intersects_xy(self._room, x, y)
+            and not self._forbidden.dwithin(shapely.points((x, y)), self._reach)
         )
 
     def segment_free(self, a: Sequence[float], b: Sequence[float]) -> bool:
         """Whether the disc stays in free space while its centre moves straight from a to b [m]."""
         if a[0] == b[0] and a[1] == b[1]:
             return self.disc_free(a[0], a[1])
-        seg = LineString([(a[0], a[1]), (b[0], b[1])])
+        seg = shapely.linestrings(((a[0], a[1]), (b[0], b[1])))
         return bool(
-            shapely.covers(self._room, Point(a[0], a[1]))
-            and not shapely.dwithin(self._forbidden, seg, self._reach)
+            shapely.intersects_xy(self._room, a[0], a[1])
+            and not self._forbidden.dwithin(seg, self._reach)
         )
 
     def path_free(self, points: Sequence[Sequence[float]]) -> bool:
