@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from sim.motion import Behaviour, Status
+from sim.motion import Behaviour, Periodic, Status
 from sim.robots import Robot
 
 __all__ = ["SimTimeError", "StopOnBump", "WallGuard", "WallTimeError"]
@@ -68,17 +68,23 @@ class StopOnBump(Behaviour):
         super().halt()
 
 
-class WallGuard(Behaviour):
-    """Stops the run when the wall clock passes its cap (raises out of the world's step)."""
+class WallGuard(Periodic):
+    """Stops the run when the wall clock passes its cap (raises out of the world's step).
+
+    The clock is read every ``every`` [s] of simulated time (a fraction of a millisecond of
+    wall time at the testbed's speed): a cap, not a measurement.
+    """
 
     name = "wall-guard"
 
-    def __init__(self, limit: float) -> None:
+    def __init__(self, limit: float, every: float = 0.1) -> None:
         super().__init__(None)
         self.limit = float(limit)
+        self.every = float(every)
         self.deadline = time.perf_counter() + self.limit
 
     def on_tick(self, now: float) -> Status:
         if time.perf_counter() > self.deadline:
             raise WallTimeError(f"wall-clock safety cap of {self.limit:g} s exceeded")
+        self.due = now + self.every
         return Status.RUNNING

@@ -26,6 +26,7 @@ changing (the robot has settled) before it reports success.
 
 from __future__ import annotations
 
+import bisect
 import enum
 import itertools
 import math
@@ -45,6 +46,7 @@ __all__ = [
     "Behaviour",
     "FollowPath",
     "GuardedMove",
+    "Periodic",
     "Rotate",
     "RotateTo",
     "Sequence",
@@ -120,6 +122,23 @@ class Behaviour:
         """Abandon the behaviour: stop the robot."""
         if self.robot is not None:
             self.robot.stop()
+
+
+class Periodic(Behaviour):
+    """A background behaviour with nothing to do before :attr:`due` [s] of simulated time.
+
+    Until then its :meth:`tick` returns RUNNING without calling :meth:`on_tick`, which must
+    itself do nothing and return RUNNING before ``due`` (the skip is only a shortcut, for the
+    recorders and stage hands ticked on every control tick of a run); subclasses move ``due``
+    on when they act. The first tick always runs.
+    """
+
+    due = -math.inf
+
+    def tick(self, now: float) -> Status:
+        if now < self.due and self.started_at is not None and self.status is Status.RUNNING:
+            return Status.RUNNING
+        return super().tick(now)
 
 
 class _Settling(Behaviour):
@@ -458,30 +477,33 @@ class FollowPath(_Settling):
         return self._cum[-1] if self._cum else 0.0
 
     def _point_at(self, s: float) -> tuple[float, float]:
+        """The path's point at arc length ``s`` [m] (clamped to the path)."""
+        n = len(self._path)
+        if n < 2:
+            return self._path[-1]
         s = min(max(s, 0.0), self._cum[-1])
-        for i in range(1, len(self._path)):
-            if s <= self._cum[i] or i == len(self._path) - 1:
-                seg = self._cum[i] - self._cum[i - 1]
-                t = 0.0 if seg <= 0 else (s - self._cum[i - 1]) / seg
-                (ax, ay), (bx, by) = self._path[i - 1], self._path[i]
-                return ax + t * (bx - ax), ay + t * (by - ay)
-        return self._path[-1]
+        # The first stretch that reaches s (the last one if none does): arc lengths ascend.
+        i = bisect.bisect_left(self._cum, s, 1, n - 1)
+        seg = self._cum[i] - self._cum[i - 1]
+        t = 0.0 if seg <= 0 else (s - self._cum[i - 1]) / seg
+        (ax, ay), (bx, by) = self._path[i - 1], self._path[i]
+        return ax + t * (bx - ax), ay + t * (by - ay)
 
     def _project(self, x: float, y: float) -> float:
         """Arc length of the closest path point, searched ahead of the last one (monotone)."""
         best_s, best_d = self._s, math.inf
         window = self._s + 1.0 + self.lookahead
-        for i in range(1, len(self._path)):
-            if self._cum[i] < self._s - 1e-9:
-                continue
-            if self._cum[i - 1] > window:
+        cum, path = self._cum, self._path
+        # Stretches that end behind the last point are skipped: they are a prefix.
+        for i in range(bisect.bisect_left(cum, self._s - 1e-9, 1), len(path)):
+            if cum[i - 1] > window:
                 break
-            (ax, ay), (bx, by) = self._path[i - 1], self._path[i]
+            (ax, ay), (bx, by) = path[i - 1], path[i]
             dx, dy = bx - ax, by - ay
             seg2 = dx * dx + dy * dy
             t = 0.0 if seg2 <= 0 else max(0.0, min(1.0, ((x - ax) * dx + (y - ay) * dy) / seg2))
             d = math.hypot(ax + t * dx - x, ay + t * dy - y)
-            s = self._cum[i - 1] + t * math.sqrt(seg2)
+            s = cum[i - 1] + t * math.sqrt(seg2)
             if d < best_d and s >= self._s - 1e-9:
                 best_s, best_d = s, d
         return best_s

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from sim.lily import LilyScript
-from sim.motion import Behaviour, Status
+from sim.motion import Periodic, Status
 from sim.people import Outfit, PersonPath, stop_in_door, through_door, walk
 from sim.robots import LILY, Robot
 from sim.tommy import TrackRecorder
@@ -48,7 +48,7 @@ def person_path(scene: Scene, person: PersonSettings, start_time: float) -> Pers
     return walk(person.path, speed=person.speed, start_delay=start_time)
 
 
-class LilyArrives(Behaviour):
+class LilyArrives(Periodic):
     """The stage hand (not a robot's behaviour): at ``at`` [s] LILY appears and sets off.
 
     Attributes
@@ -75,6 +75,7 @@ class LilyArrives(Behaviour):
         self.conditions = conditions
         self.scenario = scenario
         self.at = conditions.lily_start_time
+        self.due = self.at - 1e-9
         self.on_arrival = on_arrival
         self.lily: Robot | None = None
         self.script: LilyScript | None = None
@@ -103,7 +104,7 @@ class LilyArrives(Behaviour):
         return Status.SUCCEEDED
 
 
-class PeopleTracks(Behaviour):
+class PeopleTracks(Periodic):
     """A recorder of every person's true position every ``period`` [s], for the report."""
 
     name = "people-tracks"
@@ -122,6 +123,7 @@ class PeopleTracks(Behaviour):
             for name, person in self.world.people.items():
                 self.poses[name].append((now, *person.true_pose()))
             self._next = now + self.period
+            self.due = self._next - 1e-12
         return Status.RUNNING
 
 

@@ -24,7 +24,7 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from sim.motion import Behaviour, FollowPath, RotateTo, Sequence, Status
+from sim.motion import Behaviour, FollowPath, Periodic, RotateTo, Sequence, Status
 from visplan.errors import PlanningError
 from visplan.geometry import wrap_angle
 from visplan.placement import ViewingPlan
@@ -55,7 +55,7 @@ def collision_radius(spec: RobotSpec) -> float:
     return max(spec.footprint_radius, 0.5 * spec.track + spec.wheel_radius)
 
 
-class TrackRecorder(Behaviour):
+class TrackRecorder(Periodic):
     """A background recorder of a robot's *true* pose every ``period`` [s], for reports.
 
     It commands nothing (its ``robot`` is None, so cancelling it does not stop anyone); it reads
@@ -76,6 +76,7 @@ class TrackRecorder(Behaviour):
             with self.target.ground_truth():
                 self.poses.append((now, *self.target.true_pose()))
             self._next = now + self.period
+            self.due = self._next - 1e-12
         return Status.RUNNING
 
 
