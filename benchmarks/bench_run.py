@@ -12,6 +12,14 @@ behaviours, the footprint search, recorders, the report and the map). Wall times
 machine are noisy: each case runs a few times, run and floor one after the other, and the
 fastest of each is kept.
 
+A third figure checks the floor itself: in the floor the robots stand still, and Bullet may
+spend less on bodies at rest. The **replayed floor** steps the same world with the run's own
+wheel commands (recorded in a separate run of the same seed) issued at the same physics steps,
+LILY placed at the step she arrived: it must end with TOMMY where the run's report says he
+ended (checked), and its wall time is the simulator's own share of the run. A fourth, the
+ratio of CPU times (the report's ``timing.cpu_s`` against the floor's), grows far less than
+the wall times when other jobs share the cores.
+
 Run: ``python benchmarks/bench_run.py [REPEAT]`` (three repetitions by default; a few minutes).
 """
 
@@ -22,7 +30,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
+from sim.bullet import BulletClient
 from sim.calibration import camera_spec, target_model
 from sim.report import RunReport
 from sim.robots import LILY, TOMMY
@@ -32,8 +42,8 @@ from visplan.conditions import draw_conditions
 from visplan.scenario import load_scenario
 
 
-def floor(name: str, seed: int, sim_s: float, frames: int) -> float:
-    """Wall time [s] of the bare simulator for the same simulated time and frames.
+def floor(name: str, seed: int, sim_s: float, frames: int) -> tuple[float, float]:
+    """Wall and CPU time [s] of the bare simulator for the same simulated time and frames.
 
     The same world as the run's (scene, TOMMY with the camera and its noise, the light); LILY
     appears at the start time the seed drew for her, as in the run (never, if the run has no
@@ -43,7 +53,7 @@ def floor(name: str, seed: int, sim_s: float, frames: int) -> float:
     sc = load_scenario(name)
     c = draw_conditions(sc, seed)
     cam = camera_spec(sc)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     with World(sc.scene, seed=seed, lighting=c.lighting) as w:
         tommy = w.add_robot(TOMMY.with_camera(cam), c.tommy_start, camera_noise=c.camera)
         lily_at = c.lily_start_time if c.lily_start is not None else None
@@ -60,7 +70,85 @@ def floor(name: str, seed: int, sim_s: float, frames: int) -> float:
                 assert tommy.camera is not None
                 tommy.camera.capture()
                 grabbed += 1
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, time.process_time() - c0
+
+
+Command = tuple[int, str, tuple[int, ...], tuple[float, ...], float]
+
+
+def recorded_commands(name: str, seed: int) -> tuple[list[Command], dict[str, int]]:
+    """The wheel commands of one run, as the simulator received them, and when each robot
+    appeared: ``(physics step, body, joints, target rates [rad/s], torque limit [N m])`` and
+    ``{body: physics step}`` (a run of its own, untimed; a seed replays the same run)."""
+    world_of: list[World] = []
+    commands: list[Command] = []
+    appeared: dict[str, int] = {}
+    add_robot, drive = World.add_robot, BulletClient.drive_joints
+
+    def spy_add(self: World, spec: Any, pose: Any, **kw: Any) -> Any:
+        world_of[:] = [self]
+        appeared[kw.get("name") or spec.name] = self.steps
+        return add_robot(self, spec, pose, **kw)
+
+    def spy_drive(self: BulletClient, body: str, joints: Any, rates: Any, force: float) -> None:
+        commands.append((world_of[0].steps, body, tuple(joints), tuple(rates), float(force)))
+        drive(self, body, joints, rates, force)
+
+    World.add_robot = spy_add  # type: ignore[method-assign]
+    BulletClient.drive_joints = spy_drive  # type: ignore[method-assign]
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            run_scenario(load_scenario(name), tmp, seed=seed)
+    finally:
+        World.add_robot = add_robot  # type: ignore[method-assign]
+        BulletClient.drive_joints = drive  # type: ignore[method-assign]
+    return commands, appeared
+
+
+def replayed_floor(
+    name: str,
+    seed: int,
+    sim_s: float,
+    frames: int,
+    commands: list[Command],
+    appeared: dict[str, int],
+) -> tuple[float, tuple[float, float, float]]:
+    """Wall time [s] of the bare simulator *moving the robots as the run did*, and TOMMY's
+    true pose at the end (to check the replay against the run's report).
+
+    :func:`floor` with the run's wheel commands replayed at their physics steps (and LILY
+    placed at the step she appeared): the same contacts, the same motors, the same bodies
+    awake, with no behaviour, plan or vision deciding them. Robots at rest cost Bullet less
+    than robots driving, so this is the floor of the simulator's own work in this run.
+    """
+    sc = load_scenario(name)
+    c = draw_conditions(sc, seed)
+    cam = camera_spec(sc)
+    by_step: dict[int, list[Command]] = {}
+    for cmd in commands:
+        by_step.setdefault(cmd[0], []).append(cmd)
+    t0 = time.perf_counter()
+    with World(sc.scene, seed=seed, lighting=c.lighting) as w:
+        tommy = w.add_robot(TOMMY.with_camera(cam), c.tommy_start, camera_noise=c.camera)
+        lily_at = appeared.get(LILY.name) if c.lily_start is not None else None
+        steps = round(sim_s / w.time_step)
+        every = max(1, steps // max(frames, 1))
+        grabbed = 0
+        for i in range(steps):
+            if lily_at is not None and i >= lily_at:
+                assert c.lily_start is not None
+                w.add_robot(LILY, c.lily_start)
+                lily_at = None
+            for _, body, joints, rates, force in by_step.get(i, ()):
+                w.bullet.drive_joints(body, joints, rates, force)
+            w.step()
+            if i % every == 0 and grabbed < frames:
+                assert tommy.camera is not None
+                tommy.camera.capture()
+                grabbed += 1
+        wall = time.perf_counter() - t0
+        end = tommy.true_pose()
+    return wall, end
 
 
 def renders(report: RunReport) -> int:
@@ -69,14 +157,15 @@ def renders(report: RunReport) -> int:
 
 
 def main(repeat: int = 3) -> None:
-    """Each case ``repeat`` times, the run and its floor one after the other; the fastest of
+    """Each case ``repeat`` times, the run and its floors one after the other; the fastest of
     each is kept (another job on the machine only ever slows a repetition down)."""
     target_model(camera_spec(load_scenario("lab_west")), 4.0)  # calibrated once, as a warm run
-    ratios, wholes = [], []
+    ratios, wholes, replays, cpu_ratios = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for name in ("lab_west", "lab_east"):
             for seed in (0, 1, 2):
-                walls, whole_s, bases = [], [], []
+                commands, appeared = recorded_commands(name, seed)
+                walls, cpus, whole_s, bases, base_cpus, moving = [], [], [], [], [], []
                 for _ in range(repeat):
                     t0 = time.perf_counter()
                     report = run_scenario(
@@ -85,25 +174,41 @@ def main(repeat: int = 3) -> None:
                     whole_s.append(time.perf_counter() - t0)  # with the map, frames, report
                     t = report.timing
                     walls.append(t["wall_s"])
-                    bases.append(floor(name, seed, t["sim_s"], renders(report)))
-                wall, whole, base = min(walls), min(whole_s), min(bases)
+                    cpus.append(t["cpu_s"])
+                    base_wall, base_cpu = floor(name, seed, t["sim_s"], renders(report))
+                    bases.append(base_wall)
+                    base_cpus.append(base_cpu)
+                    wall, end = replayed_floor(
+                        name, seed, t["sim_s"], renders(report), commands, appeared
+                    )
+                    moving.append(wall)
+                    final = report.truth["tommy_final"]
+                    if max(abs(a - b) for a, b in zip(end, final, strict=True)) > 1e-3:
+                        raise RuntimeError(f"{name} seed {seed}: the replay ends at {end}")
+                wall, whole, base, replay = min(walls), min(whole_s), min(bases), min(moving)
                 frames = int(t["frames"])
                 ratio = wall / base
                 ratios.append(ratio)
                 wholes.append(whole / base)
+                replays.append(wall / replay)
+                cpu_ratios.append(min(cpus) / min(base_cpus))
                 print(
-                    f"{name:9s} seed {seed}  {report.outcome:12s} wall {wall:6.2f} s  "
-                    f"sim {t['sim_s']:6.1f} s  ({t['sim_s'] / wall:5.1f}x real time)  "
-                    f"frames {frames:4d}  watch {1e3 * t['vision_s'] / max(frames, 1):5.1f} "
-                    f"ms/frame  floor {base:6.2f} s  run/floor {ratio:4.2f}  with files "
-                    f"{whole:5.2f} s, {whole / base:4.2f}x",
+                    f"{name:9s} seed {seed}  {report.outcome:9s} wall {wall:5.2f} s  "
+                    f"sim {t['sim_s']:5.1f} s ({t['sim_s'] / wall:4.1f}x real time)  "
+                    f"frames {frames:3d}  watch {1e3 * t['vision_s'] / max(frames, 1):5.1f} "
+                    f"ms/frame  floor {base:5.2f} s  run/floor {ratio:4.2f}  with files "
+                    f"{whole:5.2f} s, {whole / base:4.2f}x  replayed floor {replay:5.2f} s, "
+                    f"run/it {wall / replay:4.2f}  CPU run/floor {cpu_ratios[-1]:4.2f}",
                     flush=True,
                 )
     print(
         f"\nrun / floor (fastest of {repeat} each): median {statistics.median(ratios):.2f}, "
         f"range {min(ratios):.2f}-{max(ratios):.2f}; with the files written (map.png, frames, "
         f"report.json): median {statistics.median(wholes):.2f}, range {min(wholes):.2f}-"
-        f"{max(wholes):.2f} (goal: at most 1.3)"
+        f"{max(wholes):.2f}; against the floor with the run's motion replayed: median "
+        f"{statistics.median(replays):.2f}, range {min(replays):.2f}-{max(replays):.2f}; "
+        f"CPU time run / floor: median {statistics.median(cpu_ratios):.2f}, range "
+        f"{min(cpu_ratios):.2f}-{max(cpu_ratios):.2f} (goal: at most 1.3)"
     )
 
 

@@ -53,7 +53,8 @@ class RunReport:
     events : list of dict
         The timeline ``{t, robot, kind, ...}``.
     timing : dict
-        ``wall_s``, ``sim_s``, ``real_time_factor`` and stage times [s].
+        ``wall_s``, ``sim_s``, ``real_time_factor`` and stage times [s]; ``cpu_s``, the
+        process's CPU time over ``wall_s``'s span [s].
     truth : dict
         Ground truth for checks: LILY's and TOMMY's true poses at the detection and the end,
         where the camera projects LILY at the detection, when she reached the goal and came to

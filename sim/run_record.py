@@ -65,6 +65,7 @@ class RunRecord:
     unconfirmed_outside: int
     region: BaseGeometry
     wall0: float
+    cpu0: float
     film: FilmRecorder | None
     last_crop: tuple[float, ...] | None
     last_box: tuple[int, int, int, int] | None
@@ -203,6 +204,9 @@ class RunRecord:
         self.timing.update(
             {
                 "wall_s": wall,
+                # This process's CPU time over the same span: on a shared machine it does not
+                # grow with the other jobs as the wall time does (benchmarks/bench_run.py).
+                "cpu_s": time.process_time() - self.cpu0,
                 "sim_s": sim_s,
                 "real_time_factor": sim_s / wall if wall > 0 else None,
                 "vision_s": self.vision_s,

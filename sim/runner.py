@@ -159,6 +159,7 @@ class _Run(RunRecord):
         self.last_box: tuple[int, int, int, int] | None = None
         self.estimate: tuple[float, float] | None = None
         self.wall0 = time.perf_counter()
+        self.cpu0 = time.process_time()
         self.guard = WallGuard(scenario.limits.wall_s)
         self.outcome = "error"
         self.reason = ""
