@@ -11,9 +11,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
-from visplan.atomic import save_figure as save_atomic
 from visplan.drawing.plan import draw_plan
-from visplan.drawing.scene import draw_pose, draw_scene, new_figure, side_legend
+from visplan.drawing.scene import draw_pose, draw_scene, new_figure, save_figure, side_legend
 
 if TYPE_CHECKING:
     from visplan.placement import ViewingPlan
@@ -107,4 +106,4 @@ def run_figure(
     if title:
         ax.set_title(f"{title}\n{ax.get_title()}", fontsize=9)
     side_legend(ax)
-    save_atomic(fig, path, dpi=110, bbox_inches="tight")
+    save_figure(fig, path)

@@ -34,6 +34,7 @@ __all__ = [
     "save_figure",
     "side_legend",
     "text_label",
+    "tight_box",
     "title",
 ]
 
@@ -120,8 +121,9 @@ def new_figure(
     return fig, ax
 
 
-def save_figure(fig: Figure, path: str | Path) -> None:
-    """Save and close a figure (PNG, SVG or PDF by the file's ending), atomically.
+def save_figure(fig: Figure, path: str | Path, dpi: float = 110) -> None:
+    """Save and close a figure (PNG, SVG or PDF by the file's ending), atomically, cropped to
+    what is drawn (matplotlib's ``bbox_inches="tight"``).
 
     Raises
     ------
@@ -131,7 +133,27 @@ def save_figure(fig: Figure, path: str | Path) -> None:
     """
     from visplan import atomic
 
-    atomic.save_figure(fig, path, dpi=110, bbox_inches="tight")
+    # For a PNG the crop is found first with one layout pass at the output's dpi (the text
+    # laid out then is reused by the drawing): the same box, so the same bytes, that
+    # bbox_inches="tight" gives by drawing the whole figure twice. Vector formats measure
+    # text with their own renderer, so matplotlib finds their box itself.
+    box: Any = tight_box(fig, dpi) if Path(path).suffix.lower() == ".png" else "tight"
+    atomic.save_figure(fig, path, dpi=dpi, bbox_inches=box)
+
+
+def tight_box(fig: Figure, dpi: float) -> Any:
+    """The box [in] that ``savefig(..., dpi=dpi, bbox_inches="tight")`` crops a raster
+    figure to: the tight box of its artists laid out at ``dpi``, padded by
+    ``rcParams["savefig.pad_inches"]``."""
+    import matplotlib
+
+    dpi0 = fig.dpi
+    fig.dpi = dpi
+    try:
+        box = fig.get_tightbbox(fig.canvas.get_renderer())  # type: ignore[attr-defined]
+    finally:
+        fig.dpi = dpi0
+    return box.padded(matplotlib.rcParams["savefig.pad_inches"])
 
 
 def side_legend(ax: Axes, handles: list[Any] | None = None) -> None:
