@@ -15,6 +15,7 @@ polyline, e.g. passing the room).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -62,22 +63,11 @@ class PersonPath:
         if not (self.speed > 0 and math.isfinite(self.speed)):
             raise SceneError(f"PersonPath: speed {self.speed} must be positive")
 
-    def _timeline(self) -> list[tuple[float, float, tuple[float, float], tuple[float, float]]]:
+    def _timeline(
+        self,
+    ) -> tuple[tuple[float, float, tuple[float, float], tuple[float, float]], ...]:
         """Segments ``(t0, t1, from, to)``; pauses are segments with from == to."""
-        pause = dict(self.pauses)
-        t = self.start_delay
-        out = []
-        pts = self.waypoints
-        for i, a in enumerate(pts):
-            if pause.get(i, 0.0) > 0:
-                out.append((t, t + pause[i], a, a))
-                t += pause[i]
-            if i + 1 < len(pts):
-                b = pts[i + 1]
-                d = math.dist(a, b)
-                out.append((t, t + d / self.speed, a, b))
-                t += d / self.speed
-        return out
+        return _timeline(self)
 
     @property
     def duration(self) -> float:
@@ -102,6 +92,27 @@ class PersonPath:
                 return a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]), heading
             pos = b
         return pos[0], pos[1], heading
+
+
+@functools.lru_cache(maxsize=64)
+def _timeline(
+    path: PersonPath,
+) -> tuple[tuple[float, float, tuple[float, float], tuple[float, float]], ...]:
+    """The segments of a walk, once per walk (a person's pose is looked up every physics step)."""
+    pause = dict(path.pauses)
+    t = path.start_delay
+    out = []
+    pts = path.waypoints
+    for i, a in enumerate(pts):
+        if pause.get(i, 0.0) > 0:
+            out.append((t, t + pause[i], a, a))
+            t += pause[i]
+        if i + 1 < len(pts):
+            b = pts[i + 1]
+            d = math.dist(a, b)
+            out.append((t, t + d / path.speed, a, b))
+            t += d / path.speed
+    return tuple(out)
 
 
 @dataclass(frozen=True)

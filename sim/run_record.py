@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
@@ -167,12 +168,15 @@ class RunRecord:
         if rec is None:
             return None, None, None
         reach = inside = None
-        for t, x, y, _ in rec.poses:
-            p = Point(x, y)
-            if reach is None and self.region.distance(p) <= LILY.radius:
-                reach = float(t)
-            if inside is None and self.region.contains(p):
-                inside = float(t)
+        if rec.poses:
+            # Every recorded position at once: the same GEOS distance and containment tests as
+            # one Point at a time, without making a Point of each.
+            track = np.asarray(rec.poses, dtype=float)
+            at = shapely.points(track[:, 1:3])
+            reached = np.flatnonzero(shapely.distance(self.region, at) <= LILY.radius)
+            within = np.flatnonzero(shapely.contains(self.region, at))
+            reach = float(rec.poses[reached[0]][0]) if len(reached) else None
+            inside = float(rec.poses[within[0]][0]) if len(within) else None
         rest = None
         script = self.director.script if self.director is not None else None
         if script is not None:
