@@ -533,9 +533,10 @@ class FootprintSearch:
 class _Levels(Sequence[_Level]):
     """The depth levels of a search, each built on first use (``levels[k]``).
 
-    A frame tests every few levels and grows from those that fit (:meth:`FootprintSearch.
-    score`), so a watch that ends after a few frames builds a fraction of the scaled models;
-    a level built late is the same as one built at once (:func:`_build_level` is pure).
+    A frame tests every few levels and grows from those that fit
+    (:meth:`FootprintSearch.score`), so a watch that ends after a few frames builds a fraction
+    of the scaled models; a level built late is the same as one built at once
+    (:func:`_build_level` is pure).
     """
 
     def __init__(
