@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 from shapely.geometry import Point
 from shapely.geometry.base import BaseGeometry
 
@@ -65,6 +66,7 @@ class RunRecord:
     unconfirmed_outside: int
     region: BaseGeometry
     wall0: float
+    cpu0: float
     film: FilmRecorder | None
     last_crop: tuple[float, ...] | None
     last_box: tuple[int, int, int, int] | None
@@ -166,12 +168,15 @@ class RunRecord:
         if rec is None:
             return None, None, None
         reach = inside = None
-        for t, x, y, _ in rec.poses:
-            p = Point(x, y)
-            if reach is None and self.region.distance(p) <= LILY.radius:
-                reach = float(t)
-            if inside is None and self.region.contains(p):
-                inside = float(t)
+        if rec.poses:
+            # Every recorded position at once: the same GEOS distance and containment tests as
+            # one Point at a time, without making a Point of each.
+            track = np.asarray(rec.poses, dtype=float)
+            at = shapely.points(track[:, 1:3])
+            reached = np.flatnonzero(shapely.distance(self.region, at) <= LILY.radius)
+            within = np.flatnonzero(shapely.contains(self.region, at))
+            reach = float(rec.poses[reached[0]][0]) if len(reached) else None
+            inside = float(rec.poses[within[0]][0]) if len(within) else None
         rest = None
         script = self.director.script if self.director is not None else None
         if script is not None:
@@ -203,6 +208,9 @@ class RunRecord:
         self.timing.update(
             {
                 "wall_s": wall,
+                # This process's CPU time over the same span: on a shared machine it does not
+                # grow with the other jobs as the wall time does (benchmarks/bench_run.py).
+                "cpu_s": time.process_time() - self.cpu0,
                 "sim_s": sim_s,
                 "real_time_factor": sim_s / wall if wall > 0 else None,
                 "vision_s": self.vision_s,
@@ -313,7 +321,12 @@ class RunRecord:
 
     def _write_pictures(self) -> dict[str, Any]:
         """The film and the map (a picture that cannot be drawn must not lose the report)."""
-        files: dict[str, Any] = {"report": "report.json", "map": None, "frames": self.frames.saved}
+        files: dict[str, Any] = {"report": "report.json", "map": None}
+        try:
+            self.frames.write()
+        except Exception as exc:
+            files["frames_error"] = f"{type(exc).__name__}: {exc}"
+        files["frames"] = self.frames.saved
         if self.film is not None:
             try:
                 files["video_frames"] = self.film.write(self.out / "run.gif")
