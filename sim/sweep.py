@@ -571,10 +571,15 @@ def _medians(journal: Path, names: list[str], seeds: tuple[int, ...]) -> dict[st
 
 
 def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
-    """Keep every worker busy until the runs are done or a signal arrives."""
+    """Keep every worker busy until the runs are done or a signal arrives.
+
+    A finished run's files are written only after its worker has been given its next task, so
+    that no worker waits on the driver's disk (the order of the rows in ``summary.jsonl`` is
+    that of completion either way; the summary files are in sweep order)."""
     todo = driver.tasks()
     retry: deque[Task] = deque()
     exhausted = False
+    finished: list[Event] = []  # runs done or failed, not yet written
     while stop.signum is None:
         while backend.free() > 0 and stop.signum is None:
             task = retry.popleft() if retry else None
@@ -584,6 +589,9 @@ def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
             if task is None:
                 break
             backend.submit(task, driver.sources[task.key])
+        for event in finished:
+            _handle(driver, event, retry)
+        finished = []
         if exhausted and not retry and not backend.busy():
             return
         if not backend.alive():  # every worker (node) is gone: the rest cannot run
@@ -591,7 +599,12 @@ def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
                 driver.stub(task, "error", "no worker is left to run it")
             return
         for event in backend.wait(_POLL_S):
-            _handle(driver, event, retry)
+            if isinstance(event, Lost):  # retried at once, before any new task
+                _handle(driver, event, retry)
+            else:
+                finished.append(event)
+    for event in finished:  # a signal came while they ended: they are still recorded
+        _handle(driver, event, retry)
 
 
 def _handle(driver: _Driver, event: Event, retry: deque[Task]) -> None:

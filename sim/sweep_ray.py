@@ -3,11 +3,13 @@
 One actor (``num_cpus=1``) per worker slot, each a :class:`sim.sweep_work.WorkerState` that
 lives for the whole sweep (the simulator imported, each scenario built and LILY's model
 calibrated once per actor). The driver gives each idle actor one task at a time. A finished
-run returns its report and the list of its files; the files then come home through Ray's
-object store as a stream of chunks of at most ``chunk_bytes`` (a streaming generator), which the
-driver writes under the output folder itself: the worker nodes need no shared file system, and
-no path of the driver's is ever sent to them. Each scenario is sent to the object store once
-(``ray.put``) and every actor reads it from there, so no scenario file has to exist on a node.
+run returns its report and the list of its files, and the files themselves when they add up to
+at most ``chunk_bytes`` (a typical run's report, map and frames: one object, one round trip);
+larger files come home through Ray's object store as a stream of chunks of at most
+``chunk_bytes`` (a streaming generator). The driver writes them under the output folder itself:
+the worker nodes need no shared file system, and no path of the driver's is ever sent to them.
+Each scenario is sent to the object store once (``ray.put``) and every actor reads it from
+there, so no scenario file has to exist on a node.
 
 A task whose actor dies (its worker process or its whole node) is *lost*: the driver retries
 it on another actor; a replacement actor is asked for, and takes tasks once Ray has placed it.
@@ -22,13 +24,17 @@ from collections.abc import Iterator
 from typing import Any
 
 from sim.sweep_events import Done, Event, Failed, Lost
+from sim.sweep_ray_options import headless_env, init_kwargs
 from sim.sweep_work import Runner, ScenarioSource, Task, WorkerState
 from visplan.errors import VisplanError
 
 __all__ = ["CHUNK_BYTES", "RAY_MISSING", "RayBackend", "import_ray"]
 
-#: The largest piece [bytes] of a file sent through the object store at once.
-CHUNK_BYTES = 256 * 1024
+#: The largest piece [bytes] of a run's files sent through the object store at once: a run's
+#: files up to this size come with its report; bigger ones in pieces of this size. A run of the
+#: shipped scenarios writes about 0.3-0.6 MB (report, map, frames): it fits, so no run needs a
+#: second call to its actor; and the driver holds at most this much of one run in transit.
+CHUNK_BYTES = 8 * 1024 * 1024
 
 RAY_MISSING = "the ray backend needs Ray: pip install 'visplan[ray]'"
 
@@ -59,11 +65,18 @@ class SweepActor:
 
         return f"{ray.get_runtime_context().get_node_id()}:{tempfile.gettempdir()}"
 
-    def run(self, task: Task, source: ScenarioSource) -> tuple[dict[str, Any], list[str]]:
-        """Run ``task`` into a temporary folder on this node; keep its files for :meth:`files`."""
+    def run(
+        self, task: Task, source: ScenarioSource
+    ) -> tuple[dict[str, Any], list[str], tuple[tuple[str, bytes], ...] | None]:
+        """Run ``task`` into a temporary folder on this node: its report, its file names, and
+        its files when they add up to at most one chunk (else None: they are kept for
+        :meth:`stream`)."""
         out = self.state.run(task, source, None)
+        names = [name for name, _ in out.files]
+        if sum(len(data) for _, data in out.files) <= self.chunk:
+            return out.report, names, out.files
         self.files = out.files
-        return out.report, [name for name, _ in out.files]
+        return out.report, names, None
 
     def stream(self) -> Iterator[tuple[str, int, bytes]]:
         """The last run's files as ``(name, offset, piece)`` chunks (each file at least one)."""
@@ -112,8 +125,9 @@ class RayBackend:
             try:
                 if address is not None:
                     ray.init(address=address, log_to_driver=False)
-                else:
-                    ray.init(num_cpus=workers or 1, include_dashboard=False, log_to_driver=False)
+                else:  # headless: see sim.sweep_ray_options
+                    with headless_env():
+                        ray.init(**init_kwargs(workers or 1))
             except Exception as exc:  # a wrong address, an unreachable head
                 where = address or "a local instance"
                 lines = str(exc).strip().splitlines()
@@ -168,9 +182,9 @@ class RayBackend:
         refs = [*self._starting, *self._running]
         if not refs:
             return []
+        # One call a wake-up: it blocks until a run ends (its result already pulled to this
+        # node) or ``timeout`` passes; a second finished run is the next call's, at once.
         ready, _ = self.ray.wait(refs, num_returns=1, timeout=timeout)
-        if ready:
-            ready, _ = self.ray.wait(refs, num_returns=len(refs), timeout=0)
         events: list[Event] = []
         for ref in ready:
             if ref in self._starting:
@@ -189,11 +203,15 @@ class RayBackend:
         errors = self.ray.exceptions
         node = self.nodes.get(id(actor), "?")
         try:
-            report, names = self.ray.get(ref)
+            report, names, inline = self.ray.get(ref)
             pieces: dict[str, list[bytes]] = {name: [] for name in names}
-            for chunk_ref in actor.stream.options(num_returns="streaming").remote():
-                name, _off, piece = self.ray.get(chunk_ref)
-                pieces[name].append(piece)
+            if inline is not None:  # the usual case: the files came with the report
+                for name, data in inline:
+                    pieces[name].append(data)
+            else:
+                for chunk_ref in actor.stream.options(num_returns="streaming").remote():
+                    name, _off, piece = self.ray.get(chunk_ref)
+                    pieces[name].append(piece)
         except errors.RayTaskError as exc:  # the run raised inside a healthy actor
             cause = getattr(exc, "cause", None) or exc
             lines = str(cause).strip().splitlines()

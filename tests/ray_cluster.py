@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from sim.sweep_ray_options import HEADLESS_ENV, start_flags
+
 __all__ = ["LocalRayCluster"]
 
 #: The head's address: on loopback, but not 127.0.0.1, which Ray replaces by the machine's
@@ -93,11 +95,11 @@ class LocalRayCluster:
     def env(self, node_dir: Path | None = None) -> dict[str, str]:
         """The environment of a node's processes, or (``node_dir`` None) of a driver."""
         env = dict(os.environ)
+        env.update(HEADLESS_ENV)  # what a headless sweep does not need, off (as a user's)
         env.update(
             {
                 "RAY_AUTH_MODE": "token",
                 "RAY_AUTH_TOKEN": self.token,
-                "RAY_USAGE_STATS_ENABLED": "0",
                 # a killed node is noticed in about a second, not half a minute
                 "RAY_health_check_period_ms": "500",
                 "RAY_health_check_timeout_ms": "500",
@@ -109,14 +111,13 @@ class LocalRayCluster:
         env.pop("RAY_ADDRESS", None)
         return env
 
-    def _start_node(self, i: int) -> None:
-        node_dir = self.root / f"node-{i}"
-        for sub in ("work", "tmp", "ray"):
-            (node_dir / sub).mkdir(parents=True, exist_ok=True)
+    def node_args(self, i: int, node_dir: Path) -> list[str]:
+        """The ``ray start`` command line of node ``i`` (0: the head)."""
         args = [self.ray, "start", "--block", f"--node-ip-address={_node_ip(i)}"]
         args += [f"--num-cpus={self.cpus}", f"--temp-dir={node_dir / 'ray'}"]
+        args += start_flags(head=i == 0)  # headless: no dashboard, log monitor, usage stats
         if i == 0:
-            args += ["--head", f"--port={self.port}", "--include-dashboard=false"]
+            args += ["--head", f"--port={self.port}"]
             args += [f"--dashboard-host={_HOST}", f"--dashboard-port={_free_block(1, self._taken)}"]
         else:
             args += [f"--address={self.address}"]
@@ -124,6 +125,13 @@ class LocalRayCluster:
             args.append(f"{flag}={_free_block(1, self._taken)}")
         low = _free_block(_WORKER_PORTS, self._taken)
         args += [f"--min-worker-port={low}", f"--max-worker-port={low + _WORKER_PORTS - 1}"]
+        return args
+
+    def _start_node(self, i: int) -> None:
+        node_dir = self.root / f"node-{i}"
+        for sub in ("work", "tmp", "ray"):
+            (node_dir / sub).mkdir(parents=True, exist_ok=True)
+        args = self.node_args(i, node_dir)
         env = self.env(node_dir)
         log = (node_dir / "ray-start.log").open("wb")
         proc = subprocess.Popen(
