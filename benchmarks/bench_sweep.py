@@ -5,7 +5,10 @@ Prints, measured on this machine:
 1. runs per minute of a sweep of N runs (``lab_east`` and ``lab_west``, seeds 0..N/2-1) with 1
    worker (the baseline) and 2 workers, on local processes and on a local two-node Ray cluster
    (``tests/ray_cluster.py``: two ``ray start`` processes of one CPU each, on loopback), and the
-   ratio 2 workers / 1 worker for each. Every figure includes the workers' start (each imports
+   ratio 2 workers / 1 worker for each. The local and the ``ray`` sweeps are driven from this
+   process (:func:`sim.sweep.run_sweep`); the ``ray cli`` ones by ``visplan sweep
+   --ray-address`` in a new process each, whose start (about 1.5 s of imports, matplotlib's
+   0.4 s among them) is in their figures. Every figure includes the workers' start (each imports
    the simulator, builds its scenarios and calibrates LILY's model once) and the summary files;
    the reports of all four sweeps are compared (a sweep is deterministic: they must be equal);
 2. the driver's memory over a sweep of M runs (default 1,000) of a short scenario made in the
@@ -88,6 +91,24 @@ def _ray(n_runs: int, workers: int, out: Path, address: str, env: dict[str, str]
     return wall
 
 
+def _ray_here(n_runs: int, workers: int, out: Path, address: str, env: dict[str, str]) -> float:
+    """A Ray sweep driven from this process (as the local sweeps are: the driver's imports,
+    matplotlib's among them, are paid once here, not per sweep); ``ray.init`` and
+    ``ray.shutdown`` are in the figure."""
+    seeds = tuple(range(max(1, n_runs // len(SCENARIOS))))
+    saved = dict(os.environ)
+    os.environ.clear()
+    os.environ.update(env)  # the cluster's token and settings
+    try:
+        t0 = time.perf_counter()
+        spec = SweepSpec(SCENARIOS, seeds, out, workers=workers, backend="ray", ray_address=address)
+        run_sweep(spec, progress=False)
+        return time.perf_counter() - t0
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+
+
 def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> dict[str, float]:
     n = len(SCENARIOS) * max(1, n_runs // len(SCENARIOS))
     print(f"\nthroughput: sweeps of {n} runs ({', '.join(SCENARIOS)}), workers kept warm")
@@ -108,17 +129,22 @@ def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> dict[str, float]:
             cluster.start()
             print(f"  (two-node Ray cluster started in {time.perf_counter() - t0:.1f} s)")
             env = cluster.env()
-            walls["ray 1"] = _ray(n, 1, tmp / "r1", cluster.address, env)
-            walls["ray 2"] = _ray(n, 2, tmp / "r2", cluster.address, env)
+            walls["ray 1"] = _ray_here(n, 1, tmp / "r1", cluster.address, env)
+            walls["ray 2"] = _ray_here(n, 2, tmp / "r2", cluster.address, env)
+            walls["ray cli 1"] = _ray(n, 1, tmp / "c1", cluster.address, env)
+            walls["ray cli 2"] = _ray(n, 2, tmp / "c2", cluster.address, env)
         finally:
             cluster.stop()
             shutil.rmtree(root, ignore_errors=True)
-        same = same and _reports(tmp / "r1") == _reports(tmp / "r2") == _reports(tmp / "l1")
+        ray_reports = [_reports(tmp / d) for d in ("r1", "r2", "c1", "c2")]
+        same = same and all(r == _reports(tmp / "l1") for r in ray_reports)
     for label, wall in walls.items():
         print(f"  {label} worker(s): {wall:6.1f} s  {60.0 * n / wall:6.1f} runs/min")
     print(f"  ratio local, 2 workers / 1 worker: {walls['local 1'] / walls['local 2']:.2f}x")
     if with_ray:
         print(f"  ratio ray,   2 workers / 1 worker: {walls['ray 1'] / walls['ray 2']:.2f}x")
+        cli = walls["ray cli 1"] / walls["ray cli 2"]
+        print(f"  ratio ray through `visplan sweep` (a new driver process each): {cli:.2f}x")
     print(f"  same reports (timing aside) in every sweep: {same}")
     return walls
 
