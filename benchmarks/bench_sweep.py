@@ -33,6 +33,7 @@ import argparse
 import json
 import os
 import resource
+import secrets
 import shutil
 import subprocess
 import sys
@@ -47,6 +48,7 @@ from sim.sweep import SweepSpec, run_sweep
 
 SCENARIOS = ("lab_east", "lab_west")
 TESTS = Path(__file__).resolve().parent.parent / "tests"
+_TOKEN = secrets.token_hex(32)
 
 
 def _cpu_busy(seconds: float = 2.0) -> float:
@@ -124,6 +126,9 @@ def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> dict[str, float]:
             tempfile.mkdtemp(prefix="vsr-", dir="/tmp" if os.path.isdir("/tmp") else None)
         )  # Ray's socket paths: <= 107 bytes
         cluster = LocalRayCluster(root, nodes=2, cpus=1)
+        # Ray keeps the first auth token a process reads: every cluster of this process's
+        # in-process sweeps gets the same one
+        cluster.token = _TOKEN
         try:
             t0 = time.perf_counter()
             cluster.start()
