@@ -35,6 +35,10 @@ TORSO_HEIGHT = 1.45  # [m] legs and torso of a person of the default height
 HEAD_RADIUS = 0.12  # [m] at the default height
 
 
+#: A stretch of a walk: ``(t0, t1, from, to)`` [s, s, m, m]; a pause has from == to.
+_Segment = tuple[float, float, tuple[float, float], tuple[float, float]]
+
+
 @dataclass(frozen=True)
 class PersonPath:
     """A scripted walk.
@@ -63,16 +67,30 @@ class PersonPath:
         if not (self.speed > 0 and math.isfinite(self.speed)):
             raise SceneError(f"PersonPath: speed {self.speed} must be positive")
 
-    def _timeline(
-        self,
-    ) -> tuple[tuple[float, float, tuple[float, float], tuple[float, float]], ...]:
-        """Segments ``(t0, t1, from, to)``; pauses are segments with from == to."""
-        return _timeline(self)
+    @functools.cached_property
+    def _timeline(self) -> tuple[_Segment, ...]:
+        """Segments ``(t0, t1, from, to)``; pauses are segments with from == to. Laid out once
+        per walk (a person's pose is looked up every physics step); the dataclass is frozen,
+        so the walk cannot change under it."""
+        pause = dict(self.pauses)
+        t = self.start_delay
+        out = []
+        pts = self.waypoints
+        for i, a in enumerate(pts):
+            if pause.get(i, 0.0) > 0:
+                out.append((t, t + pause[i], a, a))
+                t += pause[i]
+            if i + 1 < len(pts):
+                b = pts[i + 1]
+                d = math.dist(a, b)
+                out.append((t, t + d / self.speed, a, b))
+                t += d / self.speed
+        return tuple(out)
 
     @property
     def duration(self) -> float:
         """Time at which the walk ends [s]."""
-        tl = self._timeline()
+        tl = self._timeline
         return tl[-1][1] if tl else self.start_delay
 
     def pose_at(self, t: float) -> tuple[float, float, float]:
@@ -82,7 +100,7 @@ class PersonPath:
         if len(pts) > 1:
             heading = math.atan2(pts[1][1] - pts[0][1], pts[1][0] - pts[0][0])
         pos = pts[0]
-        for t0, t1, a, b in self._timeline():
+        for t0, t1, a, b in self._timeline:
             if a != b:
                 heading = math.atan2(b[1] - a[1], b[0] - a[0])
             if t < t0:
@@ -92,27 +110,6 @@ class PersonPath:
                 return a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]), heading
             pos = b
         return pos[0], pos[1], heading
-
-
-@functools.lru_cache(maxsize=64)
-def _timeline(
-    path: PersonPath,
-) -> tuple[tuple[float, float, tuple[float, float], tuple[float, float]], ...]:
-    """The segments of a walk, once per walk (a person's pose is looked up every physics step)."""
-    pause = dict(path.pauses)
-    t = path.start_delay
-    out = []
-    pts = path.waypoints
-    for i, a in enumerate(pts):
-        if pause.get(i, 0.0) > 0:
-            out.append((t, t + pause[i], a, a))
-            t += pause[i]
-        if i + 1 < len(pts):
-            b = pts[i + 1]
-            d = math.dist(a, b)
-            out.append((t, t + d / path.speed, a, b))
-            t += d / path.speed
-    return tuple(out)
 
 
 @dataclass(frozen=True)

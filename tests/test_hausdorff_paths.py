@@ -99,7 +99,7 @@ def test_counts_and_distances_at_any_translations_are_the_oracle_s(seed):
         want = exact_matches(edges, pts, (w, h), k / n, threshold)
         want = {t: (c, hk) for t, (c, hk, _) in want.items() if t[1] * W + t[0] in set(found)}
         gv, gu, gc, ghk = hausdorff_search._counts_and_distances(
-            edges, near, model, k, threshold, found
+            edges, near, model, k, threshold, *np.divmod(found, W)
         )
         got = {
             (a, b): (c, d)

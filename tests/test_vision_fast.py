@@ -197,8 +197,8 @@ def test_h_k_sees_edges_beyond_the_rows_of_the_translations_checked(above):
         edges[10, 0:10] = True
         edges[15, 0] = True  # 1 px below the lone point at (0, 14)
     near = hausdorff_search._within(edges, 1.5)
-    found = np.array([10 * edges.shape[1]])
-    v, u, count, hk = hausdorff_search._counts_and_distances(edges, near, model, 11, 1.5, found)
+    found = np.array([10]), np.array([0])
+    v, u, count, hk = hausdorff_search._counts_and_distances(edges, near, model, 11, 1.5, *found)
     assert (v.tolist(), u.tolist(), count.tolist(), hk.tolist()) == ([10], [0], [11], [1.0])
     want = exact_matches(edges, model.points, model.size, 1.0, 1.5)
     assert want[(0, 10)] == (11, 1.0, None)
@@ -233,7 +233,7 @@ def test_the_block_bound_keeps_every_translation_with_k_points(seed):
             found = hausdorff_search._pyramid(near, model, k, top)
             if found is None:
                 continue
-            v, u = np.divmod(found, W)
+            v, u = found
             kept = set(zip(v.tolist(), u.tolist(), strict=True))
             need = {tuple(t) for t in np.argwhere(counts >= k).tolist()}
             assert need <= kept, (top, k)

@@ -23,7 +23,14 @@ import numpy as np
 
 from visplan.errors import VisionError
 
-__all__ = ["EdgeModel", "build_model", "foreground_mask", "intensity_edges", "scale_model"]
+__all__ = [
+    "EdgeModel",
+    "build_model",
+    "foreground_mask",
+    "intensity_edges",
+    "scale_model",
+    "scaled_box",
+]
 
 Box = tuple[int, int, int, int]
 
@@ -367,13 +374,32 @@ def scale_model(model: EdgeModel, distance: float) -> EdgeModel:
     >>> s.points.tolist(), s.size, s.anchor, s.distance
     ([[1, 1], [7, 3]], (8, 4), (4.0, 2.0), 2.0)
     """
-    if not isinstance(model, EdgeModel):
-        raise VisionError(f"scale_model: expected an EdgeModel, got {type(model).__name__}")
-    d = _number(distance, "scale_model: distance", low=0.0, low_open=True)
+    size, anchor = scaled_box(model, distance, "scale_model")
+    d = float(distance)
     s = model.distance / d
-    w, h = model.size
-    size = (max(1, math.ceil(w * s - 1e-9)), max(1, math.ceil(h * s - 1e-9)))
     pts = np.floor((model.points + 0.5) * s).astype(np.int64)
     pts[:, 0] = np.clip(pts[:, 0], 0, size[0] - 1)
     pts[:, 1] = np.clip(pts[:, 1], 0, size[1] - 1)
-    return EdgeModel(pts.astype(np.int32), d, size, (model.anchor[0] * s, model.anchor[1] * s))
+    return EdgeModel(pts.astype(np.int32), d, size, anchor)
+
+
+def scaled_box(
+    model: EdgeModel, distance: float, what: str = "scaled_box"
+) -> tuple[tuple[int, int], tuple[float, float]]:
+    """The box ``(w, h)`` [px] and the anchor ``(x, y)`` [px, in the box] of
+    :func:`scale_model` ``(model, distance)``, without scaling the points (they do not depend
+    on them): enough to lay out where the scaled model can lie in a frame.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> scaled_box(EdgeModel(np.array([[0, 0], [3, 1]]), 4.0, (4, 2), (2.0, 1.0)), 2.0)
+    ((8, 4), (4.0, 2.0))
+    """
+    if not isinstance(model, EdgeModel):
+        raise VisionError(f"{what}: expected an EdgeModel, got {type(model).__name__}")
+    d = _number(distance, f"{what}: distance", low=0.0, low_open=True)
+    s = model.distance / d
+    w, h = model.size
+    size = (max(1, math.ceil(w * s - 1e-9)), max(1, math.ceil(h * s - 1e-9)))
+    return size, (model.anchor[0] * s, model.anchor[1] * s)

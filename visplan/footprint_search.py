@@ -23,6 +23,7 @@ import numpy as np
 import shapely
 
 from visplan.camera import CameraSpec
+from visplan.edge_model import scaled_box
 from visplan.errors import VisionError
 from visplan.geometry import Region
 from visplan.vision import EdgeModel, intensity_edges, scale_model
@@ -283,15 +284,14 @@ class FootprintSearch:
         # Columns of the anchor where each level's floor line crosses the zone (plus one).
         # Only the scaled box (size and anchor) is needed to lay the levels out and to size
         # the crop; the scaled outline itself is built when a frame first tests the level.
-        frame = _box_only(target.edges)
         x0 = math.inf
         x1 = -math.inf
         placed = []
         for d in self.depths:
             span = self._columns_in_zone(float(d))
-            m = scale_model(frame, float(d))
-            top = round(self._anchor_row(float(d)) - m.anchor[1])
-            placed.append((float(d), m, top, span))
+            size, anchor = scaled_box(target.edges, float(d), "FootprintSearch")
+            top = round(self._anchor_row(float(d)) - anchor[1])
+            placed.append((float(d), size, anchor, top, span))
             if span is not None:
                 x0, x1 = min(x0, span[0]), max(x1, span[1])
         if not math.isfinite(x0):
@@ -301,14 +301,14 @@ class FootprintSearch:
         rows = [math.inf, -math.inf]
         cols = [math.inf, -math.inf]
         layout: list[tuple[float, int, int, int]] = []
-        for d, m, top, span in placed:
+        for d, size, anchor, top, span in placed:
             if span is None:
                 tu0 = tu1 = 0
             else:
-                tu0 = math.ceil(span[0] - m.anchor[0])
-                tu1 = math.ceil(span[1] - m.anchor[0])
-                rows = [min(rows[0], top), max(rows[1], top + m.size[1])]
-                cols = [min(cols[0], tu0), max(cols[1], tu1 + m.size[0])]
+                tu0 = math.ceil(span[0] - anchor[0])
+                tu1 = math.ceil(span[1] - anchor[0])
+                rows = [min(rows[0], top), max(rows[1], top + size[1])]
+                cols = [min(cols[0], tu0), max(cols[1], tu1 + size[0])]
             layout.append((d, top, tu0, tu1))
         self.levels = _Levels(target, layout, _disc(self.threshold))
         self.crop = (int(cols[0]), int(rows[0]), int(cols[1]), int(rows[1]))  # frame box
@@ -608,12 +608,6 @@ def _build_level(
         tu0=tu0,
         tu1=tu1,
     )
-
-
-def _box_only(model: EdgeModel) -> EdgeModel:
-    """``model`` with one point: :func:`visplan.vision.scale_model` scales its box and anchor
-    exactly as the whole model's (they do not depend on the points), at a fraction of the cost."""
-    return EdgeModel(model.points[:1], model.distance, model.size, model.anchor)
 
 
 def _disc(radius: float) -> np.ndarray:

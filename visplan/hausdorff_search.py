@@ -7,11 +7,11 @@ distance transform and without one correlation per frame:
 
 - :func:`_within`: the pixels within ``threshold`` of an edge, a dilation by the exact pixel
   disc (the thresholded Euclidean distance transform, without the distances);
-- :func:`_candidates` (:func:`_candidate_rows_columns`): a coarse-to-fine search over blocks
+- :func:`_candidates`: a coarse-to-fine search over blocks
   of translations with exact integer bounds (Huttenlocher and Rucklidge's cell
   decomposition; the top blocks' bounds by one small filter, :func:`_bound`), a superset of
   the matches;
-- :func:`_counts_and_distances` (:func:`_exact_matches`): the exact counts at those
+- :func:`_counts_and_distances`: the exact counts at those
   translations, and ``h_K`` at those that match.
 
 Private to :mod:`visplan.vision` (its public functions check the input). Frames as there:
@@ -151,8 +151,10 @@ def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     return maps
 
 
-def _candidates(near: np.ndarray, model: EdgeModel, k: int, top: int | None = None) -> np.ndarray:
-    """The translations, as flat pixel indices ``v W + u`` (int64, no set order), that may
+def _candidates(
+    near: np.ndarray, model: EdgeModel, k: int, top: int | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The translations, as rows and columns ``(v, u)`` (int64 arrays, no set order), that may
     have at least ``k`` model points on ``near`` (a uint8 0/1 map): a superset of those that
     have, which :func:`_counts_and_distances` counts exactly.
 
@@ -172,16 +174,8 @@ def _candidates(near: np.ndarray, model: EdgeModel, k: int, top: int | None = No
     rounding is below 0.5). ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every
     translation by one full correlation instead.
     """
-    v, u = _candidate_rows_columns(near, model, k, top)
-    return v * near.shape[1] + u
-
-
-def _candidate_rows_columns(
-    near: np.ndarray, model: EdgeModel, k: int, top: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`_candidates` as ``(v, u)`` (int64 arrays), without the flat indices."""
     top = _TOP if top is None else top
-    found = _pyramid_rows_columns(near, model, k, top) if top > 1 else None
+    found = _pyramid(near, model, k, top) if top > 1 else None
     if found is None:  # top == 1, or dense clutter
         ok = _correlate(near, model.mask(), exact=False) >= k - 1.5
         found = np.divmod(np.flatnonzero(ok), ok.shape[1])
@@ -221,18 +215,12 @@ def _bound(sampled: np.ndarray, level: _Level) -> np.ndarray:
     return cv2.matchTemplate(sampled, level.template, cv2.TM_CCORR)
 
 
-def _pyramid(near: np.ndarray, model: EdgeModel, k: int, top: int) -> np.ndarray | None:
-    """The translations (flat pixel indices ``v W + u``) whose bound at step 1 (see
-    :func:`_candidates`) is still to be checked, or None when the gathers would cost more than
-    one full correlation."""
-    found = _pyramid_rows_columns(near, model, k, top)
-    return None if found is None else found[0] * near.shape[1] + found[1]
-
-
-def _pyramid_rows_columns(
+def _pyramid(
     near: np.ndarray, model: EdgeModel, k: int, top: int
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`_pyramid` as ``(v, u)`` (int64 arrays), without the flat indices."""
+    """The translations ``(v, u)`` (int64 arrays) whose bound at step 1 (see
+    :func:`_candidates`) is still to be checked, or None when the gathers would cost more than
+    one full correlation."""
     H, W = near.shape
     w, h = model.size
     nv, nu = H - h + 1, W - w + 1
@@ -283,23 +271,11 @@ def _counts_and_distances(
     model: EdgeModel,
     k: int,
     threshold: float,
-    found: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_exact_matches` at the translations of ``found`` (flat indices ``v W + u``)."""
-    return _exact_matches(edges, near, model, k, threshold, *np.divmod(found, edges.shape[1]))
-
-
-def _exact_matches(
-    edges: np.ndarray,
-    near: np.ndarray,
-    model: EdgeModel,
-    k: int,
-    threshold: float,
     v: np.ndarray,
     u: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(v, u, count, h_K)`` at the translations ``(v, u)`` (int64 arrays, from
-    :func:`_candidate_rows_columns`) with at least ``k`` model points within ``threshold`` of
+    :func:`_candidates`) with at least ``k`` model points within ``threshold`` of
     an edge: ``count`` exact, ``h_K`` [px] as float32 ``cv2.distanceTransform`` values
     (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the integer squared distance, rounded to
     float32), in float64. ``edges`` (bool) and ``near`` (:func:`_within`) are C-contiguous.

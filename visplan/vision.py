@@ -73,7 +73,7 @@ from visplan.edge_model import (
     scale_model,
 )
 from visplan.errors import VisionError
-from visplan.hausdorff_search import _candidate_rows_columns, _exact_matches, _within
+from visplan.hausdorff_search import _candidates, _counts_and_distances, _within
 
 __all__ = [
     "Detection",
@@ -163,8 +163,8 @@ def _match_arrays(
     w, h = model.size
     k = max(1, math.ceil(fraction * model.n_points - 1e-9))
     near = _within(edges, threshold)
-    v, u = _candidate_rows_columns(near, model, k, top)
-    v, u, count, hk = _exact_matches(edges, near, model, k, threshold, v, u)
+    v, u = _candidates(near, model, k, top)
+    v, u, count, hk = _counts_and_distances(edges, near, model, k, threshold, v, u)
     rev = None
     if reverse_fraction is not None:
         e8 = edges.view(np.uint8)
