@@ -303,11 +303,28 @@ def _ray_params(
     denominator (zero for parallel ones)."""
     a = seg[:, 0]
     e = seg[:, 1] - a
-    w = a - v
-    denom = d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]
+    return _ray_params_columns(
+        v[:, 0], v[:, 1], d[:, 0], d[:, 1], a[:, 0], a[:, 1], e[:, 0], e[:, 1]
+    )
+
+
+def _ray_params_columns(
+    vx: np.ndarray,
+    vy: np.ndarray,
+    dx: np.ndarray,
+    dy: np.ndarray,
+    ax: np.ndarray,
+    ay: np.ndarray,
+    ex: np.ndarray,
+    ey: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_ray_params` on coordinates given one column each (contiguous columns gather and
+    compute several times faster than rows of pairs)."""
+    w0, w1 = ax - vx, ay - vy
+    denom = dx * ey - dy * ex
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / denom
-        s = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / denom
+        t = (w0 * ey - w1 * ex) / denom
+        s = (w0 * dy - w1 * dx) / denom
     return t, s, denom
 
 
@@ -619,16 +636,17 @@ class SweepContext:
         offs = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
         ray = np.repeat(starts, counts) + offs
         sj = np.repeat(segs, counts)
-        # _ray_params on one column at a time: the same operations on the same numbers.
         ax, ay, ex, ey = self.columns
-        e0, e1 = ex[sj], ey[sj]
-        d0, d1 = np.cos(theta)[ray], np.sin(theta)[ray]
-        w0 = ax[sj] - apex[group, 0][ray]
-        w1 = ay[sj] - apex[group, 1][ray]
-        den = d0 * e1 - d1 * e0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (w0 * e1 - w1 * e0) / den
-            s = (w0 * d1 - w1 * d0) / den
+        t, s, den = _ray_params_columns(
+            apex[group, 0][ray],
+            apex[group, 1][ray],
+            np.cos(theta)[ray],
+            np.sin(theta)[ray],
+            ax[sj],
+            ay[sj],
+            ex[sj],
+            ey[sj],
+        )
         ok = (np.abs(den) > 1e-300) & (t > self.tol) & (s >= 0.0) & (s <= 1.0)
         ok &= t <= r[group][ray]
         ray, sj, t = ray[ok], sj[ok], t[ok]
