@@ -27,9 +27,11 @@ Time and behaviours
 ``world.time`` is the simulated clock [s]; ``world.step()`` advances one physics step of
 ``time_step``. Every ``control_every``-th step is a *control tick* (``control_period`` =
 ``control_every * time_step``, 1/60 s by default): the odometry of every robot is updated from
-its wheel angles, then every active behaviour is ticked (in the order they were started), then
-the physics steps. After every physics step the people move and each robot's bumper is updated
-from its contacts, so a bump is sensed on the first step of contact.
+its wheel angles, then every active behaviour is ticked (in the order they were started; a
+:class:`sim.motion.Periodic` one asleep until its ``due`` time is not called, see
+:mod:`sim.schedule`), then the physics steps. After every physics step the people move (a
+person standing still is not teleported again) and each robot's bumper is updated from its
+contacts, so a bump is sensed on the first step of contact.
 
 Behaviours (:mod:`sim.motion`) run in two ways:
 
@@ -89,6 +91,7 @@ from sim.bullet import BulletClient, Shape
 from sim.motion import Behaviour, Status
 from sim.people import Outfit, Person, PersonPath
 from sim.robots import Robot, RobotSpec
+from sim.schedule import TickSchedule
 from sim.sensors import Camera, CameraSpec, FloorPaint, OdometryNoise
 from visplan.conditions import CameraValues, LightingValues, door_normal
 from visplan.drawing.scene import KIND_COLOURS
@@ -414,7 +417,7 @@ class World:
         self.events: list[Event] = []
         self.time = 0.0
         self.steps = 0
-        self._behaviours: list[Behaviour] = []
+        self._schedule = TickSchedule()
         self._wall_rects = wall_rectangles(scene, self.wall_thickness, self.corridor_length)
         self._walls = wall_footprint(scene, self.wall_thickness, self.corridor_length)
         self._pieces = self._static_pieces()
@@ -620,9 +623,7 @@ class World:
             if self.steps % self.control_every == 0:
                 for robot in self.robots.values():
                     robot._sense_wheels()
-                for behaviour in list(self._behaviours):
-                    if behaviour.tick(self.time) is not Status.RUNNING:
-                        self._behaviours.remove(behaviour)
+                self._schedule.tick(self.time)
             self.bullet.step()
             self.steps += 1
             self.time = self.steps * self.time_step
@@ -633,7 +634,7 @@ class World:
 
     def spawn(self, behaviour: Behaviour) -> Behaviour:
         """Start a background behaviour (ticked on every control tick until it ends)."""
-        self._behaviours.append(behaviour)
+        self._schedule.add(behaviour)
         return behaviour
 
     def run(self, behaviour: Behaviour, timeout_s: float = 60.0) -> RunResult:
@@ -667,14 +668,13 @@ class World:
 
     def cancel(self, behaviour: Behaviour) -> None:
         """Stop ticking a behaviour and halt it."""
-        if behaviour in self._behaviours:
-            self._behaviours.remove(behaviour)
+        self._schedule.remove(behaviour)
         behaviour.halt()
 
     @property
     def behaviours(self) -> tuple[Behaviour, ...]:
         """The behaviours being ticked."""
-        return tuple(self._behaviours)
+        return tuple(self._schedule.behaviours)
 
     # -- reset and lifetime ------------------------------------------------------------------
 
@@ -685,7 +685,7 @@ class World:
         """
         if seed is not None:
             self.seed = int(seed)
-        self._behaviours.clear()
+        self._schedule.clear()
         self.events.clear()
         self.time = 0.0
         self.steps = 0
@@ -705,7 +705,7 @@ class World:
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""
-        self._behaviours.clear()
+        self._schedule.clear()
         self.bullet.close()
 
     @property
