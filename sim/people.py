@@ -139,11 +139,13 @@ class Person:
         body = self.outfit.height - 2 * self._head
         self._legs = 0.52 * self.outfit.height
         self._torso = body - self._legs
+        self._placed: tuple[float, float, float] | None = None  # the pose _move last set
 
     def _build(self, client: BulletClient, now: float) -> None:
         from sim.bullet import Shape
 
         self._client = client
+        self._placed = None  # a new body: the first move teleports it, as every move used to
         x, y, h = self.path.pose_at(now)
         o = self.outfit
         client.add_compound(
@@ -174,7 +176,13 @@ class Person:
 
     def _move(self, now: float) -> None:
         assert self._client is not None
-        x, y, h = self.path.pose_at(now)
+        pose = self.path.pose_at(now)
+        if pose == self._placed:
+            # Standing still: the body is where the last move put it, at rest (it is
+            # kinematic: nothing else moves it), so teleporting it there again changes nothing.
+            return
+        self._placed = pose
+        x, y, h = pose
         # The body's origin is its first shape's centre (sim.bullet.BulletClient.add_compound).
         self._client.reset_pose(self.name, (x, y, self._legs / 2), h)
 
