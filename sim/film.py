@@ -40,10 +40,10 @@ class _MapCanvas:
     """The scene drawn once; world points to its pixels."""
 
     def __init__(self, scene: Scene, plan: ViewingPlan | None, height_px: int) -> None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
+        # A plain Figure on an Agg canvas, as the map's (visplan.drawing.scene.new_figure): no
+        # pyplot to import, no global backend to switch, nothing to close.
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
 
         from visplan.drawing.plan import draw_plan
         from visplan.drawing.scene import draw_scene
@@ -54,7 +54,7 @@ class _MapCanvas:
         aspect = (x1 - x0) / (y1 - y0)
         dpi = 100
         h_in = height_px / dpi
-        fig = plt.figure(figsize=(max(1.0, aspect * h_in), h_in), dpi=dpi)
+        fig = Figure(figsize=(max(1.0, aspect * h_in), h_in), dpi=dpi)
         ax = fig.add_axes((0, 0, 1, 1))
         if plan is not None:
             draw_plan(ax, scene, plan, labels=False)
@@ -64,15 +64,12 @@ class _MapCanvas:
         ax.set_ylim(y0, y1)
         ax.set_aspect("equal", adjustable="datalim")
         ax.axis("off")
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-
         canvas = FigureCanvasAgg(fig)
         canvas.draw()
         self.background = np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
         self._transform = ax.transData
         self._height = self.background.shape[0]
         self.scale = float(abs(self.px((1.0, 0.0))[0] - self.px((0.0, 0.0))[0]))  # pixels per metre
-        plt.close(fig)
 
     def px(self, p: tuple[float, float]) -> tuple[int, int]:
         x, y = self._transform.transform((p[0], p[1]))
