@@ -20,26 +20,37 @@ ended (checked), and its wall time is the simulator's own share of the run. A fo
 ratio of CPU times (the report's ``timing.cpu_s`` against the floor's), grows far less than
 the wall times when other jobs share the cores.
 
+Last, **cold processes**: the whole ``visplan run`` command in a fresh interpreter (imports,
+LILY's calibration, the run, ``map.png`` and the other files) against a fresh process that
+imports only the simulator and runs the floor. The in-process figures above import matplotlib
+once for all repetitions; a user's ``visplan run`` pays for it every time.
+
 Run: ``python benchmarks/bench_run.py [REPEAT]`` (three repetitions by default; a few minutes).
 """
 
 from __future__ import annotations
 
+import json
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from sim.bullet import BulletClient
 from sim.calibration import camera_spec, target_model
-from sim.report import RunReport
 from sim.robots import LILY, TOMMY
-from sim.runner import run_scenario
 from sim.world import World
 from visplan.conditions import draw_conditions
 from visplan.scenario import load_scenario
+
+if TYPE_CHECKING:
+    from sim.report import RunReport
+
+# The simulator's floor imports only what stepping and rendering need: a cold floor process
+# (``--floor``) must not pay for the planner, the vision or matplotlib.
 
 
 def floor(name: str, seed: int, sim_s: float, frames: int) -> tuple[float, float]:
@@ -83,6 +94,8 @@ def recorded_commands(name: str, seed: int) -> tuple[list[Command], dict[str, in
     world_of: list[World] = []
     commands: list[Command] = []
     appeared: dict[str, int] = {}
+    from sim.runner import run_scenario
+
     add_robot, drive = World.add_robot, BulletClient.drive_joints
 
     def spy_add(self: World, spec: Any, pose: Any, **kw: Any) -> Any:
@@ -156,9 +169,44 @@ def renders(report: RunReport) -> int:
     return int(report.timing["frames"]) + ("frame-centred.png" in report.files["frames"])
 
 
+def cold(name: str, seed: int, out: Path) -> tuple[float, float, dict[str, Any]]:
+    """A whole ``visplan run`` in a fresh process, and its floor in a fresh process.
+
+    Returns the wall times [s] of both processes (start to exit) and the run's report: the
+    run's process pays for importing the planner, the vision and matplotlib, calibrating
+    LILY's model and writing its files; the floor's for importing the simulator and stepping
+    it as :func:`floor` does (the same simulated time and renders as the run).
+    """
+    t0 = time.perf_counter()
+    subprocess.run(
+        ["visplan", "run", name, "--seed", str(seed), "-o", str(out), "--quiet", "--overwrite"],
+        check=False,
+        capture_output=True,
+    )
+    run_s = time.perf_counter() - t0
+    report = json.loads((out / "report.json").read_text())
+    frames = int(report["timing"]["frames"]) + ("frame-centred.png" in report["files"]["frames"])
+    t0 = time.perf_counter()
+    subprocess.run(
+        [
+            sys.executable,
+            __file__,
+            "--floor",
+            name,
+            str(seed),
+            repr(report["timing"]["sim_s"]),
+            str(frames),
+        ],
+        check=True,
+    )
+    return run_s, time.perf_counter() - t0, report
+
+
 def main(repeat: int = 3) -> None:
     """Each case ``repeat`` times, the run and its floors one after the other; the fastest of
     each is kept (another job on the machine only ever slows a repetition down)."""
+    from sim.runner import run_scenario
+
     target_model(camera_spec(load_scenario("lab_west")), 4.0)  # calibrated once, as a warm run
     ratios, wholes, replays, cpu_ratios = [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -210,7 +258,33 @@ def main(repeat: int = 3) -> None:
         f"CPU time run / floor: median {statistics.median(cpu_ratios):.2f}, range "
         f"{min(cpu_ratios):.2f}-{max(cpu_ratios):.2f} (goal: at most 1.3)"
     )
+    print("\ncold processes: `visplan run NAME --seed S` against a fresh floor process")
+    colds = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in ("lab_west", "lab_east"):
+            for seed in (0, 1):
+                runs, bases = [], []
+                for _ in range(repeat):
+                    run_s, base_s, rep = cold(name, seed, Path(tmp) / f"{name}-{seed}")
+                    runs.append(run_s)
+                    bases.append(base_s)
+                run_s, base_s = min(runs), min(bases)
+                colds.append(run_s / base_s)
+                t = rep["timing"]
+                print(
+                    f"{name:9s} seed {seed}  visplan run {run_s:5.2f} s (of which the run "
+                    f"{t['wall_s']:4.2f} s, calibration {t['calibration_s']:4.2f} s)  floor "
+                    f"process {base_s:5.2f} s  ratio {run_s / base_s:4.2f}",
+                    flush=True,
+                )
+    print(
+        f"cold visplan run / cold floor: median {statistics.median(colds):.2f}, range "
+        f"{min(colds):.2f}-{max(colds):.2f}"
+    )
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
+    if sys.argv[1:2] == ["--floor"]:
+        floor(sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), int(sys.argv[5]))
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 3)
