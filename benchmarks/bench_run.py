@@ -178,12 +178,15 @@ def cold(name: str, seed: int, out: Path) -> tuple[float, float, dict[str, Any]]
     it as :func:`floor` does (the same simulated time and renders as the run).
     """
     t0 = time.perf_counter()
-    subprocess.run(
+    done = subprocess.run(
         ["visplan", "run", name, "--seed", str(seed), "-o", str(out), "--quiet", "--overwrite"],
         check=False,
         capture_output=True,
+        text=True,
     )
     run_s = time.perf_counter() - t0
+    if not (out / "report.json").is_file():
+        raise RuntimeError(f"visplan run {name} --seed {seed} wrote no report: {done.stderr}")
     report = json.loads((out / "report.json").read_text())
     frames = int(report["timing"]["frames"]) + ("frame-centred.png" in report["files"]["frames"])
     t0 = time.perf_counter()

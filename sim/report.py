@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -86,11 +86,14 @@ class RunReport:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready values."""
-        return plain(asdict(self))
+        # plain() copies as it converts: dataclasses.asdict's deep copy first would be a
+        # second copy of every track point (tests/test_report_plain.py: the same values).
+        return plain(self)
 
 
 def plain(value: Any) -> Any:
-    """Numpy scalars and tuples to plain Python; non-finite floats to None (valid JSON)."""
+    """Numpy scalars and tuples to plain Python; non-finite floats to None (valid JSON); a
+    dataclass to the dict of its fields, as :func:`dataclasses.asdict` makes it."""
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
@@ -106,6 +109,8 @@ def plain(value: Any) -> Any:
         return x if math.isfinite(x) else None
     if value is None or isinstance(value, str):
         return value
+    if is_dataclass(value) and not isinstance(value, type):
+        return {f.name: plain(getattr(value, f.name)) for f in fields(value)}
     return str(value)
 
 
