@@ -105,10 +105,13 @@ def new_figure(
     """A figure sized to the scene's aspect ratio, drawn with the Agg backend.
 
     The figure is made without pyplot (no global figure manager to import, register and close):
-    a plain :class:`matplotlib.figure.Figure` on an Agg canvas, freed with its last reference.
+    a plain :class:`matplotlib.figure.Figure` on an Agg canvas, freed with its last reference;
+    the canvas (:class:`visplan.drawing.canvas.TextCanvas`) measures each string once for the
+    layout pass and the drawing.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+
+    from visplan.drawing.canvas import TextCanvas
 
     x0, y0, x1, y1 = scene_bounds
     # Sizes relative to the scene, so a room of 1e-6 m or of 100 km draws like one of 10 m;
@@ -116,7 +119,7 @@ def new_figure(
     aspect = (y1 - y0) / (x1 - x0) if x1 > x0 else 1.0
     height = min(max(3.0, width_in * aspect * 0.95 + 0.8), 4.0 * width_in)
     fig = Figure(figsize=(width_in, height))
-    FigureCanvasAgg(fig)
+    TextCanvas(fig)
     ax = fig.add_subplot()
     return fig, ax
 
