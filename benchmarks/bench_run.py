@@ -31,6 +31,7 @@ Run: ``python benchmarks/bench_run.py [REPEAT]`` (three repetitions by default; 
 from __future__ import annotations
 
 import json
+import resource
 import statistics
 import subprocess
 import sys
@@ -169,27 +170,34 @@ def renders(report: RunReport) -> int:
     return int(report.timing["frames"]) + ("frame-centred.png" in report.files["frames"])
 
 
-def cold(name: str, seed: int, out: Path) -> tuple[float, float, dict[str, Any]]:
+def _children_cpu() -> float:
+    """CPU time [s] (user and system) of this process's finished child processes."""
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
+def cold(name: str, seed: int, out: Path) -> tuple[float, float, float, float, dict[str, Any]]:
     """A whole ``visplan run`` in a fresh process, and its floor in a fresh process.
 
-    Returns the wall times [s] of both processes (start to exit) and the run's report: the
+    Returns the wall and CPU times [s] of the run's process and of the floor's (start to
+    exit; CPU: user and system) and the run's report: the
     run's process pays for importing the planner, the vision and matplotlib, calibrating
     LILY's model and writing its files; the floor's for importing the simulator and stepping
     it as :func:`floor` does (the same simulated time and renders as the run).
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _children_cpu()
     done = subprocess.run(
         ["visplan", "run", name, "--seed", str(seed), "-o", str(out), "--quiet", "--overwrite"],
         check=False,
         capture_output=True,
         text=True,
     )
-    run_s = time.perf_counter() - t0
+    run_s, run_cpu = time.perf_counter() - t0, _children_cpu() - c0
     if not (out / "report.json").is_file():
         raise RuntimeError(f"visplan run {name} --seed {seed} wrote no report: {done.stderr}")
     report = json.loads((out / "report.json").read_text())
     frames = int(report["timing"]["frames"]) + ("frame-centred.png" in report["files"]["frames"])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _children_cpu()
     subprocess.run(
         [
             sys.executable,
@@ -202,7 +210,7 @@ def cold(name: str, seed: int, out: Path) -> tuple[float, float, dict[str, Any]]
         ],
         check=True,
     )
-    return run_s, time.perf_counter() - t0, report
+    return run_s, time.perf_counter() - t0, run_cpu, _children_cpu() - c0, report
 
 
 def main(repeat: int = 3) -> None:
@@ -211,18 +219,20 @@ def main(repeat: int = 3) -> None:
     from sim.runner import run_scenario
 
     target_model(camera_spec(load_scenario("lab_west")), 4.0)  # calibrated once, as a warm run
-    ratios, wholes, replays, cpu_ratios = [], [], [], []
+    ratios, wholes, replays, cpu_ratios, cpu_wholes = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
         for name in ("lab_west", "lab_east"):
             for seed in (0, 1, 2):
                 commands, appeared = recorded_commands(name, seed)
                 walls, cpus, whole_s, bases, base_cpus, moving = [], [], [], [], [], []
+                whole_cpus = []
                 for _ in range(repeat):
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     report = run_scenario(
                         load_scenario(name), Path(tmp) / f"{name}-{seed}", seed=seed
                     )
                     whole_s.append(time.perf_counter() - t0)  # with the map, frames, report
+                    whole_cpus.append(time.process_time() - c0)
                     t = report.timing
                     walls.append(t["wall_s"])
                     cpus.append(t["cpu_s"])
@@ -243,13 +253,15 @@ def main(repeat: int = 3) -> None:
                 wholes.append(whole / base)
                 replays.append(wall / replay)
                 cpu_ratios.append(min(cpus) / min(base_cpus))
+                cpu_wholes.append(min(whole_cpus) / min(base_cpus))
                 print(
                     f"{name:9s} seed {seed}  {report.outcome:9s} wall {wall:5.2f} s  "
                     f"sim {t['sim_s']:5.1f} s ({t['sim_s'] / wall:4.1f}x real time)  "
                     f"frames {frames:3d}  watch {1e3 * t['vision_s'] / max(frames, 1):5.1f} "
                     f"ms/frame  floor {base:5.2f} s  run/floor {ratio:4.2f}  with files "
                     f"{whole:5.2f} s, {whole / base:4.2f}x  replayed floor {replay:5.2f} s, "
-                    f"run/it {wall / replay:4.2f}  CPU run/floor {cpu_ratios[-1]:4.2f}",
+                    f"run/it {wall / replay:4.2f}  CPU run/floor {cpu_ratios[-1]:4.2f}, with "
+                    f"files {cpu_wholes[-1]:4.2f}",
                     flush=True,
                 )
     print(
@@ -259,30 +271,41 @@ def main(repeat: int = 3) -> None:
         f"{max(wholes):.2f}; against the floor with the run's motion replayed: median "
         f"{statistics.median(replays):.2f}, range {min(replays):.2f}-{max(replays):.2f}; "
         f"CPU time run / floor: median {statistics.median(cpu_ratios):.2f}, range "
-        f"{min(cpu_ratios):.2f}-{max(cpu_ratios):.2f} (goal: at most 1.3)"
+        f"{min(cpu_ratios):.2f}-{max(cpu_ratios):.2f}, with the files: median "
+        f"{statistics.median(cpu_wholes):.2f}, range {min(cpu_wholes):.2f}-"
+        f"{max(cpu_wholes):.2f} (goal: at most 1.3)"
     )
     print("\ncold processes: `visplan run NAME --seed S` against a fresh floor process")
-    colds = []
+    colds, cold_cpus = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for name in ("lab_west", "lab_east"):
             for seed in (0, 1):
-                runs, bases = [], []
+                runs, bases, run_cpus, base_cpus = [], [], [], []
                 for _ in range(repeat):
-                    run_s, base_s, rep = cold(name, seed, Path(tmp) / f"{name}-{seed}")
+                    run_s, base_s, run_cpu, base_cpu, report_of = cold(
+                        name, seed, Path(tmp) / f"{name}-{seed}"
+                    )
+                    if not runs or run_s < min(runs):
+                        rep = report_of  # the fastest run's own times
                     runs.append(run_s)
                     bases.append(base_s)
+                    run_cpus.append(run_cpu)
+                    base_cpus.append(base_cpu)
                 run_s, base_s = min(runs), min(bases)
                 colds.append(run_s / base_s)
+                cold_cpus.append(min(run_cpus) / min(base_cpus))
                 t = rep["timing"]
                 print(
                     f"{name:9s} seed {seed}  visplan run {run_s:5.2f} s (of which the run "
                     f"{t['wall_s']:4.2f} s, calibration {t['calibration_s']:4.2f} s)  floor "
-                    f"process {base_s:5.2f} s  ratio {run_s / base_s:4.2f}",
+                    f"process {base_s:5.2f} s  ratio {run_s / base_s:4.2f}  CPU "
+                    f"{min(run_cpus):5.2f} s / {min(base_cpus):5.2f} s, {cold_cpus[-1]:4.2f}",
                     flush=True,
                 )
     print(
         f"cold visplan run / cold floor: median {statistics.median(colds):.2f}, range "
-        f"{min(colds):.2f}-{max(colds):.2f}"
+        f"{min(colds):.2f}-{max(colds):.2f}; CPU time: median "
+        f"{statistics.median(cold_cpus):.2f}, range {min(cold_cpus):.2f}-{max(cold_cpus):.2f}"
     )
 
 
