@@ -67,7 +67,7 @@ class TextCanvas(FigureCanvasAgg):
         # picture size and dpi, reused while they stay the same.
         w, h = self.get_width_height(physical=True)
         key = w, h, self.figure.dpi
-        if self._lastKey != key:
+        if getattr(self, "_lastKey", None) != key:  # private in matplotlib: tolerate its absence
             self.renderer = _Renderer(w, h, self.figure.dpi)
             self._lastKey = key
         return self.renderer
