@@ -7,12 +7,13 @@ distance transform and without one correlation per frame:
 
 - :func:`_within`: the pixels within ``threshold`` of an edge, a dilation by the exact pixel
   disc (the thresholded Euclidean distance transform, without the distances);
-- :func:`_candidates`: a coarse-to-fine search over blocks
+- :func:`_translations`: a coarse-to-fine search over blocks
   of translations with exact integer bounds (Huttenlocher and Rucklidge's cell
   decomposition; the top blocks' bounds by one small filter, :func:`_bound`), a superset of
-  the matches;
-- :func:`_counts_and_distances`: the exact counts at those
-  translations, and ``h_K`` at those that match.
+  the matches, as flat indices in a zero-padded map (no division, no wrap round a row);
+- :func:`_exact`: the exact counts at those translations, and ``h_K`` at those that match
+  (:func:`_distances`, over the window of the matches only);
+- :func:`_search`: the three in turn (one full correlation instead in dense clutter).
 
 Private to :mod:`visplan.vision` (its public functions check the input). Frames as there:
 image pixels ``(x, y)`` = ``(u, v)``, x right, y down; a translation ``(u, v)`` puts model point
@@ -32,10 +33,10 @@ import numpy as np
 from visplan.edge_model import EdgeModel
 
 #: Side [px] of the blocks of translations whose bounds one small correlation gives (a power of
-#: two): the pyramid in :func:`_candidates` halves the blocks down to single translations.
+#: two): the pyramid in :func:`_translations` halves the blocks down to 2 x 2 translations.
 _TOP = 4
 
-#: :func:`_candidates` falls back to one full correlation when the blocks that survive the
+#: :func:`_search` falls back to one full correlation when the blocks that survive the
 #: coarse bound would cost more gathered pixels than this many per translation searched (dense
 #: clutter, where a correlation is cheaper; either way the candidates are a superset of the
 #: matches, so the choice changes no result, only the time).
@@ -59,9 +60,10 @@ _SQUARE.setflags(write=False)
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
 
-#: Derived data of each model, kept across frames while the model lives: ``{step: _Level}`` and
-#: ``{(step, width): flat offsets of its cells}`` (benign if two threads fill one entry at once).
-_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[object, _Level | np.ndarray]] = (
+#: Derived data of each model, kept across frames while the model lives: ``{step: _Level}``,
+#: ``{(step, width): flat offsets of its cells}`` and ``{("quarters", width): _Quarters}``
+#: (benign if two threads fill one entry at once).
+_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[object, _Level | _Quarters | np.ndarray]] = (
     weakref.WeakKeyDictionary()
 )
 
@@ -134,29 +136,89 @@ def _level(model: EdgeModel, step: int) -> _Level:
     return out
 
 
+def _grow(m: np.ndarray) -> np.ndarray:
+    """``out[y, x]`` = the max of ``m`` over ``[y, y + 2] x [x, x + 2]`` (0 past the edge)."""
+    return cv2.dilate(m, _SQUARE, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0)
+
+
 def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     """``[S_1, S_2, S_4, ..., S_top]``: ``S_s[a, b]`` is the max of ``near`` over the
     ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s - 2]`` (0 past the edge), so
-    ``S_1 = near``. Each map comes from the one before by a 3 x 3 max anchored at the top-left,
-    sampled every other pixel: the three squares of side ``2 s - 1`` at ``s a``, ``s (a + 1)``
-    and ``s (a + 2)`` cover ``[s a, s a + 4 s - 2]``, the square of side ``4 s - 1`` at
-    ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near`` is full size.
+    ``S_1 = near``. Each map comes from the one before by a 3 x 3 max anchored at the top-left
+    (:func:`_grow`), sampled every other pixel: the three squares of side ``2 s - 1`` at
+    ``s a``, ``s (a + 1)`` and ``s (a + 2)`` cover ``[s a, s a + 4 s - 2]``, the square of side
+    ``4 s - 1`` at ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near``
+    is full size.
     """
     maps = [near]
     for _ in range(top.bit_length() - 1):
-        grown = cv2.dilate(
-            maps[-1], _SQUARE, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0
-        )
-        maps.append(np.ascontiguousarray(grown[::2, ::2]))
+        maps.append(np.ascontiguousarray(_grow(maps[-1])[::2, ::2]))
     return maps
 
 
-def _candidates(
-    near: np.ndarray, model: EdgeModel, k: int, top: int | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """The translations, as rows and columns ``(v, u)`` (int64 arrays, no set order), that may
-    have at least ``k`` model points on ``near`` (a uint8 0/1 map): a superset of those that
-    have, which :func:`_counts_and_distances` counts exactly.
+def _within_padded(edges: np.ndarray, threshold: float, pad: int) -> np.ndarray:
+    """:func:`_within` of a C-contiguous ``(H, W)`` edge map (bool or uint8) in the top-left
+    corner of an ``(H + pad, W + pad)`` uint8 map of zeros: the flat indices ``v * (W + pad) +
+    u`` of :func:`_translations` then never wrap round to the next row, and the blocks past the
+    last translation read zeros, in bounds, instead of the next row."""
+    H, W = edges.shape
+    src = edges.view(np.uint8) if edges.dtype == np.bool_ else edges
+    out = np.zeros((H + pad, W + pad), np.uint8)
+    view = out[:H, :W]
+    got = cv2.dilate(
+        src, _disc(_limit(threshold)), dst=view, borderType=cv2.BORDER_CONSTANT, borderValue=0
+    )
+    if got is not view:  # OpenCV wrote elsewhere (it does not, for a view of the right type)
+        view[...] = got
+    return out
+
+
+@dataclass(frozen=True)
+class _Quarters:
+    """The model's cells at step 2 as flat offsets in a padded map of row stride ``Wp``, for
+    the four quarters of a 4 x 4 block of translations at once (see :func:`_translations`)."""
+
+    offsets: np.ndarray  # (4 * n_cells,) int64: quarter (dv, du) then cell (y, x)
+    weights: np.ndarray  # (n_cells,) float32, points to a cell
+    starts: np.ndarray  # (4,) int64: the quarters' first translations, 2 (dv Wp + du)
+    corners: np.ndarray  # (4,) int64: a quarter's four translations, dv Wp + du
+
+
+def _quarters(model: EdgeModel, width: int) -> _Quarters:
+    levels = _PYRAMIDS.setdefault(model, {})
+    key = ("quarters", width)
+    if key not in levels:
+        lv = _level(model, 2)
+        starts = 2 * (_DV * width + _DU)
+        cells = 2 * (lv.y * width + lv.x)
+        levels[key] = _Quarters(
+            (starts[:, None] + cells[None, :]).ravel(), lv.weights, starts, _DV * width + _DU
+        )
+    out = levels[key]
+    assert isinstance(out, _Quarters)
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _valid(rows: int, width: int, nv: int, nu: int) -> np.ndarray:
+    """Flat bool map over a ``rows x width`` padded map: True at the translations ``(v, u)``,
+    ``v < nv`` and ``u < nu``, that keep the model inside the image (read-only)."""
+    out = np.zeros((rows, width), bool)
+    out[:nv, :nu] = True
+    flat = out.ravel()
+    flat.setflags(write=False)
+    return flat
+
+
+def _translations(
+    nearp: np.ndarray, shape: tuple[int, int], model: EdgeModel, k: int, top: int
+) -> np.ndarray | None:
+    """The translations that may have at least ``k`` model points on the thresholded map, as
+    flat indices ``v * Wp + u`` (int64, no set order) in ``nearp``, the map of
+    :func:`_within_padded` of an image of ``shape`` ``(H, W)`` padded by ``top`` (a power of
+    two, at least 2; ``Wp = W + top``): a superset of those that have, which :func:`_exact`
+    counts exactly. None when the gathers would cost more than one full correlation (dense
+    clutter, :data:`_GATHER_BUDGET`).
 
     A branch-and-bound over blocks of translations (Huttenlocher and Rucklidge's
     coarse-to-fine search, with exact integer bounds). Write a model point as ``p = s q + r``
@@ -165,21 +227,109 @@ def _candidates(
     ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= S_s[J + q]``, the max of ``near`` over the
     ``(2 s - 1)``-square at ``s (J + q)`` (:func:`_sampled_maps`). Summed over the points,
     ``count(t) <= sum over cells q of weight(q) S_s[J + q]`` for the whole block. At the top
-    step the bound of every block is one small correlation (``S_top`` against the cells'
-    weights, ``top^2`` times fewer pixels than the full correlation); a block whose bound
-    reaches ``k`` is split in four and its quarters bounded at step ``s / 2`` by gathering
-    ``S_{s/2}`` at their cells, and so on down to single translations. A
+    step the bound of every block is one small correlation (:func:`_bound`, ``top^2`` times
+    fewer pixels than the full correlation); a block whose bound reaches ``k`` is split in
+    four and its quarters bounded at step ``s / 2`` by gathering ``S_{s/2}`` at their cells,
+    and so on down to blocks of 2 x 2 translations, whose four translations are the result. A
     translation with ``k`` points has every block around it bounded by at least ``k``, so none
     is lost; the bounds are sums of small integers (float32 sums exact, and the correlation's
-    rounding is below 0.5). ``top=1`` (or dense clutter, :data:`_GATHER_BUDGET`) counts every
-    translation by one full correlation instead.
+    rounding is below 0.5).
+
+    The last gather (step 2) is made in the padded full-size map ``G = _grow(nearp)``, where
+    ``S_2[a, b] = G[2 a, 2 b]``: a quarter starting at translation ``(v, u)`` reads
+    ``G[v + 2 y, u + 2 x]`` for its cells ``(x, y)``, at flat index ``(v Wp + u) + 2 (y Wp +
+    x)``, so its index is its first translation's plus a fixed offset per cell, and the
+    quarters' translations come out as flat indices with no division. Quarters past the last
+    translation are bounded too (they read the zeros of the pad: every index stays within
+    ``H + top - 3`` rows and ``W + top - 3`` columns) and dropped with their translations by
+    one lookup (:func:`_valid`); a quarter with a translation inside reads only the image.
     """
-    top = _TOP if top is None else top
-    found = _pyramid(near, model, k, top) if top > 1 else None
-    if found is None:  # top == 1, or dense clutter
-        ok = _correlate(near, model.mask(), exact=False) >= k - 1.5
-        found = np.divmod(np.flatnonzero(ok), ok.shape[1])
-    return found
+    H, W = shape
+    Wp = nearp.shape[1]
+    w, h = model.size
+    nv, nu = H - h + 1, W - w + 1
+    budget = _GATHER_BUDGET * nv * nu
+    grown = _grow(nearp)
+    maps = [np.ascontiguousarray(grown[:H:2, :W:2])]  # S_2, S_4, ..., S_top
+    while len(maps) < top.bit_length() - 1:
+        maps.append(np.ascontiguousarray(_grow(maps[-1])[::2, ::2]))
+    bound = _bound(maps[-1], _level(model, top))
+    over = bound[: -(-nv // top), : -(-nu // top)] >= k - 0.5
+    q = _quarters(model, Wp)
+    if top <= 4:  # the blocks' first translations, by one lookup
+        t: np.ndarray | None = _starts(over.shape, top, Wp)[over]
+    else:
+        bj, bi = np.nonzero(over)
+        t = _blocks_of_four(maps, model, k, bj, bi, top, (nv, nu), budget, Wp)
+    if t is None:
+        return None
+    if top > 2:  # the quarters of the blocks of 4 x 4, bounded in the padded full-size map
+        if len(t) * len(q.offsets) > budget:
+            return None
+        gathered = grown.ravel()[t[:, None] + q.offsets[None, :]]
+        keep = gathered.reshape(-1, len(q.weights)).astype(np.float32) @ q.weights >= k - 0.5
+        t = (t[:, None] + q.starts[None, :]).ravel()[keep]
+    t = (t[:, None] + q.corners[None, :]).ravel()
+    t = t[_valid(nearp.shape[0], Wp, nv, nu)[t]]
+    if len(t) * model.n_points > budget:
+        return None
+    return t
+
+
+def _blocks_of_four(
+    maps: list[np.ndarray],
+    model: EdgeModel,
+    k: int,
+    bj: np.ndarray,
+    bi: np.ndarray,
+    top: int,
+    size: tuple[int, int],
+    budget: float,
+    width: int,
+) -> np.ndarray | None:
+    """The blocks of 4 x 4 translations inside the blocks ``(bj, bi)`` of ``top x top``
+    (``top`` at least 8) whose bounds reach ``k``, as their first translations' flat indices
+    in a map of row stride ``width``; by the steps of :func:`_translations` on the sampled
+    maps ``[S_2, S_4, ..., S_top]``, blocks as (row, column). None past the ``budget``."""
+    nv, nu = size
+    step = top
+    while step > 4:
+        step //= 2
+        # The four quarters of each block left, those that start on a translation.
+        bj, bi = (2 * bj[:, None] + _DV).ravel(), (2 * bi[:, None] + _DU).ravel()
+        inside = (bj * step < nv) & (bi * step < nu)
+        bj, bi = bj[inside], bi[inside]
+        lv = _level(model, step)
+        if len(bj) * len(lv.x) > budget:
+            return None  # dense clutter: one full correlation costs less than the gathers
+        sampled = maps[step.bit_length() - 2]
+        cols = sampled.shape[1]
+        at = (bj * cols + bi)[:, None] + _offsets(model, step, cols)[None, :]
+        keep = sampled.ravel()[at].astype(np.float32) @ lv.weights >= k - 0.5
+        bj, bi = bj[keep], bi[keep]
+    return bj * (4 * width) + bi * 4
+
+
+@functools.lru_cache(maxsize=16)
+def _starts(shape: tuple[int, int], step: int, width: int) -> np.ndarray:
+    """``out[J]``: the first translation of the ``step x step`` block ``J``, as a flat index
+    in a map of row stride ``width`` (int64, read-only)."""
+    rows, cols = shape
+    out = (step * width * np.arange(rows))[:, None] + (step * np.arange(cols))[None, :]
+    out.setflags(write=False)
+    return out
+
+
+def _pyramid(
+    near: np.ndarray, model: EdgeModel, k: int, top: int
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """:func:`_translations` of an unpadded thresholded map ``near`` (a copy is padded), as
+    rows and columns ``(v, u)``; for tests of the bound."""
+    H, W = near.shape
+    nearp = np.zeros((H + top, W + top), np.uint8)
+    nearp[:H, :W] = near
+    t = _translations(nearp, (H, W), model, k, top)
+    return None if t is None else np.divmod(t, W + top)
 
 
 def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
@@ -215,35 +365,26 @@ def _bound(sampled: np.ndarray, level: _Level) -> np.ndarray:
     return cv2.matchTemplate(sampled, level.template, cv2.TM_CCORR)
 
 
-def _pyramid(
-    near: np.ndarray, model: EdgeModel, k: int, top: int
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """The translations ``(v, u)`` (int64 arrays) whose bound at step 1 (see
-    :func:`_candidates`) is still to be checked, or None when the gathers would cost more than
-    one full correlation."""
-    H, W = near.shape
-    w, h = model.size
-    nv, nu = H - h + 1, W - w + 1
-    maps = _sampled_maps(near, top)
-    bound = _bound(maps[-1], _level(model, top))
-    bound = bound[: -(-nv // top), : -(-nu // top)]
-    bj, bi = np.divmod(np.flatnonzero(bound >= k - 0.5), bound.shape[1])
-    step, level = top, len(maps) - 1
-    while step > 1:
-        step, level = step // 2, level - 1
-        # The four quarters of each block left, those that start on a translation.
-        bj, bi = (2 * bj[:, None] + _DV).ravel(), (2 * bi[:, None] + _DU).ravel()
-        inside = (bj * step < nv) & (bi * step < nu)
-        bj, bi = bj[inside], bi[inside]
-        lv = _level(model, step)
-        if len(bj) * len(lv.x) > _GATHER_BUDGET * nv * nu:
-            return None  # dense clutter: one full correlation costs less than the gathers
-        if step > 1:
-            width = maps[level].shape[1]
-            at = (bj * width + bi)[:, None] + _offsets(model, step, width)[None, :]
-            keep = maps[level].ravel()[at].astype(np.float32) @ lv.weights >= k - 0.5
-            bj, bi = bj[keep], bi[keep]
-    return bj, bi
+def _search(
+    edges: np.ndarray, model: EdgeModel, k: int, threshold: float, top: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(v, u, count, h_K)`` (as :func:`_exact`) at every translation ``(v, u)`` keeping the
+    model inside the C-contiguous bool edge map ``edges`` with at least ``k`` model points
+    within ``threshold`` [px] of an edge.
+
+    The translations that may match come from :func:`_translations` (``top``, by default
+    :data:`_TOP`, the side of its top blocks); ``top=1``, or dense clutter, counts every
+    translation by one full correlation instead (the same matches).
+    """
+    top = _TOP if top is None else top
+    H, W = edges.shape
+    nearp = _within_padded(edges, threshold, max(top, 1))
+    t = _translations(nearp, (H, W), model, k, top) if top > 1 else None
+    if t is None:  # top == 1, or dense clutter
+        ok = _correlate(nearp[:H, :W], model.mask(), exact=False) >= k - 1.5
+        v, u = np.nonzero(ok)
+        t = v * nearp.shape[1] + u
+    return _exact(nearp, edges, model, k, _limit(threshold), t)
 
 
 @functools.lru_cache(maxsize=8)
@@ -256,13 +397,133 @@ def _squared_levels(limit: int) -> tuple[int, ...]:
 
 @functools.lru_cache(maxsize=8)
 def _lengths_by_code(limit: int) -> np.ndarray:
-    """``out[c]`` [px] for a code ``c >= 1`` of :func:`_counts_and_distances`: the length of the
+    """``out[c]`` [px] for a code ``c >= 1`` of :func:`_distances`: the length of the
     ``c``-th largest squared length up to ``limit``, as the distance transform's float32 value,
     in float64 (``out[0]``, beyond the threshold, is inf; read-only)."""
     levels = _squared_levels(limit)
     out = np.sqrt(np.array([np.inf, *levels[::-1]])).astype(np.float32).astype(np.float64)
     out.setflags(write=False)
     return out
+
+
+def _exact(
+    near: np.ndarray,
+    edges: np.ndarray,
+    model: EdgeModel,
+    k: int,
+    limit: int,
+    t: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(v, u, count, h_K)`` at those of the translations ``t`` (flat indices ``v * Wn + u``
+    in the C-contiguous uint8 0/1 map ``near`` of row stride ``Wn``, every one keeping the
+    model inside the image) with at least ``k`` model points on ``near``, the pixels within
+    ``sqrt(limit)`` of an edge of ``edges`` (bool ``(H, W)``, in ``near``'s top-left corner):
+    ``count`` exact (one gather of ``near``), ``h_K`` by :func:`_distances`."""
+    width = near.shape[1]
+    n = model.n_points
+    at = t[:, None] + _offsets(model, 1, width)[None, :]
+    # A sum of n values of 0/1: uint16 holds it up to 65,535 points, and is summed faster.
+    total = np.uint16 if n < 1 << 16 else np.int64
+    count = near.ravel()[at].sum(axis=1, dtype=total)
+    keep = count >= k
+    v, u = np.divmod(t[keep], width)
+    hk = _distances(edges, near.shape, model, k, limit, v, u, at[keep])
+    return v, u, count[keep].astype(np.int64), hk
+
+
+@functools.lru_cache(maxsize=8)
+def _code_filter(limit: int) -> tuple[np.ndarray, np.ndarray, type]:
+    """``(kernel, weights, dtype)`` of the code sum of :func:`_distances`, for at most 8
+    squared lengths up to ``limit``: ``weights[c - 1]`` (int64, ascending) is the weight of
+    code ``c``, given to the offsets of the ``c``-th largest squared length, each weight one
+    more than the most the lower codes can add up to (so the sum at a pixel names its largest
+    code); ``kernel`` (float32, read-only) holds them by offset; ``dtype`` is the smallest
+    that holds every sum exactly (uint8 up to a 2 px threshold, uint16 up to 3.1 px, float32
+    below 2^24: the sums are integers, exact in float32)."""
+    r = math.isqrt(limit)
+    offsets = np.arange(-r, r + 1)
+    lengths = offsets[:, None] ** 2 + offsets[None, :] ** 2
+    kernel = np.zeros(lengths.shape, np.float32)
+    weights = []
+    most = 0  # the largest sum of the codes so far
+    for level in _squared_levels(limit)[::-1]:
+        weight = most + 1
+        weights.append(weight)
+        kernel[lengths == level] = weight
+        most += int((lengths == level).sum()) * weight
+    assert most < 1 << 24, "float32 sums exact"
+    dtype = np.uint8 if most < 1 << 8 else np.uint16 if most < 1 << 16 else np.float32
+    kernel.setflags(write=False)
+    return kernel, np.array(weights, np.int64), dtype
+
+
+def _distances(
+    edges: np.ndarray,
+    shape: tuple[int, int],
+    model: EdgeModel,
+    k: int,
+    limit: int,
+    v: np.ndarray,
+    u: np.ndarray,
+    at: np.ndarray,
+) -> np.ndarray:
+    """``h_K`` [px] at the translations ``(v, u)``, each with at least ``k`` model points
+    within ``sqrt(limit)`` of an edge of ``edges`` (bool ``(H, W)``), as float32
+    ``cv2.distanceTransform`` values (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the
+    integer squared distance, rounded to float32), in float64. ``at[i]`` are the flat indices
+    of translation ``i``'s points in a map of ``shape`` holding the image in its top-left
+    corner.
+
+    Only the window the translations' points lie in is used, and ``r = isqrt(limit)`` pixels
+    more each side (edges farther than the threshold from a point do not matter). The *code*
+    of a pixel is how many of the squared lengths ``l <= limit`` of integer offsets reach an
+    edge from it; ``h_K^2`` is the length of the K-th largest code over a translation's points
+    (points beyond the threshold have code 0, which cannot move the K-th largest when ``k``
+    points are within). The code is read off one weighted sum over the disc (``cv2.filter2D``
+    of the window with :func:`_code_filter`'s kernel): each weight exceeds what all lower codes
+    can add up to, so the sum is at least the weight of the pixel's largest code and below the
+    next, and the sums rank the points as their codes do; the K-th largest sum is found by a
+    stable sort (a radix sort for uint8 and uint16), its code by a binary search of the
+    weights (:func:`_code_filter`). With more than 8 such lengths (thresholds from
+    ``sqrt(13) = 3.61`` px on), ``h_K`` comes from a distance transform of the window instead.
+    """
+    if len(v) == 0:
+        return np.zeros(0)
+    H, W = edges.shape
+    w, h = model.size
+    n = model.n_points
+    r = math.isqrt(limit)
+    rows, cols = v.tolist(), u.tolist()
+    a0, a1 = max(0, min(rows) - r), min(H, max(rows) + h + r)
+    c0, c1 = max(0, min(cols) - r), min(W, max(cols) + w + r)
+    window = edges[a0:a1, c0:c1].view(np.uint8)
+    if len(_squared_levels(limit)) <= 8:
+        kernel, weights, dtype = _code_filter(limit)
+        # Only the window is written (and read: every point of every translation is in it).
+        # In float32, the filter's fastest depth here; gathered, the sums are cast to the
+        # small integers they are, which a stable sort ranks by radix.
+        sums = np.empty(shape, np.float32)
+        view = sums[a0:a1, c0:c1]
+        got = cv2.filter2D(
+            window.astype(np.float32), -1, kernel, dst=view, borderType=cv2.BORDER_CONSTANT
+        )
+        if got is not view:  # OpenCV wrote elsewhere (it does not, for a view of the right type)
+            view[...] = got
+        kth = np.sort(sums.ravel()[at].astype(dtype), axis=1, kind="stable")[:, n - k]
+        return _lengths_by_code(limit)[np.searchsorted(weights, kth, side="right")]
+    dist = np.empty(shape, np.float32)
+    view = dist[a0:a1, c0:c1]
+    got = cv2.distanceTransform(
+        np.where(window, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE, dst=view
+    )
+    if got is not view:
+        view[...] = got
+    flat = dist.ravel()
+    hk = np.empty(len(at))
+    for start in range(0, len(at), _CHUNK):
+        d = flat[at[start : start + _CHUNK]].astype(np.float64)
+        hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
+    return hk
 
 
 def _counts_and_distances(
@@ -274,57 +535,10 @@ def _counts_and_distances(
     v: np.ndarray,
     u: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(v, u, count, h_K)`` at the translations ``(v, u)`` (int64 arrays, from
-    :func:`_candidates`) with at least ``k`` model points within ``threshold`` of
-    an edge: ``count`` exact, ``h_K`` [px] as float32 ``cv2.distanceTransform`` values
-    (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the integer squared distance, rounded to
-    float32), in float64. ``edges`` (bool) and ``near`` (:func:`_within`) are C-contiguous.
-
-    Only the rows the translations' points lie on are used, and ``r = floor(threshold)`` more
-    each side (edges farther than ``threshold`` from a point do not matter), in full width, so
-    that an offset there is the same as in the image. The counts are one gather of ``near``
-    there; the distances are found only at the translations that match (none when nothing
-    does). Over those rows a *code* counts, at each pixel, how many of the squared lengths
-    ``l <= threshold^2`` of integer offsets reach an edge (a dilation by the disc of squared
-    radius ``l`` each, :func:`_within`; the discs are nested, the largest is ``near``):
-    ``h_K^2`` is the length of the K-th largest code over a translation's points (points
-    beyond the threshold have code 0, which cannot move the K-th largest when ``k`` points are
-    within). With more than 8 such lengths (thresholds from ``sqrt(13) = 3.61`` px on),
-    ``h_K`` comes from a distance transform of those rows instead.
-    """
-    H, W = edges.shape
-    limit = _limit(threshold)
-    r = math.isqrt(limit)
-    levels = _squared_levels(limit)
+    """:func:`_exact` at the translations ``(v, u)`` (int64 arrays, each keeping the model
+    inside the image) of the C-contiguous bool edge map ``edges``, with ``near`` its
+    :func:`_within` at ``threshold`` [px]."""
     if len(v) == 0:
         empty = np.zeros(0, np.int64)
         return empty, empty, empty, np.zeros(0)
-    n = model.n_points
-    # The rows of the candidates' points, r more each side. The counts from ``near`` (a sum
-    # of n values of 0/1: uint16 holds it up to 65,535 points, and is summed faster).
-    a0, a1 = max(0, int(v.min()) - r), min(H, int(v.max()) + model.size[1] + r)
-    at = ((v - a0) * W + u)[:, None] + _offsets(model, 1, W)[None, :]
-    total = np.uint16 if n < 1 << 16 else np.int64
-    count = near[a0:a1].ravel()[at].sum(axis=1, dtype=total).astype(np.int64)
-    keep = count >= k
-    v, u, count = v[keep], u[keep], count[keep]
-    if len(v) == 0:  # no match: no distances to rank
-        return v, u, count, np.zeros(0)
-    band = edges[a0:a1].view(np.uint8)
-    at = at[keep]
-    if len(levels) <= 8:
-        code = band.copy()
-        for level in levels[1:-1]:
-            code += _within(band, math.sqrt(level))
-        if len(levels) > 1:
-            code += near[a0:a1]
-        kth = np.partition(code.ravel()[at], n - k, axis=1)[:, n - k]
-        return v, u, count, _lengths_by_code(limit)[kth]
-    dist = cv2.distanceTransform(
-        np.where(band, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
-    ).ravel()
-    hk = np.empty(len(at))
-    for start in range(0, len(at), _CHUNK):
-        d = dist[at[start : start + _CHUNK]].astype(np.float64)
-        hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
-    return v, u, count, hk
+    return _exact(near, edges, model, k, _limit(threshold), v * near.shape[1] + u)

@@ -31,10 +31,11 @@ Here:
   ``K`` points on it are found by a coarse-to-fine search over blocks of translations with
   exact integer bounds (Huttenlocher and Rucklidge's cell decomposition: one small
   correlation bounds every 4 x 4 block, gathers refine the few that may match, see
-  :func:`_candidates`), and their counts and ``h_K`` are exact (one full correlation in dense
-  clutter instead, the same result). An optional *reverse* check (the fraction of the
-  image edge points inside the translated model's box that lie within ``threshold`` of a model
-  point) rejects translations where the model only fits inside clutter;
+  :func:`visplan.hausdorff_search._translations`), and their counts and ``h_K`` are exact
+  (one full correlation in dense clutter instead, the same result). An optional *reverse*
+  check (the fraction of the image edge points inside the translated model's box that lie
+  within ``threshold`` of a model point) rejects translations where the model only fits
+  inside clutter;
 - :func:`group_matches`: adjacent matching translations are one sighting (a
   :class:`Detection`, its best translation and the pixel its anchor lands on);
 - :func:`expected_box` and :func:`crop_to_expected` (step 2), :func:`locate` (steps 2-4 on
@@ -73,7 +74,7 @@ from visplan.edge_model import (
     scale_model,
 )
 from visplan.errors import VisionError
-from visplan.hausdorff_search import _candidates, _counts_and_distances, _within
+from visplan.hausdorff_search import _search, _within
 
 __all__ = [
     "Detection",
@@ -154,17 +155,15 @@ def _match_arrays(
     """The matches of :func:`find_matches` as arrays ``(v, u, count, h_K, reverse)`` over a
     bool edge map that holds the model's box, in no set order (``reverse`` None unless asked).
 
-    The translations that may match come from :func:`_candidates` on the thresholded map (a
-    dilation, :func:`_within`); their counts and ``h_K`` from :func:`_counts_and_distances`;
-    the reverse fraction is computed at the matches alone.
+    The translations that match, their counts and ``h_K`` come from
+    :func:`visplan.hausdorff_search._search` (a dilation, a coarse-to-fine bound, exact counts
+    where it may match); the reverse fraction is computed at the matches alone.
     """
     edges = np.ascontiguousarray(edges)
     W = edges.shape[1]
     w, h = model.size
     k = max(1, math.ceil(fraction * model.n_points - 1e-9))
-    near = _within(edges, threshold)
-    v, u = _candidates(near, model, k, top)
-    v, u, count, hk = _counts_and_distances(edges, near, model, k, threshold, v, u)
+    v, u, count, hk = _search(edges, model, k, threshold, top)
     rev = None
     if reverse_fraction is not None:
         e8 = edges.view(np.uint8)
