@@ -489,13 +489,15 @@ def _detections(
     # fraction is a key only when it was computed).
     keys = (u, v, hk, -count) if rev is None else (u, v, -rev, hk, -count)
     order = np.lexsort(keys)
-    v0, u0 = int(v.min()), int(u.min())
-    mask = np.zeros((int(v.max()) - v0 + 1, int(u.max()) - u0 + 1), np.uint8)
-    mask[v - v0, u - u0] = 1
+    rows, cols = v.tolist(), u.tolist()  # (Python's min and max of a few values are cheaper)
+    v0, u0 = min(rows), min(cols)
+    dv, du = v - v0, u - u0
+    mask = np.zeros((max(rows) - v0 + 1, max(cols) - u0 + 1), np.uint8)
+    mask[dv, du] = 1
     n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(
         mask, connectivity=8, ltype=cv2.CV_32S
     )
-    label = labels[v - v0, u - u0].tolist()
+    label = labels[dv, du].tolist()
     # Each group's best is its first translation in rank order; groups go by their best.
     bests: dict[int, int] = {}
     for j in order.tolist():
@@ -510,7 +512,7 @@ def _detections(
     out = []
     for group, j in bests.items():
         left, top, width, height, size = stats[group].tolist()
-        bu, bv = int(u[j]), int(v[j])
+        bu, bv = cols[j], rows[j]
         best = Match(
             bu + dx,
             bv + dy,
