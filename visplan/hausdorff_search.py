@@ -22,6 +22,7 @@ image pixels ``(x, y)`` = ``(u, v)``, x right, y down; a translation ``(u, v)`` 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import weakref
@@ -367,10 +368,10 @@ def _bound(sampled: np.ndarray, level: _Level) -> np.ndarray:
 
 def _search(
     edges: np.ndarray, model: EdgeModel, k: int, threshold: float, top: int | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(v, u, count, h_K)`` (as :func:`_exact`) at every translation ``(v, u)`` keeping the
-    model inside the C-contiguous bool edge map ``edges`` with at least ``k`` model points
-    within ``threshold`` [px] of an edge.
+) -> _Found:
+    """Every translation ``(v, u)`` keeping the model inside the C-contiguous bool edge map
+    ``edges`` with at least ``k`` model points within ``threshold`` [px] of an edge, with its
+    count, and ``h_K`` on demand (:func:`_exact`).
 
     The translations that may match come from :func:`_translations` (``top``, by default
     :data:`_TOP`, the side of its top blocks); ``top=1``, or dense clutter, counts every
@@ -406,6 +407,37 @@ def _lengths_by_code(limit: int) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class _Found:
+    """Matching translations ``(v, u)`` (int64 arrays) with their exact ``count`` of model
+    points within the threshold, whose ``h_K`` is computed on demand (:meth:`distances`):
+    :func:`visplan.vision.locate` needs it only where it decides a group's best."""
+
+    v: np.ndarray
+    u: np.ndarray
+    count: np.ndarray  # int64
+    at: np.ndarray  # (matches, n) int64: flat indices of each one's points in a map of shape
+    edges: np.ndarray  # bool (H, W), the map's top-left corner
+    shape: tuple[int, int]
+    model: EdgeModel
+    k: int
+    limit: int
+
+    def subset(self, keep: np.ndarray) -> _Found:
+        """The matches selected by ``keep`` (a bool mask or indices)."""
+        return dataclasses.replace(
+            self, v=self.v[keep], u=self.u[keep], count=self.count[keep], at=self.at[keep]
+        )
+
+    def distances(self, index: np.ndarray | None = None) -> np.ndarray:
+        """``h_K`` [px] (float64) at every match, or at the matches ``index`` (int array)."""
+        if index is None:
+            v, u, at = self.v, self.u, self.at
+        else:
+            v, u, at = self.v[index], self.u[index], self.at[index]
+        return _distances(self.edges, self.shape, self.model, self.k, self.limit, v, u, at)
+
+
 def _exact(
     near: np.ndarray,
     edges: np.ndarray,
@@ -413,12 +445,12 @@ def _exact(
     k: int,
     limit: int,
     t: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(v, u, count, h_K)`` at those of the translations ``t`` (flat indices ``v * Wn + u``
-    in the C-contiguous uint8 0/1 map ``near`` of row stride ``Wn``, every one keeping the
-    model inside the image) with at least ``k`` model points on ``near``, the pixels within
-    ``sqrt(limit)`` of an edge of ``edges`` (bool ``(H, W)``, in ``near``'s top-left corner):
-    ``count`` exact (one gather of ``near``), ``h_K`` by :func:`_distances`."""
+) -> _Found:
+    """Those of the translations ``t`` (flat indices ``v * Wn + u`` in the C-contiguous uint8
+    0/1 map ``near`` of row stride ``Wn``, every one keeping the model inside the image) with
+    at least ``k`` model points on ``near``, the pixels within ``sqrt(limit)`` of an edge of
+    ``edges`` (bool ``(H, W)``, in ``near``'s top-left corner): the counts exact (one gather
+    of ``near``), ``h_K`` by :func:`_distances` when asked."""
     width = near.shape[1]
     n = model.n_points
     at = t[:, None] + _offsets(model, 1, width)[None, :]
@@ -427,8 +459,7 @@ def _exact(
     count = near.ravel()[at].sum(axis=1, dtype=total)
     keep = count >= k
     v, u = np.divmod(t[keep], width)
-    hk = _distances(edges, near.shape, model, k, limit, v, u, at[keep])
-    return v, u, count[keep].astype(np.int64), hk
+    return _Found(v, u, count[keep].astype(np.int64), at[keep], edges, near.shape, model, k, limit)
 
 
 @functools.lru_cache(maxsize=8)
@@ -535,10 +566,11 @@ def _counts_and_distances(
     v: np.ndarray,
     u: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`_exact` at the translations ``(v, u)`` (int64 arrays, each keeping the model
-    inside the image) of the C-contiguous bool edge map ``edges``, with ``near`` its
-    :func:`_within` at ``threshold`` [px]."""
+    """``(v, u, count, h_K)`` by :func:`_exact` at the translations ``(v, u)`` (int64 arrays,
+    each keeping the model inside the image) of the C-contiguous bool edge map ``edges``, with
+    ``near`` its :func:`_within` at ``threshold`` [px]."""
     if len(v) == 0:
         empty = np.zeros(0, np.int64)
         return empty, empty, empty, np.zeros(0)
-    return _exact(near, edges, model, k, _limit(threshold), v * near.shape[1] + u)
+    found = _exact(near, edges, model, k, _limit(threshold), v * near.shape[1] + u)
+    return found.v, found.u, found.count, found.distances()

@@ -56,7 +56,7 @@ pixel ``(i, j)`` is ``(i + 0.5, j + 0.5)``. Boxes are ``(x0, y0, x1, y1)``, half
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -74,7 +74,7 @@ from visplan.edge_model import (
     scale_model,
 )
 from visplan.errors import VisionError
-from visplan.hausdorff_search import _search, _within
+from visplan.hausdorff_search import _Found, _search, _within
 
 __all__ = [
     "Detection",
@@ -144,18 +144,19 @@ def _rank(match: Match) -> tuple[float, float, float, int, int]:
     return (-match.fraction, match.distance, -rev, match.v, match.u)
 
 
-def _match_arrays(
+def _found(
     edges: np.ndarray,
     model: EdgeModel,
     fraction: float,
     threshold: float,
     reverse_fraction: float | None,
     top: int | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
-    """The matches of :func:`find_matches` as arrays ``(v, u, count, h_K, reverse)`` over a
-    bool edge map that holds the model's box, in no set order (``reverse`` None unless asked).
+) -> tuple[_Found, np.ndarray | None]:
+    """The matches of :func:`find_matches` over a bool edge map that holds the model's box,
+    in no set order, ``h_K`` on demand (:class:`visplan.hausdorff_search._Found`), and their
+    reverse fractions (None unless asked).
 
-    The translations that match, their counts and ``h_K`` come from
+    The translations that match and their counts come from
     :func:`visplan.hausdorff_search._search` (a dilation, a coarse-to-fine bound, exact counts
     where it may match); the reverse fraction is computed at the matches alone.
     """
@@ -163,9 +164,10 @@ def _match_arrays(
     W = edges.shape[1]
     w, h = model.size
     k = max(1, math.ceil(fraction * model.n_points - 1e-9))
-    v, u, count, hk = _search(edges, model, k, threshold, top)
+    found = _search(edges, model, k, threshold, top)
     rev = None
     if reverse_fraction is not None:
+        v, u = found.v, found.u
         e8 = edges.view(np.uint8)
         integral = cv2.integral(e8).astype(np.int64)  # [r, c]: edge pixels above-left of (r, c)
         inside = integral[v + h, u + w] - integral[v, u + w] - integral[v + h, u] + integral[v, u]
@@ -174,8 +176,22 @@ def _match_arrays(
         close = e8.ravel()[at].sum(axis=1, dtype=np.int64)
         rev = np.where(inside > 0, close / np.maximum(inside, 1), 1.0)
         keep = rev >= reverse_fraction - 1e-12
-        v, u, count, hk, rev = v[keep], u[keep], count[keep], hk[keep], rev[keep]
-    return v, u, count, hk, rev
+        found, rev = found.subset(keep), rev[keep]
+    return found, rev
+
+
+def _match_arrays(
+    edges: np.ndarray,
+    model: EdgeModel,
+    fraction: float,
+    threshold: float,
+    reverse_fraction: float | None,
+    top: int | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The matches of :func:`_found` as arrays ``(v, u, count, h_K, reverse)``, ``h_K`` at
+    every one."""
+    found, rev = _found(edges, model, fraction, threshold, reverse_fraction, top)
+    return found.v, found.u, found.count, found.distances(), rev
 
 
 def _arguments(
@@ -467,14 +483,15 @@ def locate(
     w, h = model.size
     if w > edges.shape[1] or h > edges.shape[0]:
         return []  # (a frame without edges needs no test: its bounds are 0, below any K)
-    return _detections(*_match_arrays(edges, model, f, t, rf), model, (ox, oy))
+    found, rev = _found(edges, model, f, t, rf)
+    return _detections(found.v, found.u, found.count, found.distances, rev, model, (ox, oy))
 
 
 def _detections(
     v: np.ndarray,
     u: np.ndarray,
     count: np.ndarray,
-    hk: np.ndarray,
+    hk: np.ndarray | Callable[[np.ndarray], np.ndarray],
     rev: np.ndarray | None,
     model: EdgeModel,
     offset: tuple[int, int],
@@ -482,43 +499,51 @@ def _detections(
     """:func:`group_matches` of the matches given as arrays (:func:`_match_arrays`), shifted
     by ``offset`` ``(dx, dy)`` [px]: the 8-connected components of the matching translations
     (``cv2.connectedComponents`` on their window), each with its best match by :func:`_rank`
-    (only the best of each group is made a :class:`Match`)."""
+    (only the best of each group is made a :class:`Match`).
+
+    ``hk`` is ``h_K`` at every match, or a function giving it at the matches of an index
+    array: a group's best has the group's largest count, so ``h_K`` is needed only at the
+    translations with their group's largest count (:func:`locate` computes it only there).
+    """
     if len(v) == 0:
         return []
-    # Rank order, best first: the keys of _rank, the last one given the primary (the reverse
-    # fraction is a key only when it was computed).
-    keys = (u, v, hk, -count) if rev is None else (u, v, -rev, hk, -count)
-    order = np.lexsort(keys)
     rows, cols = v.tolist(), u.tolist()  # (Python's min and max of a few values are cheaper)
     v0, u0 = min(rows), min(cols)
     dv, du = v - v0, u - u0
     mask = np.zeros((max(rows) - v0 + 1, max(cols) - u0 + 1), np.uint8)
     mask[dv, du] = 1
-    n_labels, labels, stats, _ = cv2.connectedComponentsWithStats(
-        mask, connectivity=8, ltype=cv2.CV_32S
-    )
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
     label = labels[dv, du].tolist()
-    # Each group's best is its first translation in rank order; groups go by their best.
-    bests: dict[int, int] = {}
-    for j in order.tolist():
-        if label[j] not in bests:
-            bests[label[j]] = j
-            if len(bests) == n_labels - 1:  # label 0 is the background
-                break
+    counts = count.tolist()
+    most: dict[int, int] = {}  # each group's largest count
+    for group, c in zip(label, counts, strict=True):
+        if c > most.get(group, -1):
+            most[group] = c
+    need = [j for j, group in enumerate(label) if counts[j] == most[group]]
+    distances = (hk[need] if isinstance(hk, np.ndarray) else hk(np.array(need, np.int64))).tolist()
+    revs = None if rev is None else rev.tolist()
+    # Each group's best by the keys of _rank (the same count within the group: from h_K on).
+    bests: dict[int, tuple[tuple[int, float, float, int, int], int, float]] = {}
+    for j, d in zip(need, distances, strict=True):
+        key = (-counts[j], d, -1.0 if revs is None else -revs[j], rows[j], cols[j])
+        group = label[j]
+        if group not in bests or key < bests[group][0]:
+            bests[group] = (key, j, d)
     dx, dy = offset
     w, h = model.size
     ax, ay = model.anchor
     n = model.n_points
     out = []
-    for group, j in bests.items():
+    for group in sorted(bests, key=lambda g: bests[g][0]):  # groups go by their best
+        _, j, d = bests[group]
         left, top, width, height, size = stats[group].tolist()
         bu, bv = cols[j], rows[j]
         best = Match(
             bu + dx,
             bv + dy,
-            int(count[j]) / n,
-            float(hk[j]),
-            None if rev is None else float(rev[j]),
+            counts[j] / n,
+            d,
+            None if revs is None else revs[j],
             (bu + dx, bv + dy, bu + dx + w, bv + dy + h),
             (bu + ax + dx, bv + ay + dy),
         )
