@@ -126,7 +126,7 @@ def test_the_largest_code_read_off_the_sum_is_the_exact_distance_s(limit):
 
 
 @pytest.mark.parametrize("seed", range(6))
-@pytest.mark.parametrize("threshold", [1.0, 2.0, 2.3, 3.0, 3.2, 3.5, 3.7])
+@pytest.mark.parametrize("threshold", [0.0, 1.0, 2.0, 2.3, 3.0, 3.2, 3.5, 3.7])
 def test_h_k_at_any_translations_for_every_k_is_the_oracle_s(seed, threshold):
     """Thresholds of each kind of code sum (uint8 to 2 px, uint16 to 3.1 px, float32 to 3.6
     px) and one past them (the distance transform), at 40 arbitrary translations, every k."""

@@ -416,26 +416,19 @@ class _Found:
     v: np.ndarray
     u: np.ndarray
     count: np.ndarray  # int64
-    at: np.ndarray  # (matches, n) int64: flat indices of each one's points in a map of shape
-    edges: np.ndarray  # bool (H, W), the map's top-left corner
-    shape: tuple[int, int]
+    edges: np.ndarray  # bool (H, W)
     model: EdgeModel
     k: int
     limit: int
 
     def subset(self, keep: np.ndarray) -> _Found:
         """The matches selected by ``keep`` (a bool mask or indices)."""
-        return dataclasses.replace(
-            self, v=self.v[keep], u=self.u[keep], count=self.count[keep], at=self.at[keep]
-        )
+        return dataclasses.replace(self, v=self.v[keep], u=self.u[keep], count=self.count[keep])
 
     def distances(self, index: np.ndarray | None = None) -> np.ndarray:
         """``h_K`` [px] (float64) at every match, or at the matches ``index`` (int array)."""
-        if index is None:
-            v, u, at = self.v, self.u, self.at
-        else:
-            v, u, at = self.v[index], self.u[index], self.at[index]
-        return _distances(self.edges, self.shape, self.model, self.k, self.limit, v, u, at)
+        v, u = (self.v, self.u) if index is None else (self.v[index], self.u[index])
+        return _distances(self.edges, self.model, self.k, self.limit, v, u)
 
 
 def _exact(
@@ -459,7 +452,7 @@ def _exact(
     count = near.ravel()[at].sum(axis=1, dtype=total)
     keep = count >= k
     v, u = np.divmod(t[keep], width)
-    return _Found(v, u, count[keep].astype(np.int64), at[keep], edges, near.shape, model, k, limit)
+    return _Found(v, u, count[keep].astype(np.int64), edges, model, k, limit)
 
 
 @functools.lru_cache(maxsize=8)
@@ -490,33 +483,31 @@ def _code_filter(limit: int) -> tuple[np.ndarray, np.ndarray, type]:
 
 def _distances(
     edges: np.ndarray,
-    shape: tuple[int, int],
     model: EdgeModel,
     k: int,
     limit: int,
     v: np.ndarray,
     u: np.ndarray,
-    at: np.ndarray,
 ) -> np.ndarray:
     """``h_K`` [px] at the translations ``(v, u)``, each with at least ``k`` model points
     within ``sqrt(limit)`` of an edge of ``edges`` (bool ``(H, W)``), as float32
     ``cv2.distanceTransform`` values (``DIST_MASK_PRECISE`` gives exactly ``sqrt`` of the
-    integer squared distance, rounded to float32), in float64. ``at[i]`` are the flat indices
-    of translation ``i``'s points in a map of ``shape`` holding the image in its top-left
-    corner.
+    integer squared distance, rounded to float32), in float64.
 
     Only the window the translations' points lie in is used, and ``r = isqrt(limit)`` pixels
     more each side (edges farther than the threshold from a point do not matter). The *code*
     of a pixel is how many of the squared lengths ``l <= limit`` of integer offsets reach an
     edge from it; ``h_K^2`` is the length of the K-th largest code over a translation's points
     (points beyond the threshold have code 0, which cannot move the K-th largest when ``k``
-    points are within). The code is read off one weighted sum over the disc (``cv2.filter2D``
-    of the window with :func:`_code_filter`'s kernel): each weight exceeds what all lower codes
-    can add up to, so the sum is at least the weight of the pixel's largest code and below the
-    next, and the sums rank the points as their codes do; the K-th largest sum is found by a
-    stable sort (a radix sort for uint8 and uint16), its code by a binary search of the
-    weights (:func:`_code_filter`). With more than 8 such lengths (thresholds from
-    ``sqrt(13) = 3.61`` px on), ``h_K`` comes from a distance transform of the window instead.
+    points are within; codes are small integers, so a stable sort of them is a radix sort).
+    The codes of the window come from one weighted sum over the disc (``cv2.filter2D`` with
+    :func:`_code_filter`'s kernel): each weight exceeds what all lower codes can add up to, so
+    the sum is at least the weight of the pixel's largest code and below the next, and the
+    sums rank the points as their codes do; the K-th largest sum's code is found by a binary
+    search of the weights. (Reading the codes point by point, the disc around each point
+    gathered, cost as much even for one translation: 41 against 39 us after Canny.) With more
+    than 8 squared lengths (thresholds from ``sqrt(13) = 3.61`` px on), ``h_K`` comes from a
+    distance transform of the window instead.
     """
     if len(v) == 0:
         return np.zeros(0)
@@ -528,31 +519,24 @@ def _distances(
     a0, a1 = max(0, min(rows) - r), min(H, max(rows) + h + r)
     c0, c1 = max(0, min(cols) - r), min(W, max(cols) + w + r)
     window = edges[a0:a1, c0:c1].view(np.uint8)
+    lv = _level(model, 1)  # the points, as int64 columns and rows
     if len(_squared_levels(limit)) <= 8:
         kernel, weights, dtype = _code_filter(limit)
-        # Only the window is written (and read: every point of every translation is in it).
         # In float32, the filter's fastest depth here; gathered, the sums are cast to the
         # small integers they are, which a stable sort ranks by radix.
-        sums = np.empty(shape, np.float32)
-        view = sums[a0:a1, c0:c1]
-        got = cv2.filter2D(
-            window.astype(np.float32), -1, kernel, dst=view, borderType=cv2.BORDER_CONSTANT
-        )
-        if got is not view:  # OpenCV wrote elsewhere (it does not, for a view of the right type)
-            view[...] = got
+        sums = cv2.filter2D(window.astype(np.float32), -1, kernel, borderType=cv2.BORDER_CONSTANT)
+        width = c1 - c0
+        at = ((v - a0) * width + (u - c0))[:, None] + (lv.y * width + lv.x)[None, :]
         kth = np.sort(sums.ravel()[at].astype(dtype), axis=1, kind="stable")[:, n - k]
         return _lengths_by_code(limit)[np.searchsorted(weights, kth, side="right")]
-    dist = np.empty(shape, np.float32)
-    view = dist[a0:a1, c0:c1]
-    got = cv2.distanceTransform(
-        np.where(window, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE, dst=view
-    )
-    if got is not view:
-        view[...] = got
-    flat = dist.ravel()
+    dist = cv2.distanceTransform(
+        np.where(window, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+    ).ravel()
+    width = c1 - c0
+    at = ((v - a0) * width + (u - c0))[:, None] + (lv.y * width + lv.x)[None, :]
     hk = np.empty(len(at))
     for start in range(0, len(at), _CHUNK):
-        d = flat[at[start : start + _CHUNK]].astype(np.float64)
+        d = dist[at[start : start + _CHUNK]].astype(np.float64)
         hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
     return hk
 
