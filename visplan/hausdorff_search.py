@@ -151,8 +151,15 @@ def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     ``4 s - 1`` at ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near``
     is full size.
     """
-    maps = [near]
-    for _ in range(top.bit_length() - 1):
+    if top < 2:
+        return [near]
+    return [near, *_coarser(np.ascontiguousarray(_grow(near)[::2, ::2]), top)]
+
+
+def _coarser(s2: np.ndarray, top: int) -> list[np.ndarray]:
+    """``[S_2, S_4, ..., S_top]`` of :func:`_sampled_maps` from ``S_2``."""
+    maps = [s2]
+    while len(maps) < top.bit_length() - 1:
         maps.append(np.ascontiguousarray(_grow(maps[-1])[::2, ::2]))
     return maps
 
@@ -250,10 +257,8 @@ def _translations(
     w, h = model.size
     nv, nu = H - h + 1, W - w + 1
     budget = _GATHER_BUDGET * nv * nu
-    grown = _grow(nearp)
-    maps = [np.ascontiguousarray(grown[:H:2, :W:2])]  # S_2, S_4, ..., S_top
-    while len(maps) < top.bit_length() - 1:
-        maps.append(np.ascontiguousarray(_grow(maps[-1])[::2, ::2]))
+    grown = _grow(nearp)  # S_2 is its even pixels in the image
+    maps = _coarser(np.ascontiguousarray(grown[:H:2, :W:2]), top)  # S_2, S_4, ..., S_top
     bound = _bound(maps[-1], _level(model, top))
     over = bound[: -(-nv // top), : -(-nu // top)] >= k - 0.5
     q = _quarters(model, Wp)
