@@ -98,6 +98,7 @@ from visplan.cells import (
     grid,
     split_in_four,
 )
+from visplan.convex_pieces import is_convex
 from visplan.edr_notches import certified_cell, seen_flagged
 from visplan.edr_overlap import (
     ANGLE_TOLERANCE,
@@ -203,12 +204,21 @@ def _side(
     work.take(len(cells))
     if inner:
         convex = a.convex_hull.area - a.area <= 1e-9 * a.area
+        strictly_convex = is_convex(a)
         regions: list[BaseGeometry] = []
         todo = [(c, 0) for c in cells]
         while todo:
             cell, depth = todo.pop()
             seen, split = certified_cell(
-                env, a, convex, edges, ov, cell, tol, refine=depth < _MAX_REFINE
+                env,
+                a,
+                convex,
+                edges,
+                ov,
+                cell,
+                tol,
+                refine=depth < _MAX_REFINE,
+                strictly_convex=strictly_convex,
             )
             if split:
                 pieces = _split(cell)

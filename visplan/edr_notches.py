@@ -27,7 +27,7 @@ from shapely.geometry.polygon import orient
 from visplan.edr_overlap import Edge, Overlap, good_intervals, line_intervals
 from visplan.environment import Environment
 from visplan.geometry import polygons_of
-from visplan.minkowski import minkowski_sum, segment_sum
+from visplan.minkowski import convex_sum, minkowski_sum, segment_sum
 from visplan.overlay import union_polygons
 from visplan.visibility_graph import sweep_visibility_triangles
 
@@ -198,6 +198,11 @@ def _bottom_flags(body: Polygon, notches: list[Notch], tol: float) -> np.ndarray
     return flags
 
 
+def _ring(p: Polygon) -> np.ndarray:
+    """The vertices of ``p``'s exterior, shape (N, 2) [m] (the closing one left out)."""
+    return np.asarray(p.exterior.coords, dtype=float)[:-1]
+
+
 def certified_cell(
     env: Environment,
     a: Polygon,
@@ -207,13 +212,22 @@ def certified_cell(
     cell: Polygon,
     tol: float,
     refine: bool,
+    *,
+    strictly_convex: bool = False,
 ) -> tuple[BaseGeometry | None, bool]:
     """Placements that see ``A'(q)`` for every ``q`` in the convex ``cell`` (unclipped).
+
+    ``convex`` says the target is convex up to a relative area of 1e-9 (for :func:`_notches`);
+    ``strictly_convex`` that no vertex of it is reflex
+    (:func:`visplan.convex_pieces.is_convex`): the target swept over the cell is then the hull
+    of the vertex sums (:func:`visplan.minkowski.convex_sum`), the same point set as the general
+    sum without the collinear vertices that one keeps, in a fraction of the time. So are the
+    overlap sets when the other region is a point or convex (``ov.other_convex``).
 
     Returns ``(region or None, split)``: with ``refine``, ``split`` asks for the cell to be split
     instead (an interval of ``A'`` was too short for a notch at this cell size).
     """
-    swept = minkowski_sum(a, cell)
+    swept = convex_sum(_ring(a), _ring(cell)) if strictly_convex else minkowski_sum(a, cell)
     if not isinstance(swept, Polygon):
         return None, False
     if swept.interiors:
@@ -227,13 +241,21 @@ def certified_cell(
         z: BaseGeometry = affinity.translate(neg, *other.point)
     else:
         assert other.poly is not None
-        z = minkowski_sum(other.poly, orient(neg, sign=1.0))
+        if ov.other_convex:
+            z = convex_sum(_ring(other.poly), _ring(neg))
+        else:
+            z = minkowski_sum(other.poly, orient(neg, sign=1.0))
+    # The cell is convex, so z is when the other region is a point or convex.
+    z_ring = _ring(z) if ov.other_convex and isinstance(z, Polygon) else None
     memo: dict[tuple[int, ...], BaseGeometry] = {}
     grown = []
     for i in range(len(edges)):
         key = ov.parallel[i]
         if key not in memo:
-            parts = [segment_sum(edges[j].a, edges[j].b, z) for j in key]
+            if z_ring is not None:
+                parts = [convex_sum(np.stack([edges[j].a, edges[j].b]), z_ring) for j in key]
+            else:
+                parts = [segment_sum(edges[j].a, edges[j].b, z) for j in key]
             memo[key] = shapely.union_all(parts).buffer(tol, quad_segs=2)
         grown.append(memo[key])
     notches, starved = _notches(a, convex, edges, cell, grown, tol)

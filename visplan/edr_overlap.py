@@ -29,6 +29,7 @@ from shapely.geometry import LineString, MultiLineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
+from visplan.convex_pieces import is_convex
 from visplan.environment import Environment
 from visplan.errors import SceneError
 from visplan.geometry import Region, as_point, as_polygon, real_number
@@ -253,6 +254,9 @@ class Overlap:
         self.parallel = parallel
         self.other = other
         self.tol = tol
+        #: The other region is a point or a convex polygon: its sums with convex cells are
+        #: convex (:func:`visplan.minkowski.convex_sum`).
+        self.other_convex = other.poly is None or is_convex(other.poly)
         self._memo: dict[tuple[int, ...], BaseGeometry] = {}
 
     def grown(self, i: int) -> BaseGeometry:

@@ -24,7 +24,13 @@ from shapely.geometry.base import BaseGeometry
 
 from visplan.geometry import Region, as_region, polygons_of, ring_edges
 
-__all__ = ["common_part", "minkowski_sum", "segment_sum", "without_slivers"]
+__all__ = [
+    "common_part",
+    "convex_sum",
+    "minkowski_sum",
+    "segment_sum",
+    "without_slivers",
+]
 
 
 def _edge_pair_hulls(ea: np.ndarray, eb: np.ndarray) -> list[Polygon]:
@@ -97,6 +103,29 @@ def segment_sum(p0: np.ndarray, p1: np.ndarray, geom: BaseGeometry) -> BaseGeome
     pieces: list[BaseGeometry] = [affinity.translate(p, float(p0[0]), float(p0[1])) for p in polys]
     pieces.extend(_edge_pair_hulls(seg, ring_edges(polys)))
     return shapely.union_all(pieces)
+
+
+def convex_sum(a: np.ndarray, b: np.ndarray) -> BaseGeometry:
+    """``conv(a) (+) conv(b)`` for two point sets, shapes ``(N, 2)`` and ``(M, 2)`` [m].
+
+    The sum of two convex sets is convex and each of its vertices is the sum of a vertex of
+    each, so it is the convex hull of the ``N * M`` sums: one hull instead of the union of the
+    translates and parallelograms that :func:`minkowski_sum` and :func:`segment_sum` build for
+    simple polygons. The same point set (its vertices are the same float sums), without the
+    collinear vertices the union keeps. A Polygon, or a LineString or Point when the sum is
+    degenerate.
+
+    Examples
+    --------
+    >>> from shapely.geometry import box
+    >>> sq = np.array(box(-1, -1, 1, 1).exterior.coords)
+    >>> convex_sum(sq, np.array([[0.0, 0.0], [0.5, 0.0], [0.5, 0.5], [0.0, 0.5]])).area
+    6.25
+    """
+    pts = (np.asarray(a, dtype=float)[:, None, :] + np.asarray(b, dtype=float)[None, :, :]).reshape(
+        -1, 2
+    )
+    return shapely.convex_hull(shapely.multipoints(pts))
 
 
 def common_part(a: Polygon, cell: Polygon) -> Region:
