@@ -257,3 +257,24 @@ def test_edr_placements_with_hulls_are_those_with_general_sums(
     ):
         assert x.symmetric_difference(y).area < 1e-9
         assert within_hausdorff(x, y, 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_overlap_pieces_are_those_of_one_edge_at_a_time(seed: int) -> None:
+    # Overlap.pieces cuts every edge of A_q with its overlap set in one vectorised call; the
+    # oracle cuts them one by one with the scalar method, as the loop it replaced did.
+    env, a, g, hh = _scene(seed)
+    pb = edr._problem(env, a, g, hh, 0.1, edr.ANGLE_TOLERANCE)
+    rng = np.random.default_rng(seed)
+    for ov, place in ((Overlap(pb.edges, pb.parallel, pb.h, pb.tol), g),
+                      (Overlap(pb.edges, pb.parallel, pb.g, pb.tol), hh)):  # fmt: skip
+        x0, y0, x1, y1 = place.bounds
+        qs = [np.asarray(c, dtype=float) for c in place.exterior.coords[:-1]]
+        qs += [rng.uniform([x0, y0], [x1, y1]) for _ in range(6)]
+        for q in qs:
+            expected = []
+            for i, e in enumerate(pb.edges):
+                line = LineString([e.a + q, e.b + q])
+                bad = edr_overlap.line_intervals(e.a + q, e.u, line.intersection(ov.grown(i)))
+                expected.append(edr_overlap.good_intervals(bad, e.length, pb.tol))
+            assert ov.pieces(q) == expected

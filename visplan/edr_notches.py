@@ -81,14 +81,16 @@ class Notch:
         e = self.e
         return np.array([e.a + self.c0 * e.u + self.h0 * e.n, e.a + self.c1 * e.u + self.h0 * e.n])
 
-    def walls(self) -> list[Polygon]:
-        """Thin strips just outside the two sides and the bottom: they must be opaque."""
+    @cached_property
+    def walls(self) -> tuple[Polygon, Polygon, Polygon]:
+        """Thin strips just outside the two sides and the bottom: they must be opaque. Built
+        once: :func:`_carve` tests them after every try."""
         w = self.wall / 16.0
-        return [
+        return (
             self._rect(self.c0 - w, self.c0, self.h0, self.h1),
             self._rect(self.c1, self.c1 + w, self.h0, self.h1),
             self._rect(self.c0, self.c1, self.h0 - w, self.h0),
-        ]
+        )
 
 
 def _notches(
@@ -169,7 +171,10 @@ def _carve(swept: Polygon, notches: list[Notch], tol: float) -> tuple[Polygon, l
                 continue
             body = Polygon(body.exterior)  # other pockets: filled, so opaque (conservative)
         grown = body.buffer(tol, quad_segs=2)
-        keep = [n for n in notches if all(grown.covers(w) for w in n.walls())]
+        # All the walls in one vectorised test (the same predicate as one by one).
+        walls = np.asarray([w for n in notches for w in n.walls], dtype=object)
+        opaque = shapely.covers(grown, walls).reshape(len(notches), 3).all(axis=1)
+        keep = [n for n, ok in zip(notches, opaque, strict=True) if ok]
         if len(keep) == len(notches):
             return orient(body, sign=1.0), notches
         notches = keep

@@ -269,13 +269,15 @@ class Overlap:
 
     def pieces(self, q: np.ndarray) -> list[list[tuple[float, float]]]:
         """For each edge of ``A_q``, its non-overlap intervals (metres from its start)."""
-        out = []
-        for i, e in enumerate(self.edges):
-            start = e.a + q
-            line = LineString([start, e.b + q])
-            bad = line_intervals(start, e.u, line.intersection(self.grown(i)))
-            out.append(good_intervals(bad, e.length, self.tol))
-        return out
+        starts = [e.a + q for e in self.edges]
+        lines = shapely.linestrings([[s, e.b + q] for s, e in zip(starts, self.edges, strict=True)])
+        grown = np.asarray([self.grown(i) for i in range(len(self.edges))], dtype=object)
+        # One vectorised call: the same intersection of each edge with its overlap set.
+        cut = shapely.intersection(lines, grown)
+        return [
+            good_intervals(line_intervals(s, e.u, c), e.length, self.tol)
+            for s, e, c in zip(starts, self.edges, cut, strict=True)
+        ]
 
 
 def split_body(
