@@ -59,31 +59,32 @@ _BLOCK = 1 << 20
 # -- arcs of directions -----------------------------------------------------------------------
 
 
-def _in_arcs(theta: np.ndarray, arcs: list[tuple[float, float]]) -> np.ndarray:
+# The arc helpers work on short Python lists of floats: a vertex has a handful of arcs, where
+# numpy's per-call overhead dominated. Python's float ``%`` is numpy's ``mod`` (fmod, then the
+# divisor's sign), so the arcs are the same floats as the array version's.
+
+
+def _in_arcs(theta: list[float], arcs: list[tuple[float, float]]) -> list[bool]:
     """Whether each angle lies strictly inside one of the arcs ``(lo, hi)`` [rad]."""
-    out = np.zeros(theta.shape, dtype=bool)
-    for lo, hi in arcs:
-        rel = np.mod(theta - lo, TWO_PI)
-        out |= rel < hi - lo
-    return out
+    return [any((t - lo) % TWO_PI < hi - lo for lo, hi in arcs) for t in theta]
 
 
-def _arcs_from_mask(cuts: np.ndarray, keep: np.ndarray) -> list[tuple[float, float]]:
+def _arcs_from_mask(cuts: list[float], keep: list[bool]) -> list[tuple[float, float]]:
     """Merge the circular pieces ``[cuts[i], cuts[i+1]]`` (last wraps) kept by ``keep``."""
     k = len(cuts)
     if k == 0:
         return []
-    if keep.all():
-        return [(float(cuts[0]), float(cuts[0]) + TWO_PI)]
-    ends = np.append(cuts[1:], cuts[0] + TWO_PI)
+    if all(keep):
+        return [(cuts[0], cuts[0] + TWO_PI)]
+    ends = [*cuts[1:], cuts[0] + TWO_PI]
     arcs: list[tuple[float, float]] = []
     # Start the scan just after a dropped piece so that runs never wrap inside the loop.
-    start = int(np.flatnonzero(~keep)[0]) + 1
+    start = keep.index(False) + 1
     cur: list[float] | None = None
     for step in range(k):
         i = (start + step) % k
-        lo = float(cuts[i]) + (TWO_PI if i < start else 0.0)
-        hi = float(ends[i]) + (TWO_PI if i < start else 0.0)
+        lo = cuts[i] + (TWO_PI if i < start else 0.0)
+        hi = ends[i] + (TWO_PI if i < start else 0.0)
         if keep[i]:
             if cur is None:
                 cur = [lo, hi]
@@ -97,15 +98,16 @@ def _arcs_from_mask(cuts: np.ndarray, keep: np.ndarray) -> list[tuple[float, flo
     return [(math.remainder(lo, TWO_PI), math.remainder(lo, TWO_PI) + hi - lo) for lo, hi in arcs]
 
 
-def _cuts(angles: list[float]) -> np.ndarray:
+def _cuts(angles: list[float]) -> list[float]:
+    """The distinct angles in ``[0, 2 pi)``, sorted (``[0.0]`` for none)."""
     if not angles:
-        return np.array([0.0])
-    return np.unique(np.mod(np.asarray(angles, dtype=float), TWO_PI))
+        return [0.0]
+    return sorted({float(a) % TWO_PI for a in angles})
 
 
-def _mids(cuts: np.ndarray) -> np.ndarray:
-    ends = np.append(cuts[1:], cuts[0] + TWO_PI)
-    return 0.5 * (cuts + ends)
+def _mids(cuts: list[float]) -> list[float]:
+    ends = [*cuts[1:], cuts[0] + TWO_PI]
+    return [0.5 * (c + e) for c, e in zip(cuts, ends, strict=True)]
 
 
 def free_arcs(blocked: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -113,7 +115,7 @@ def free_arcs(blocked: list[tuple[float, float]]) -> list[tuple[float, float]]:
     if not blocked:
         return [(-math.pi, math.pi)]
     cuts = _cuts([a for arc in blocked for a in arc])
-    keep = ~_in_arcs(_mids(cuts), blocked)
+    keep = [not inside for inside in _in_arcs(_mids(cuts), blocked)]
     return _arcs_from_mask(cuts, keep)
 
 
@@ -180,7 +182,8 @@ def intersect_arcs(
         return []
     cuts = _cuts([x for arc in (*a, *b) for x in arc])
     mids = _mids(cuts)
-    return _arcs_from_mask(cuts, _in_arcs(mids, a) & _in_arcs(mids, b))
+    keep = [x and y for x, y in zip(_in_arcs(mids, a), _in_arcs(mids, b), strict=True)]
+    return _arcs_from_mask(cuts, keep)
 
 
 def wedge(v: np.ndarray, incoming: np.ndarray, outgoing: np.ndarray) -> tuple[float, float]:
