@@ -278,3 +278,24 @@ def test_overlap_pieces_are_those_of_one_edge_at_a_time(seed: int) -> None:
                 bad = edr_overlap.line_intervals(e.a + q, e.u, line.intersection(ov.grown(i)))
                 expected.append(edr_overlap.good_intervals(bad, e.length, pb.tol))
             assert ov.pieces(q) == expected
+
+
+def test_notch_rectangles_are_the_array_formula_float_for_float() -> None:
+    # Notch._rect computes its corners in plain floats; the oracle is the array expression it
+    # replaced, e.a + s * e.u + t * e.n, compared byte for byte (WKB), with offsets given as
+    # Python floats and as numpy scalars.
+    from visplan.edr_notches import Notch
+    from visplan.edr_overlap import target_edges
+
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        centre = tuple(rng.uniform(-5.0, 5.0, 2))
+        a = random_polygon(rng, centre, rng.uniform(0.05, 1.0), int(rng.integers(3, 9)))
+        for e in target_edges(a):
+            s0, s1, t0, t1 = (
+                np.float64(x) if rng.random() < 0.5 else float(x) for x in rng.uniform(-1, 1, 4)
+            )
+            corners = [(s0, t0), (s1, t0), (s1, t1), (s0, t1)]
+            expected = Polygon([e.a + s * e.u + t * e.n for s, t in corners])
+            got = Notch(e, 0.0, 1.0, 0.0, 1.0, 0.01)._rect(s0, s1, t0, t1)
+            assert shapely.to_wkb(got) == shapely.to_wkb(expected)

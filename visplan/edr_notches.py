@@ -59,14 +59,16 @@ class Notch:
     wall: float
 
     def _rect(self, s0: float, s1: float, t0: float, t1: float) -> Polygon:
+        """The rectangle ``a + s u + t n``, ``s`` in ``[s0, s1]``, ``t`` in ``[t0, t1]``. In
+        plain floats: the operations of ``e.a + s * e.u + t * e.n`` on each coordinate, in the
+        same order, so the same corners, without a numpy call per corner."""
         e = self.e
-        pts = [
-            e.a + s0 * e.u + t0 * e.n,
-            e.a + s1 * e.u + t0 * e.n,
-            e.a + s1 * e.u + t1 * e.n,
-            e.a + s0 * e.u + t1 * e.n,
-        ]
-        return Polygon(pts)
+        (ax, ay), (ux, uy), (nx, ny) = e.a.tolist(), e.u.tolist(), e.n.tolist()
+
+        def at(s: float, t: float) -> tuple[float, float]:
+            return (ax + s * ux + t * nx, ay + s * uy + t * ny)
+
+        return Polygon([at(s0, t0), at(s1, t0), at(s1, t1), at(s0, t1)])
 
     @cached_property
     def rect(self) -> Polygon:
