@@ -12,10 +12,12 @@ are convex. Checked here:
   parallel segment, point plus point) against hand-made answers;
 * ``certified_cell`` with the hulls against the same cell with the general sums (forced), on
   random scenes: the same outcome (split or not, certified or not) and regions within 1e-9 m^2
-  (symmetric difference) and 1e-9 m (Hausdorff, as mutual containment in the other
-  grown by 1e-9 m), a target touching a wall and a non-convex
-  failure region (which must keep the general overlap sets) included;
-* ``edr_placements`` end to end, hulls against general sums, on the small room.
+  (symmetric difference) and 1e-9 m (Hausdorff, as mutual containment in the other grown by
+  1e-9 m), a target touching a wall and a non-convex failure region (which must keep the
+  general overlap sets) included;
+* ``edr_placements`` end to end, hulls against general sums, on the small room;
+* the vectorised ``Overlap.pieces`` against the one-edge-at-a-time loop it replaced, and the
+  plain-float ``Notch._rect`` against the array expression it replaced (byte for byte).
 """
 
 from __future__ import annotations
