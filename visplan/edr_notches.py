@@ -27,7 +27,7 @@ from shapely.geometry.polygon import orient
 from visplan.edr_overlap import Edge, Overlap, good_intervals, line_intervals
 from visplan.environment import Environment
 from visplan.geometry import polygons_of
-from visplan.minkowski import minkowski_sum, segment_sum
+from visplan.minkowski import convex_sum, minkowski_sum, segment_sum
 from visplan.overlay import union_polygons
 from visplan.visibility_graph import sweep_visibility_triangles
 
@@ -59,14 +59,16 @@ class Notch:
     wall: float
 
     def _rect(self, s0: float, s1: float, t0: float, t1: float) -> Polygon:
+        """The rectangle ``a + s u + t n``, ``s`` in ``[s0, s1]``, ``t`` in ``[t0, t1]``. In
+        plain floats: the operations of ``e.a + s * e.u + t * e.n`` on each coordinate, in the
+        same order, so the same corners, without a numpy call per corner."""
         e = self.e
-        pts = [
-            e.a + s0 * e.u + t0 * e.n,
-            e.a + s1 * e.u + t0 * e.n,
-            e.a + s1 * e.u + t1 * e.n,
-            e.a + s0 * e.u + t1 * e.n,
-        ]
-        return Polygon(pts)
+        (ax, ay), (ux, uy), (nx, ny) = e.a.tolist(), e.u.tolist(), e.n.tolist()
+
+        def at(s: float, t: float) -> tuple[float, float]:
+            return (ax + s * ux + t * nx, ay + s * uy + t * ny)
+
+        return Polygon([at(s0, t0), at(s1, t0), at(s1, t1), at(s0, t1)])
 
     @cached_property
     def rect(self) -> Polygon:
@@ -81,14 +83,16 @@ class Notch:
         e = self.e
         return np.array([e.a + self.c0 * e.u + self.h0 * e.n, e.a + self.c1 * e.u + self.h0 * e.n])
 
-    def walls(self) -> list[Polygon]:
-        """Thin strips just outside the two sides and the bottom: they must be opaque."""
+    @cached_property
+    def walls(self) -> tuple[Polygon, Polygon, Polygon]:
+        """Thin strips just outside the two sides and the bottom: they must be opaque. Built
+        once: :func:`_carve` tests them after every try."""
         w = self.wall / 16.0
-        return [
+        return (
             self._rect(self.c0 - w, self.c0, self.h0, self.h1),
             self._rect(self.c1, self.c1 + w, self.h0, self.h1),
             self._rect(self.c0, self.c1, self.h0 - w, self.h0),
-        ]
+        )
 
 
 def _notches(
@@ -169,7 +173,10 @@ def _carve(swept: Polygon, notches: list[Notch], tol: float) -> tuple[Polygon, l
                 continue
             body = Polygon(body.exterior)  # other pockets: filled, so opaque (conservative)
         grown = body.buffer(tol, quad_segs=2)
-        keep = [n for n in notches if all(grown.covers(w) for w in n.walls())]
+        # All the walls in one vectorised test (the same predicate as one by one).
+        walls = np.asarray([w for n in notches for w in n.walls], dtype=object)
+        opaque = shapely.covers(grown, walls).reshape(len(notches), 3).all(axis=1)
+        keep = [n for n, ok in zip(notches, opaque, strict=True) if ok]
         if len(keep) == len(notches):
             return orient(body, sign=1.0), notches
         notches = keep
@@ -198,6 +205,11 @@ def _bottom_flags(body: Polygon, notches: list[Notch], tol: float) -> np.ndarray
     return flags
 
 
+def _ring(p: Polygon) -> np.ndarray:
+    """The vertices of ``p``'s exterior, shape (N, 2) [m] (the closing one left out)."""
+    return np.asarray(p.exterior.coords, dtype=float)[:-1]
+
+
 def certified_cell(
     env: Environment,
     a: Polygon,
@@ -207,13 +219,22 @@ def certified_cell(
     cell: Polygon,
     tol: float,
     refine: bool,
+    *,
+    strictly_convex: bool = False,
 ) -> tuple[BaseGeometry | None, bool]:
     """Placements that see ``A'(q)`` for every ``q`` in the convex ``cell`` (unclipped).
+
+    ``convex`` says the target is convex up to a relative area of 1e-9 (for :func:`_notches`);
+    ``strictly_convex`` that no vertex of it is reflex
+    (:func:`visplan.convex_pieces.is_convex`): the target swept over the cell is then the hull
+    of the vertex sums (:func:`visplan.minkowski.convex_sum`), the same point set as the general
+    sum without the collinear vertices that one keeps, in a fraction of the time. So are the
+    overlap sets when the other region is a point or convex (``ov.other_convex``).
 
     Returns ``(region or None, split)``: with ``refine``, ``split`` asks for the cell to be split
     instead (an interval of ``A'`` was too short for a notch at this cell size).
     """
-    swept = minkowski_sum(a, cell)
+    swept = convex_sum(_ring(a), _ring(cell)) if strictly_convex else minkowski_sum(a, cell)
     if not isinstance(swept, Polygon):
         return None, False
     if swept.interiors:
@@ -227,13 +248,21 @@ def certified_cell(
         z: BaseGeometry = affinity.translate(neg, *other.point)
     else:
         assert other.poly is not None
-        z = minkowski_sum(other.poly, orient(neg, sign=1.0))
+        if ov.other_convex:
+            z = convex_sum(_ring(other.poly), _ring(neg))
+        else:
+            z = minkowski_sum(other.poly, orient(neg, sign=1.0))
+    # The cell is convex, so z is when the other region is a point or convex.
+    z_ring = _ring(z) if ov.other_convex and isinstance(z, Polygon) else None
     memo: dict[tuple[int, ...], BaseGeometry] = {}
     grown = []
     for i in range(len(edges)):
         key = ov.parallel[i]
         if key not in memo:
-            parts = [segment_sum(edges[j].a, edges[j].b, z) for j in key]
+            if z_ring is not None:
+                parts = [convex_sum(np.stack([edges[j].a, edges[j].b]), z_ring) for j in key]
+            else:
+                parts = [segment_sum(edges[j].a, edges[j].b, z) for j in key]
             memo[key] = shapely.union_all(parts).buffer(tol, quad_segs=2)
         grown.append(memo[key])
     notches, starved = _notches(a, convex, edges, cell, grown, tol)

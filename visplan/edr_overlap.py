@@ -29,6 +29,7 @@ from shapely.geometry import LineString, MultiLineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
 from shapely.geometry.polygon import orient
 
+from visplan.convex_pieces import is_convex
 from visplan.environment import Environment
 from visplan.errors import SceneError
 from visplan.geometry import Region, as_point, as_polygon, real_number
@@ -253,6 +254,9 @@ class Overlap:
         self.parallel = parallel
         self.other = other
         self.tol = tol
+        #: The other region is a point or a convex polygon: its sums with convex cells are
+        #: convex (:func:`visplan.minkowski.convex_sum`).
+        self.other_convex = other.poly is None or is_convex(other.poly)
         self._memo: dict[tuple[int, ...], BaseGeometry] = {}
 
     def grown(self, i: int) -> BaseGeometry:
@@ -265,13 +269,15 @@ class Overlap:
 
     def pieces(self, q: np.ndarray) -> list[list[tuple[float, float]]]:
         """For each edge of ``A_q``, its non-overlap intervals (metres from its start)."""
-        out = []
-        for i, e in enumerate(self.edges):
-            start = e.a + q
-            line = LineString([start, e.b + q])
-            bad = line_intervals(start, e.u, line.intersection(self.grown(i)))
-            out.append(good_intervals(bad, e.length, self.tol))
-        return out
+        starts = [e.a + q for e in self.edges]
+        lines = shapely.linestrings([[s, e.b + q] for s, e in zip(starts, self.edges, strict=True)])
+        grown = np.asarray([self.grown(i) for i in range(len(self.edges))], dtype=object)
+        # One vectorised call: the same intersection of each edge with its overlap set.
+        cut = shapely.intersection(lines, grown)
+        return [
+            good_intervals(line_intervals(s, e.u, c), e.length, self.tol)
+            for s, e, c in zip(starts, self.edges, cut, strict=True)
+        ]
 
 
 def split_body(
