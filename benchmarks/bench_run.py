@@ -170,6 +170,11 @@ def renders(report: RunReport) -> int:
     return int(report.timing["frames"]) + ("frame-centred.png" in report.files["frames"])
 
 
+#: The ``visplan`` command installed beside this interpreter (a venv's), else the one on PATH.
+_BESIDE = Path(sys.executable).with_name("visplan")
+_VISPLAN = str(_BESIDE) if _BESIDE.is_file() else "visplan"
+
+
 def _children_cpu() -> float:
     """CPU time [s] (user and system) of this process's finished child processes."""
     use = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -187,7 +192,7 @@ def cold(name: str, seed: int, out: Path) -> tuple[float, float, float, float, d
     """
     t0, c0 = time.perf_counter(), _children_cpu()
     done = subprocess.run(
-        ["visplan", "run", name, "--seed", str(seed), "-o", str(out), "--quiet", "--overwrite"],
+        [_VISPLAN, "run", name, "--seed", str(seed), "-o", str(out), "--quiet", "--overwrite"],
         check=False,
         capture_output=True,
         text=True,
