@@ -227,3 +227,40 @@ def components(cells: list[tuple[int, int]]) -> list[int]:
                         out[j] = start
                         stack.append(j)
     return out
+
+
+# -- h_K at one or a few translations (locate's case) ------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("threshold", [1.0, 2.0, 3.0, 3.7])
+def test_h_k_at_one_or_a_few_translations_anywhere_is_the_oracle_s(seed, threshold):
+    """h_K asked at each match alone (the window one translation wide: the points' offsets
+    kept per model, or cut by the image's sides), and at runs of 2 to 12 matches (starts made
+    in Python up to ``_FEW`` translations, in numpy past it), against the oracle's h_K (the
+    exact distance transform, sorted)."""
+    rng = np.random.default_rng(1700 + seed)
+    H, W = int(rng.integers(12, 40)), int(rng.integers(12, 40))
+    w, h = int(rng.integers(2, 10)), int(rng.integers(2, 10))
+    model = random_model(rng, w, h)
+    pts, n = model.points, model.n_points
+    edges = rng.random((H, W)) < float(rng.choice([0.05, 0.15, 0.4]))
+    limit = hausdorff_search._limit(threshold)
+    asked = 0
+    for k in sorted({1, max(1, n // 2), max(1, (4 * n) // 5), n}):
+        want = exact_matches(edges, pts, (w, h), k / n, threshold)
+        ts = sorted(want)
+        if not ts:
+            continue
+        us = np.array([t[0] for t in ts], np.int64)
+        vs = np.array([t[1] for t in ts], np.int64)
+        hk = [want[t][1] for t in ts]
+        for i in range(len(ts)):  # one at a time
+            got = hausdorff_search._distances(edges, model, k, limit, vs[i : i + 1], us[i : i + 1])
+            assert got.tolist() == [hk[i]], (ts[i], k)
+            asked += 1
+        for size in (2, hausdorff_search._FEW, hausdorff_search._FEW + 1, 12):
+            pick = rng.choice(len(ts), size=min(size, len(ts)), replace=False)
+            got = hausdorff_search._distances(edges, model, k, limit, vs[pick], us[pick])
+            assert got.tolist() == [hk[j] for j in pick], (size, k)
+    assert asked > 0

@@ -61,6 +61,10 @@ _SQUARE.setflags(write=False)
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
 
+#: :func:`_distances` makes the first pixels of at most this many translations in Python (a
+#: few numpy calls fewer), of more in numpy (the same values).
+_FEW = 8
+
 #: Derived data of each model, kept across frames while the model lives: ``{step: _Level}``,
 #: ``{(step, width): flat offsets of its cells}`` and ``{("quarters", width): _Quarters}``
 #: (benign if two threads fill one entry at once).
@@ -524,21 +528,30 @@ def _distances(
     a0, a1 = max(0, min(rows) - r), min(H, max(rows) + h + r)
     c0, c1 = max(0, min(cols) - r), min(W, max(cols) + w + r)
     window = edges[a0:a1, c0:c1].view(np.uint8)
-    lv = _level(model, 1)  # the points, as int64 columns and rows
+    width = c1 - c0
+    # The points' flat offsets in the window: kept for the usual width, one column of
+    # translations away from the image's sides (w + 2 r), else made here; the translations'
+    # first pixels from Python ints when they are few (fewer numpy calls).
+    if width == w + 2 * r:
+        offsets = _offsets(model, 1, width)
+    else:
+        lv = _level(model, 1)
+        offsets = lv.y * width + lv.x
+    if len(rows) <= _FEW:
+        starts = [(row - a0) * width + (col - c0) for row, col in zip(rows, cols, strict=True)]
+        at = np.array(starts, np.int64)[:, None] + offsets[None, :]
+    else:
+        at = ((v - a0) * width + (u - c0))[:, None] + offsets[None, :]
     if len(_squared_levels(limit)) <= 8:
         kernel, weights, dtype = _code_filter(limit)
         # In float32, the filter's fastest depth here; gathered, the sums are cast to the
         # small integers they are, which a stable sort ranks by radix.
         sums = cv2.filter2D(window.astype(np.float32), -1, kernel, borderType=cv2.BORDER_CONSTANT)
-        width = c1 - c0
-        at = ((v - a0) * width + (u - c0))[:, None] + (lv.y * width + lv.x)[None, :]
         kth = np.sort(sums.ravel()[at].astype(dtype), axis=1, kind="stable")[:, n - k]
         return _lengths_by_code(limit)[np.searchsorted(weights, kth, side="right")]
     dist = cv2.distanceTransform(
         np.where(window, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
     ).ravel()
-    width = c1 - c0
-    at = ((v - a0) * width + (u - c0))[:, None] + (lv.y * width + lv.x)[None, :]
     hk = np.empty(len(at))
     for start in range(0, len(at), _CHUNK):
         d = dist[at[start : start + _CHUNK]].astype(np.float64)

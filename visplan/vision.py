@@ -509,11 +509,13 @@ def _detections(
         return []
     rows, cols = v.tolist(), u.tolist()  # (Python's min and max of a few values are cheaper)
     v0, u0 = min(rows), min(cols)
-    dv, du = v - v0, u - u0
-    mask = np.zeros((max(rows) - v0 + 1, max(cols) - u0 + 1), np.uint8)
-    mask[dv, du] = 1
+    span = max(cols) - u0 + 1
+    # Flat indices into the window (one 1-D scatter and gather: cheaper than two 2-D ones).
+    flat = v * span + u - (v0 * span + u0)
+    mask = np.zeros((max(rows) - v0 + 1, span), np.uint8)
+    mask.ravel()[flat] = 1
     _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
-    label = labels[dv, du].tolist()
+    label = labels.ravel()[flat].tolist()
     counts = count.tolist()
     most: dict[int, int] = {}  # each group's largest count
     for group, c in zip(label, counts, strict=True):
