@@ -264,3 +264,25 @@ def test_h_k_at_one_or_a_few_translations_anywhere_is_the_oracle_s(seed, thresho
             got = hausdorff_search._distances(edges, model, k, limit, vs[pick], us[pick])
             assert got.tolist() == [hk[j] for j in pick], (size, k)
     assert asked > 0
+
+
+# -- the even pixels of a map (the pyramid's sampling) -----------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_even_pixels_are_numpy_s_strided_sample(seed):
+    """``_even_pixels`` against numpy's ``m[:rows:2, :cols:2]``: any byte values, odd and even
+    sizes, maps with and without a column past ``cols`` (a pad), rows that are views of wider
+    maps; the result is a new C-contiguous uint8 map."""
+    rng = np.random.default_rng(2100 + seed)
+    for _ in range(20):
+        H, W = int(rng.integers(1, 30)), int(rng.integers(1, 30))
+        pad = int(rng.integers(0, 3))
+        big = rng.integers(0, 256, (H + pad, W + pad + int(rng.integers(0, 4))), dtype=np.uint8)
+        m = big[: H + pad, : W + pad]  # rows contiguous, row stride of the wider map
+        rows, cols = int(rng.integers(1, H + 1)), int(rng.integers(1, W + 1))
+        got = hausdorff_search._even_pixels(m, rows, cols)
+        want = m[:rows:2, :cols:2]
+        assert got.dtype == np.uint8 and got.flags.c_contiguous
+        assert np.array_equal(got, want), (H, W, pad, rows, cols)
+        assert not np.shares_memory(got, m)

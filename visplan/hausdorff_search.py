@@ -146,6 +146,21 @@ def _grow(m: np.ndarray) -> np.ndarray:
     return cv2.dilate(m, _SQUARE, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0)
 
 
+def _even_pixels(m: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    """``m[:rows:2, :cols:2]`` as a new C-contiguous uint8 map, for a uint8 map ``m`` whose
+    rows are contiguous.
+
+    Every other row, read as little-endian 16-bit pairs of pixels cast to uint8 (the cast
+    keeps the low byte: the even pixel), 3 times faster than numpy's strided copy of single
+    bytes; an odd ``cols`` reads one pixel past it when ``m`` has it (a padded map), else the
+    strided copy is made.
+    """
+    span = cols + (cols & 1)
+    if span > m.shape[1] or m.strides[1] != 1:
+        return np.ascontiguousarray(m[:rows:2, :cols:2])
+    return m[:rows:2, :span].view(np.dtype("<u2")).astype(np.uint8)
+
+
 def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     """``[S_1, S_2, S_4, ..., S_top]``: ``S_s[a, b]`` is the max of ``near`` over the
     ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s - 2]`` (0 past the edge), so
@@ -157,14 +172,16 @@ def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     """
     if top < 2:
         return [near]
-    return [near, *_coarser(np.ascontiguousarray(_grow(near)[::2, ::2]), top)]
+    rows, cols = near.shape
+    return [near, *_coarser(_even_pixels(_grow(near), rows, cols), top)]
 
 
 def _coarser(s2: np.ndarray, top: int) -> list[np.ndarray]:
     """``[S_2, S_4, ..., S_top]`` of :func:`_sampled_maps` from ``S_2``."""
     maps = [s2]
     while len(maps) < top.bit_length() - 1:
-        maps.append(np.ascontiguousarray(_grow(maps[-1])[::2, ::2]))
+        rows, cols = maps[-1].shape
+        maps.append(_even_pixels(_grow(maps[-1]), rows, cols))
     return maps
 
 
@@ -262,7 +279,7 @@ def _translations(
     nv, nu = H - h + 1, W - w + 1
     budget = _GATHER_BUDGET * nv * nu
     grown = _grow(nearp)  # S_2 is its even pixels in the image
-    maps = _coarser(np.ascontiguousarray(grown[:H:2, :W:2]), top)  # S_2, S_4, ..., S_top
+    maps = _coarser(_even_pixels(grown, H, W), top)  # S_2, S_4, ..., S_top
     bound = _bound(maps[-1], _level(model, top))
     over = bound[: -(-nv // top), : -(-nu // top)] >= k - 0.5
     q = _quarters(model, Wp)
