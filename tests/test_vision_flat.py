@@ -12,7 +12,9 @@ breadth-first grouping of Match objects):
 - :func:`hausdorff_search._code_filter` and :func:`hausdorff_search._distances`: the largest
   code read off the weighted sum over the disc is the code of the exact squared distance, for
   every squared length up to 12 (uint8, uint16 and float32 sums), and h_K at arbitrary
-  translations for every ``k`` is the oracle's, at thresholds of each kind of sum;
+  translations for every ``k`` is the oracle's, at thresholds of each kind of sum, and at
+  one or a few matches (the window one translation wide or cut by the image's sides);
+- :func:`hausdorff_search._even_pixels` (16-bit pairs cast to uint8): numpy's strided sample;
 - :func:`visplan.vision._detections` given h_K as a function: the same detections as
   :func:`group_matches` of every match, with h_K asked for only at each group's largest count.
 """
