@@ -12,7 +12,9 @@ breadth-first grouping of Match objects):
 - :func:`hausdorff_search._code_filter` and :func:`hausdorff_search._distances`: the largest
   code read off the weighted sum over the disc is the code of the exact squared distance, for
   every squared length up to 12 (uint8, uint16 and float32 sums), and h_K at arbitrary
-  translations for every ``k`` is the oracle's, at thresholds of each kind of sum;
+  translations for every ``k`` is the oracle's, at thresholds of each kind of sum, and at
+  one or a few matches (the window one translation wide or cut by the image's sides);
+- :func:`hausdorff_search._even_pixels` (16-bit pairs cast to uint8): numpy's strided sample;
 - :func:`visplan.vision._detections` given h_K as a function: the same detections as
   :func:`group_matches` of every match, with h_K asked for only at each group's largest count.
 """
@@ -227,3 +229,62 @@ def components(cells: list[tuple[int, int]]) -> list[int]:
                         out[j] = start
                         stack.append(j)
     return out
+
+
+# -- h_K at one or a few translations (locate's case) ------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("threshold", [1.0, 2.0, 3.0, 3.7])
+def test_h_k_at_one_or_a_few_translations_anywhere_is_the_oracle_s(seed, threshold):
+    """h_K asked at each match alone (the window one translation wide: the points' offsets
+    kept per model, or cut by the image's sides), and at runs of 2 to 12 matches (starts made
+    in Python up to ``_FEW`` translations, in numpy past it), against the oracle's h_K (the
+    exact distance transform, sorted)."""
+    rng = np.random.default_rng(1700 + seed)
+    H, W = int(rng.integers(12, 40)), int(rng.integers(12, 40))
+    w, h = int(rng.integers(2, 10)), int(rng.integers(2, 10))
+    model = random_model(rng, w, h)
+    pts, n = model.points, model.n_points
+    edges = rng.random((H, W)) < float(rng.choice([0.05, 0.15, 0.4]))
+    limit = hausdorff_search._limit(threshold)
+    asked = 0
+    for k in sorted({1, max(1, n // 2), max(1, (4 * n) // 5), n}):
+        want = exact_matches(edges, pts, (w, h), k / n, threshold)
+        ts = sorted(want)
+        if not ts:
+            continue
+        us = np.array([t[0] for t in ts], np.int64)
+        vs = np.array([t[1] for t in ts], np.int64)
+        hk = [want[t][1] for t in ts]
+        for i in range(len(ts)):  # one at a time
+            got = hausdorff_search._distances(edges, model, k, limit, vs[i : i + 1], us[i : i + 1])
+            assert got.tolist() == [hk[i]], (ts[i], k)
+            asked += 1
+        for size in (2, hausdorff_search._FEW, hausdorff_search._FEW + 1, 12):
+            pick = rng.choice(len(ts), size=min(size, len(ts)), replace=False)
+            got = hausdorff_search._distances(edges, model, k, limit, vs[pick], us[pick])
+            assert got.tolist() == [hk[j] for j in pick], (size, k)
+    assert asked > 0
+
+
+# -- the even pixels of a map (the pyramid's sampling) -----------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_even_pixels_are_numpy_s_strided_sample(seed):
+    """``_even_pixels`` against numpy's ``m[:rows:2, :cols:2]``: any byte values, odd and even
+    sizes, maps with and without a column past ``cols`` (a pad), rows that are views of wider
+    maps; the result is a new C-contiguous uint8 map."""
+    rng = np.random.default_rng(2100 + seed)
+    for _ in range(20):
+        H, W = int(rng.integers(1, 30)), int(rng.integers(1, 30))
+        pad = int(rng.integers(0, 3))
+        big = rng.integers(0, 256, (H + pad, W + pad + int(rng.integers(0, 4))), dtype=np.uint8)
+        m = big[: H + pad, : W + pad]  # rows contiguous, row stride of the wider map
+        rows, cols = int(rng.integers(1, H + 1)), int(rng.integers(1, W + 1))
+        got = hausdorff_search._even_pixels(m, rows, cols)
+        want = m[:rows:2, :cols:2]
+        assert got.dtype == np.uint8 and got.flags.c_contiguous
+        assert np.array_equal(got, want), (H, W, pad, rows, cols)
+        assert not np.shares_memory(got, m)

@@ -61,6 +61,10 @@ _SQUARE.setflags(write=False)
 #: Rows of candidate translations whose distances are ranked at once (bounds the memory used).
 _CHUNK = 2048
 
+#: :func:`_distances` makes the first pixels of at most this many translations in Python (a
+#: few numpy calls fewer), of more in numpy (the same values).
+_FEW = 8
+
 #: Derived data of each model, kept across frames while the model lives: ``{step: _Level}``,
 #: ``{(step, width): flat offsets of its cells}`` and ``{("quarters", width): _Quarters}``
 #: (benign if two threads fill one entry at once).
@@ -142,6 +146,21 @@ def _grow(m: np.ndarray) -> np.ndarray:
     return cv2.dilate(m, _SQUARE, anchor=(0, 0), borderType=cv2.BORDER_CONSTANT, borderValue=0)
 
 
+def _even_pixels(m: np.ndarray, rows: int, cols: int) -> np.ndarray:
+    """``m[:rows:2, :cols:2]`` as a new C-contiguous uint8 map, for a uint8 map ``m`` whose
+    rows are contiguous.
+
+    Every other row, read as little-endian 16-bit pairs of pixels cast to uint8 (the cast
+    keeps the low byte: the even pixel), 3 times faster than numpy's strided copy of single
+    bytes; an odd ``cols`` reads one pixel past it when ``m`` has it (a padded map), else the
+    strided copy is made.
+    """
+    span = cols + (cols & 1)
+    if span > m.shape[1] or m.strides[1] != 1:
+        return np.ascontiguousarray(m[:rows:2, :cols:2])
+    return m[:rows:2, :span].view(np.dtype("<u2")).astype(np.uint8)
+
+
 def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     """``[S_1, S_2, S_4, ..., S_top]``: ``S_s[a, b]`` is the max of ``near`` over the
     ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s - 2]`` (0 past the edge), so
@@ -153,14 +172,16 @@ def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
     """
     if top < 2:
         return [near]
-    return [near, *_coarser(np.ascontiguousarray(_grow(near)[::2, ::2]), top)]
+    rows, cols = near.shape
+    return [near, *_coarser(_even_pixels(_grow(near), rows, cols), top)]
 
 
 def _coarser(s2: np.ndarray, top: int) -> list[np.ndarray]:
     """``[S_2, S_4, ..., S_top]`` of :func:`_sampled_maps` from ``S_2``."""
     maps = [s2]
     while len(maps) < top.bit_length() - 1:
-        maps.append(np.ascontiguousarray(_grow(maps[-1])[::2, ::2]))
+        rows, cols = maps[-1].shape
+        maps.append(_even_pixels(_grow(maps[-1]), rows, cols))
     return maps
 
 
@@ -258,7 +279,7 @@ def _translations(
     nv, nu = H - h + 1, W - w + 1
     budget = _GATHER_BUDGET * nv * nu
     grown = _grow(nearp)  # S_2 is its even pixels in the image
-    maps = _coarser(np.ascontiguousarray(grown[:H:2, :W:2]), top)  # S_2, S_4, ..., S_top
+    maps = _coarser(_even_pixels(grown, H, W), top)  # S_2, S_4, ..., S_top
     bound = _bound(maps[-1], _level(model, top))
     over = bound[: -(-nv // top), : -(-nu // top)] >= k - 0.5
     q = _quarters(model, Wp)
@@ -524,21 +545,30 @@ def _distances(
     a0, a1 = max(0, min(rows) - r), min(H, max(rows) + h + r)
     c0, c1 = max(0, min(cols) - r), min(W, max(cols) + w + r)
     window = edges[a0:a1, c0:c1].view(np.uint8)
-    lv = _level(model, 1)  # the points, as int64 columns and rows
+    width = c1 - c0
+    # The points' flat offsets in the window: kept for the usual width, one column of
+    # translations away from the image's sides (w + 2 r), else made here; the translations'
+    # first pixels from Python ints when they are few (fewer numpy calls).
+    if width == w + 2 * r:
+        offsets = _offsets(model, 1, width)
+    else:
+        lv = _level(model, 1)
+        offsets = lv.y * width + lv.x
+    if len(rows) <= _FEW:
+        starts = [(row - a0) * width + (col - c0) for row, col in zip(rows, cols, strict=True)]
+        at = np.array(starts, np.int64)[:, None] + offsets[None, :]
+    else:
+        at = ((v - a0) * width + (u - c0))[:, None] + offsets[None, :]
     if len(_squared_levels(limit)) <= 8:
         kernel, weights, dtype = _code_filter(limit)
         # In float32, the filter's fastest depth here; gathered, the sums are cast to the
         # small integers they are, which a stable sort ranks by radix.
         sums = cv2.filter2D(window.astype(np.float32), -1, kernel, borderType=cv2.BORDER_CONSTANT)
-        width = c1 - c0
-        at = ((v - a0) * width + (u - c0))[:, None] + (lv.y * width + lv.x)[None, :]
         kth = np.sort(sums.ravel()[at].astype(dtype), axis=1, kind="stable")[:, n - k]
         return _lengths_by_code(limit)[np.searchsorted(weights, kth, side="right")]
     dist = cv2.distanceTransform(
         np.where(window, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
     ).ravel()
-    width = c1 - c0
-    at = ((v - a0) * width + (u - c0))[:, None] + (lv.y * width + lv.x)[None, :]
     hk = np.empty(len(at))
     for start in range(0, len(at), _CHUNK):
         d = dist[at[start : start + _CHUNK]].astype(np.float64)
