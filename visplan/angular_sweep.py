@@ -287,12 +287,12 @@ class Pieces:
 def points_on(v: np.ndarray, angles: np.ndarray, seg: np.ndarray) -> np.ndarray:
     """Where the rays from ``v`` (one row each, or one apex) at ``angles`` meet the lines of
     ``seg`` (one edge each) [m], clamped to the edges."""
-    u = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    ux, uy = np.cos(angles), np.sin(angles)
     a = seg[:, 0]
     e = seg[:, 1] - a
     w = a - v
-    denom = u[:, 0] * e[:, 1] - u[:, 1] * e[:, 0]
-    num_s = w[:, 0] * u[:, 1] - w[:, 1] * u[:, 0]
+    denom = ux * e[:, 1] - uy * e[:, 0]
+    num_s = w[:, 0] * uy - w[:, 1] * ux
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(np.abs(denom) > 1e-300, num_s / denom, 0.0)
     s = np.clip(np.where(np.isnan(s), 0.0, s), 0.0, 1.0)  # as nan_to_num (inf clips to 1)
@@ -375,6 +375,40 @@ def _spans(apex: np.ndarray, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, 
     start = np.where(flip, ang_b, ang_a)
     width = np.where(flip, TWO_PI - width, width)
     return start, width
+
+
+#: Below this many elements numpy's ``mod`` is faster than :func:`mod_two_pi`'s fast path.
+_MOD_FAST = 800
+
+
+def mod_two_pi(x: np.ndarray) -> np.ndarray:
+    """``np.mod(x, TWO_PI)`` [rad], bit for bit, faster on large arrays.
+
+    numpy's float ``mod`` is C's ``fmod`` followed by adding the divisor when the remainder is
+    negative (and ``+0.0`` for a zero remainder). For ``x`` in ``[-4 pi, 4 pi)`` the ``fmod``
+    is ``x``, ``x - 2 pi`` or ``x + 2 pi``, exactly (Sterbenz's lemma: a difference of two
+    floats within a factor of two of each other is exact), so the result is that, plus
+    ``2 pi`` if negative: the same operations as numpy's on the same floats. ``+ 0.0`` turns
+    a zero remainder's ``-0.0`` into numpy's ``+0.0``. Anything outside that range (or NaN)
+    goes to ``np.mod``; so do small arrays, where ``np.mod`` is faster.
+    """
+    if x.size < _MOD_FAST:
+        return np.mod(x, TWO_PI)
+    lo, hi = x.min(), x.max()
+    if not (lo >= -2.0 * TWO_PI and hi < 2.0 * TWO_PI):
+        return np.mod(x, TWO_PI)
+    if lo < -TWO_PI:
+        x = np.where(x < -TWO_PI, x + TWO_PI, x)  # fmod's exact result below -2 pi
+    return np.where(x >= TWO_PI, x - TWO_PI, np.where(x < 0.0, x + TWO_PI, x)) + 0.0
+
+
+def _directions(apex: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Direction [rad] from each apex (rows, ``(n, 2)``) to each point (``(m, 2)``), apex-major,
+    ``(n * m,)``: ``arctan2`` of the same differences as ``np.tile``-ing the points and
+    ``np.repeat``-ing the apexes would give, on a contiguous array, so the same floats."""
+    dy = points[None, :, 1] - apex[:, None, 1]
+    dx = points[None, :, 0] - apex[:, None, 0]
+    return np.arctan2(dy, dx).reshape(-1)
 
 
 def _first_per_group(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:
@@ -489,26 +523,29 @@ class SweepContext:
             owner = np.repeat(np.arange(n), nv)
             rel_ang = self.angles.vertex[vid].ravel()
             if m:
-                tv = np.tile(self.target_seg[:, 0], (n, 1))
                 t_owner = np.repeat(np.arange(n), m)
-                t_ang = np.arctan2(tv[:, 1] - apex[t_owner, 1], tv[:, 0] - apex[t_owner, 0])
                 owner = np.concatenate([owner, t_owner])
-                rel_ang = np.concatenate([rel_ang, t_ang])
+                rel_ang = np.concatenate([rel_ang, _directions(apex, self.target_seg[:, 0])])
         else:
             if self.dense:
+                # Every apex against every vertex, row by row: as ``arctan2`` of the tiled
+                # vertices minus the repeated apexes, without building either.
                 nv = len(self.vertices)
-                qi = np.repeat(np.arange(n), nv)
-                ends = np.tile(self.vertices, (n, 1))
+                owner = np.repeat(np.arange(n), nv)
+                rel_ang = _directions(apex, self.vertices)
+                if m:
+                    owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
+                    rel_ang = np.concatenate([rel_ang, _directions(apex, self.target_seg[:, 0])])
             else:
                 qi, vj = self._candidates(apex, lo, hi, r)
                 ends = self.vertices[vj]
-            owner = qi
-            if m:
-                tv = self.target_seg[:, 0]
-                ends = np.concatenate([ends, np.tile(tv, (n, 1))])
-                owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
-            rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
-        rel = np.mod(rel_ang - lo[owner], TWO_PI)
+                owner = qi
+                if m:
+                    tv = self.target_seg[:, 0]
+                    ends = np.concatenate([ends, np.tile(tv, (n, 1))])
+                    owner = np.concatenate([owner, np.repeat(np.arange(n), m)])
+                rel_ang = np.arctan2(ends[:, 1] - apex[owner, 1], ends[:, 0] - apex[owner, 0])
+        rel = mod_two_pi(rel_ang - lo[owner])
         if len(extra_iv):
             owner = np.concatenate([owner, extra_iv])
             rel = np.concatenate([rel, np.mod(extra_angle - lo[extra_iv], TWO_PI)])
@@ -598,7 +635,7 @@ class SweepContext:
             start, width = _spans(apex, a, self.seg[:, 1])
         eps = 1e-9
         # Spans in each interval's frame: relative to its lo, widened by eps.
-        rel0 = np.mod(start - lo[:, None] - eps, TWO_PI)
+        rel0 = mod_two_pi(start - lo[:, None] - eps)
         rel1 = rel0 + width + 2.0 * eps
         # Rays in the same frame, keyed so that one searchsorted serves every interval.
         span = 4.0 * math.pi
@@ -622,10 +659,14 @@ class SweepContext:
         first = np.searchsorted(key, q_lo[live_iv, live_seg], side="left")
         last = np.searchsorted(key, q_hi[live_iv, live_seg], side="right")
         # A span past 2 pi wraps round to the start of the interval's frame.
-        w_hi = base + (rel1 - TWO_PI)
-        wrap_iv, wrap_seg = np.nonzero((rel1 > TWO_PI) & (base <= k_max) & (w_hi >= k_min))
-        first_w = np.searchsorted(key, base[wrap_iv, 0], side="left")
-        last_w = np.searchsorted(key, w_hi[wrap_iv, wrap_seg], side="right")
+        # (Only the few pairs past 2 pi are looked at: the same pairs, in the same order.)
+        wrap_iv, wrap_seg = np.nonzero(rel1 > TWO_PI)
+        w_base = base[wrap_iv, 0]
+        w_hi = w_base + (rel1[wrap_iv, wrap_seg] - TWO_PI)
+        wrap = (w_base <= k_max[wrap_iv, 0]) & (w_hi >= k_min[wrap_iv, 0])
+        wrap_iv, wrap_seg, w_base, w_hi = wrap_iv[wrap], wrap_seg[wrap], w_base[wrap], w_hi[wrap]
+        first_w = np.searchsorted(key, w_base, side="left")
+        last_w = np.searchsorted(key, w_hi, side="right")
         starts = np.concatenate([first, first_w])
         counts = np.concatenate([last - first, last_w - first_w])
         segs = np.concatenate([live_seg, wrap_seg])

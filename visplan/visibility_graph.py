@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -479,6 +480,16 @@ def _outward(seg: np.ndarray) -> tuple[float, float]:
     return half_plane(seg[::-1])
 
 
+def _outward_arcs(tseg: np.ndarray) -> list[tuple[float, float]]:
+    """:func:`_outward` of every edge ``(m, 2, 2)``, in plain floats: the same subtractions
+    and ``atan2`` on the same numbers, without numpy calls per edge."""
+    out = []
+    for (x0, y0), (x1, y1) in tseg.tolist():
+        lo = math.atan2(y0 - y1, x0 - x1)
+        out.append((lo, lo + math.pi))
+    return out
+
+
 def _target_arcs(
     v: np.ndarray, tseg: np.ndarray, near: np.ndarray, tol: float
 ) -> list[tuple[float, float]]:
@@ -508,8 +519,20 @@ class _Target:
     touching: np.ndarray  # env vertices on the target's boundary
     seen_ends: np.ndarray  # (k, 2) ends of the flagged edges
     seen_hull: BaseGeometry  # their convex hull (a polygon, or a segment)
+    outward: list[tuple[float, float]]  # per edge, the directions to its outward side [rad]
     direct: list[tuple[np.ndarray, list[tuple[float, float]]]] = field(default_factory=list)
     grazing: list[tuple[np.ndarray, list[tuple[float, float]]]] = field(default_factory=list)
+
+    @cached_property
+    def seen_centroid(self) -> np.ndarray:
+        """The hull's centroid [m] (asked for by every pass-through phase)."""
+        return np.asarray(self.seen_hull.centroid.coords[0])
+
+    @cached_property
+    def seen_box(self) -> tuple[float, float, float, float]:
+        """The hull's bounds [m]."""
+        x0, y0, x1, y1 = self.seen_hull.bounds
+        return float(x0), float(y0), float(x1), float(y1)
 
 
 def outside_arc(lo: float, hi: float) -> list[tuple[float, float]]:
@@ -557,8 +580,23 @@ def _seen_ends(
     """The ends of the flagged edges and their convex hull (all vertices: the target's)."""
     if flags.all():
         return tc, target.convex_hull
-    ends = np.unique(tseg[flags].reshape(-1, 2), axis=0)
+    ends = _unique_rows(tseg[flags].reshape(-1, 2))
     return ends, shapely.multipoints(ends).convex_hull
+
+
+def _unique_rows(points: np.ndarray) -> np.ndarray:
+    """``np.unique(points, axis=0)`` for points ``(k, 2)``: sorted by x, then y, each once.
+
+    ``np.unique`` with an axis sorts the rows as records, which is slow on a few rows; a
+    lexsort and a comparison with the previous row give the same rows in the same order. Only
+    rows that compare equal but differ in their bits (``-0.0`` beside ``0.0``) could come out
+    differently, so a zero coordinate (or a NaN) leaves the work to ``np.unique``.
+    """
+    if len(points) == 0 or not np.isfinite(points).all() or (points == 0.0).any():
+        return np.unique(points, axis=0)
+    p = points[np.lexsort((points[:, 1], points[:, 0]))]
+    new = np.concatenate(([True], (p[1:, 0] != p[:-1, 0]) | (p[1:, 1] != p[:-1, 1])))
+    return p[new]
 
 
 def _apexes_on_target(
@@ -588,7 +626,7 @@ def _apexes_on_target(
             continue
         on_seen = [int(j) for j in near_t if flags[j]]
         if on_seen:
-            tgt.direct.append((v, intersect_arcs(free, [_outward(tseg[j]) for j in on_seen])))
+            tgt.direct.append((v, intersect_arcs(free, [tgt.outward[j] for j in on_seen])))
         tgt.grazing.append((v, pass_through_arcs(free)))
     # One query for all the target's vertices; most have no environment edge near them.
     qk, qj = idx.tree.query(shapely.points(tgt.tc), predicate="dwithin", distance=tol)
@@ -628,20 +666,21 @@ def _apexes_on_target(
                 lo, hi = own[0]
                 arc = intersect_arcs(free, [(hi, lo + math.pi)])
             else:
-                arc = intersect_arcs(free, [_outward(tseg[before])])
+                arc = intersect_arcs(free, [tgt.outward[before]])
             if arc:
                 tgt.direct.append((v, arc))
             continue
         ends = [j for j in ((k - 1) % m, k) if flags[j]]
         if ends:
-            tgt.direct.append((v, intersect_arcs(free, [_outward(tseg[j]) for j in ends])))
+            tgt.direct.append((v, intersect_arcs(free, [tgt.outward[j] for j in ends])))
         tgt.grazing.append((v, pass_through_arcs(free)))
 
 
-def _convex(tc: np.ndarray) -> bool:
-    """Whether the counter-clockwise ring ``tc`` turns left (or goes straight) everywhere."""
-    d = np.roll(tc, -1, axis=0) - tc
-    e = np.roll(d, -1, axis=0)
+def _convex(tc: np.ndarray, nxt: np.ndarray | None = None) -> bool:
+    """Whether the counter-clockwise ring ``tc`` turns left (or goes straight) everywhere
+    (``nxt``: its vertices rolled by one, if at hand)."""
+    d = (np.roll(tc, -1, axis=0) if nxt is None else nxt) - tc
+    e = np.concatenate((d[1:], d[:1]))  # np.roll(d, -1, axis=0)
     return bool(np.all(d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0] >= 0.0))
 
 
@@ -762,16 +801,33 @@ def _towards_seen(tgt: _Target, v: np.ndarray, tol: float) -> tuple[np.ndarray, 
     directions of target vertices, which are events of the sweep anyway: the kept pieces are
     the same.
     """
-    centroid = np.asarray(tgt.seen_hull.centroid.coords[0])
+    centroid = tgt.seen_centroid
     ref = np.arctan2(centroid[1] - v[:, 1], centroid[0] - v[:, 0])
     rel = tgt.seen_ends[None, :, :] - v[:, None, :]
     ang = np.mod(np.arctan2(rel[..., 1], rel[..., 0]) - ref[:, None] + math.pi, TWO_PI) - math.pi
     s0 = ref + ang.min(axis=1)
     s1 = ref + ang.max(axis=1)
-    on_hull = shapely.distance(tgt.seen_hull, shapely.points(v)) <= tol
+    on_hull = _near_hull(tgt, v, tol)
     s0 = np.where(on_hull, -math.pi, s0)
     s1 = np.where(on_hull, math.pi, s1)
     return s0, s1
+
+
+def _near_hull(tgt: _Target, v: np.ndarray, tol: float) -> np.ndarray:
+    """``shapely.distance(tgt.seen_hull, points(v)) <= tol``, row by row.
+
+    Only the points near the hull's bounding box are measured (with the same GEOS call): a
+    point farther than ``2 tol`` and a billionth of the coordinates' size from the box is
+    farther than that from the hull, and no rounding of a distance is anywhere near as large.
+    """
+    x0, y0, x1, y1 = tgt.seen_box
+    gap = np.maximum(np.maximum(x0 - v[:, 0], v[:, 0] - x1), np.maximum(y0 - v[:, 1], v[:, 1] - y1))
+    size = max(abs(x0), abs(y0), abs(x1), abs(y1), 1.0)
+    near = np.flatnonzero(~(gap > 2.0 * tol + 1e-9 * size))  # NaN bounds (empty): measured
+    out = np.zeros(len(v), dtype=bool)
+    if len(near):
+        out[near] = shapely.distance(tgt.seen_hull, shapely.points(v[near])) <= tol
+    return out
 
 
 def _grazing(ctx: SweepContext, out: _Builder, tgt: _Target, seen: np.ndarray) -> None:
@@ -875,7 +931,8 @@ def sweep_visibility_triangles(
     flags = _edge_flags(visible, m, bool(target.exterior.is_ccw))
     if not target.exterior.is_ccw:
         tc = tc[::-1]
-    tseg = np.stack([tc, np.roll(tc, -1, axis=0)], axis=1)
+    nxt = np.concatenate((tc[1:], tc[:1]))  # np.roll(tc, -1, axis=0)
+    tseg = np.stack([tc, nxt], axis=1)
     seg = np.concatenate([idx.ab, tseg], axis=0)
     poly = np.concatenate([idx.poly, np.full(m, TARGET, dtype=int)])
     seen = np.concatenate([np.zeros(idx.n, dtype=bool), flags])
@@ -886,6 +943,7 @@ def sweep_visibility_triangles(
         not bool(flags.all()),
         shapely.dwithin(idx.points, target.exterior, tol),
         *_seen_ends(tc, tseg, flags, target),
+        _outward_arcs(tseg),
     )
     reach = 2.0 * idx.scale
     # Small maps are swept whole at once; large ones outwards from a few edge lengths.
@@ -904,7 +962,7 @@ def sweep_visibility_triangles(
         _vertex_angles(env) if start >= reach else None,
     )
     out = _Builder(seg, poly, region_only)
-    silhouette = region_only and _convex(tc)
+    silhouette = region_only and _convex(tc, nxt)
     _apexes_on_target(idx, target, tgt, silhouette)
     _direct(ctx, out, tgt)
     _pass_through(ctx, out, idx, tgt, seen)
