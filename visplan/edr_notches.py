@@ -62,13 +62,26 @@ class Notch:
         """The rectangle ``a + s u + t n``, ``s`` in ``[s0, s1]``, ``t`` in ``[t0, t1]``. In
         plain floats: the operations of ``e.a + s * e.u + t * e.n`` on each coordinate, in the
         same order, so the same corners, without a numpy call per corner."""
+        return Polygon(self._corners(s0, s1, t0, t1))
+
+    def _corners(self, s0: float, s1: float, t0: float, t1: float) -> list[tuple[float, float]]:
         e = self.e
         (ax, ay), (ux, uy), (nx, ny) = e.a.tolist(), e.u.tolist(), e.n.tolist()
 
         def at(s: float, t: float) -> tuple[float, float]:
             return (ax + s * ux + t * nx, ay + s * uy + t * ny)
 
-        return Polygon([at(s0, t0), at(s1, t0), at(s1, t1), at(s0, t1)])
+        return [at(s0, t0), at(s1, t0), at(s1, t1), at(s0, t1)]
+
+    def _boxes(self) -> list[tuple[float, float, float, float]]:
+        """The ``(s0, s1, t0, t1)`` of :attr:`rect` and of the three :attr:`walls`."""
+        w = self.wall / 16.0
+        return [
+            (self.c0, self.c1, self.h0, self.h1 + self.wall),
+            (self.c0 - w, self.c0, self.h0, self.h1),
+            (self.c1, self.c1 + w, self.h0, self.h1),
+            (self.c0, self.c1, self.h0 - w, self.h0),
+        ]
 
     @cached_property
     def rect(self) -> Polygon:
@@ -76,7 +89,7 @@ class Notch:
         outside the swept body, which rounding would otherwise close over it. Nothing of the
         target is there (:func:`_notches` checks it for non-convex targets). Built once:
         :func:`_carve` asks for it a dozen times per notch."""
-        return self._rect(self.c0, self.c1, self.h0, self.h1 + self.wall)
+        return self._rect(*self._boxes()[0])
 
     @property
     def bottom(self) -> np.ndarray:
@@ -87,12 +100,23 @@ class Notch:
     def walls(self) -> tuple[Polygon, Polygon, Polygon]:
         """Thin strips just outside the two sides and the bottom: they must be opaque. Built
         once: :func:`_carve` tests them after every try."""
-        w = self.wall / 16.0
-        return (
-            self._rect(self.c0 - w, self.c0, self.h0, self.h1),
-            self._rect(self.c1, self.c1 + w, self.h0, self.h1),
-            self._rect(self.c0, self.c1, self.h0 - w, self.h0),
-        )
+        b = self._boxes()
+        return (self._rect(*b[1]), self._rect(*b[2]), self._rect(*b[3]))
+
+
+def _build_shapes(notches: list[Notch]) -> None:
+    """Every notch's :attr:`Notch.rect` and :attr:`Notch.walls` in one ``shapely.polygons``
+    call: the same corners as one by one (the same plain-float operations), so the same
+    polygons, without a polygon constructor per rectangle (four per notch). They are put in
+    the notches' caches, where the cached properties would keep them."""
+    todo = [n for n in notches if "rect" not in n.__dict__ or "walls" not in n.__dict__]
+    if not todo:
+        return
+    corners = [n._corners(*box) for n in todo for box in n._boxes()]
+    polys = shapely.polygons(np.asarray(corners, dtype=float)).reshape(len(todo), 4)
+    for n, (rect, *walls) in zip(todo, polys.tolist(), strict=True):
+        n.__dict__.setdefault("rect", rect)
+        n.__dict__.setdefault("walls", tuple(walls))
 
 
 def _notches(
@@ -145,6 +169,7 @@ def _carve(swept: Polygon, notches: list[Notch], tol: float) -> tuple[Polygon, l
     notch, where the target may be), and the strips just outside their sides and bottom are
     body: a sight line reaches a notch's bottom only through its top.
     """
+    _build_shapes(notches)
     apart: list[Notch] = []
     for n in sorted(notches, key=lambda n: -n.rect.area):
         if all(n.rect.distance(m.rect) > (n.wall + m.wall) / 16.0 for m in apart):
