@@ -305,3 +305,20 @@ def test_outward_arcs_and_convex_as_before() -> None:
         assert vg._convex(tc, np.concatenate((tc[1:], tc[:1]))) == vg._convex(tc)
         convex += vg._convex(tc)
     assert 50 < convex < 300
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_one_pass_sweeps_come_out_in_job_and_angle_order(seed: int) -> None:
+    """A dense sweep returns its one pass as it is: it must be what sorting it gives."""
+    ctx, verts, tc = _context(seed)
+    rng = np.random.default_rng(200 + seed)
+    for trial in range(6):
+        n = int(rng.integers(1, 30))
+        vid = rng.integers(0, len(verts), n) if trial % 2 else None
+        apex = verts[vid] if vid is not None else rng.uniform(-1.0, 1.0, (n, 2)) + tc[0]
+        lo = rng.uniform(-3.0 * math.pi, 3.0 * math.pi, n)
+        hi = lo + rng.uniform(1e-3, T, n)
+        p = ctx.sweep(apex, lo, hi, apex_vertex=vid)
+        order = np.lexsort((p.b0, p.job))
+        assert np.array_equal(order, np.arange(len(order)))
+        assert np.all(np.diff(p.job) >= 0) and len(p) >= n

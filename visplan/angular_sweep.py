@@ -809,6 +809,11 @@ class SweepContext:
             iv_job = iv_job[p_iv[first]]
             iv_r = np.minimum(iv_r[p_iv[first]] * 4.0, self.reach)
             iv_lo, iv_hi = b0[first], b1[last]
+        if len(done) == 1:
+            # One pass (every dense sweep): its pieces are already in (job, angle) order, the
+            # intervals being the jobs in order and each one's breakpoints sorted (``lo`` plus
+            # a sorted ``rel`` never decreases), so the stable sort below would not move them.
+            return done[0]
         out = Pieces(
             np.concatenate([p.job for p in done]),
             np.concatenate([p.b0 for p in done]),
