@@ -17,8 +17,8 @@ overhead out of them without changing a float:
 * ``visibility_graph._near_hull`` against ``shapely.distance(hull, p) <= tol`` on points
   inside, on the boundary, just inside and just outside the tolerance, and far, for polygon,
   segment and point hulls;
-* ``visibility_graph._outward_arcs`` against ``_outward`` edge by edge, and ``_convex`` given
-  the rolled ring against ``_convex`` rolling it.
+* ``visibility_graph._outward_arcs`` against ``half_plane`` of each edge reversed, and
+  ``_convex`` given the rolled ring against ``_convex`` rolling it.
 
 The wrap-round pairs of ``_angular_hits`` (now found among the pairs past ``2 pi`` only) are
 checked against every segment by ``tests/test_sweep_hits.py``.
@@ -301,7 +301,7 @@ def test_outward_arcs_and_convex_as_before() -> None:
             tc = np.round(tc, 1)
         nxt = np.roll(tc, -1, axis=0)
         tseg = np.stack([tc, nxt], axis=1)
-        assert vg._outward_arcs(tseg) == [vg._outward(s) for s in tseg]
+        assert vg._outward_arcs(tseg) == [asw.half_plane(s[::-1]) for s in tseg]
         assert vg._convex(tc, np.concatenate((tc[1:], tc[:1]))) == vg._convex(tc)
         convex += vg._convex(tc)
     assert 50 < convex < 300

@@ -26,7 +26,7 @@ from shapely.geometry.polygon import orient
 
 from visplan.edr_overlap import Edge, Overlap, good_intervals, line_intervals
 from visplan.environment import Environment
-from visplan.geometry import polygons_of
+from visplan.geometry import exterior_vertices, polygons_of
 from visplan.minkowski import convex_sum, minkowski_sum, segment_sum
 from visplan.overlay import union_polygons
 from visplan.visibility_graph import sweep_visibility_triangles
@@ -230,11 +230,6 @@ def _bottom_flags(body: Polygon, notches: list[Notch], tol: float) -> np.ndarray
     return flags
 
 
-def _ring(p: Polygon) -> np.ndarray:
-    """The vertices of ``p``'s exterior, shape (N, 2) [m] (the closing one left out)."""
-    return np.asarray(p.exterior.coords, dtype=float)[:-1]
-
-
 def certified_cell(
     env: Environment,
     a: Polygon,
@@ -259,7 +254,10 @@ def certified_cell(
     Returns ``(region or None, split)``: with ``refine``, ``split`` asks for the cell to be split
     instead (an interval of ``A'`` was too short for a notch at this cell size).
     """
-    swept = convex_sum(_ring(a), _ring(cell)) if strictly_convex else minkowski_sum(a, cell)
+    if strictly_convex:
+        swept = convex_sum(exterior_vertices(a), exterior_vertices(cell))
+    else:
+        swept = minkowski_sum(a, cell)
     if not isinstance(swept, Polygon):
         return None, False
     if swept.interiors:
@@ -274,11 +272,11 @@ def certified_cell(
     else:
         assert other.poly is not None
         if ov.other_convex:
-            z = convex_sum(_ring(other.poly), _ring(neg))
+            z = convex_sum(exterior_vertices(other.poly), exterior_vertices(neg))
         else:
             z = minkowski_sum(other.poly, orient(neg, sign=1.0))
     # The cell is convex, so z is when the other region is a point or convex.
-    z_ring = _ring(z) if ov.other_convex and isinstance(z, Polygon) else None
+    z_ring = exterior_vertices(z) if ov.other_convex and isinstance(z, Polygon) else None
     memo: dict[tuple[int, ...], BaseGeometry] = {}
     grown = []
     for i in range(len(edges)):

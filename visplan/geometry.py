@@ -35,6 +35,7 @@ __all__ = [
     "as_pose",
     "as_region",
     "counter_clockwise",
+    "exterior_vertices",
     "polygons_of",
     "real_number",
     "ring_edges",
@@ -412,6 +413,12 @@ def as_region(geom: BaseGeometry) -> Region:
     if len(polys) == 1:
         return polys[0]
     return MultiPolygon(polys)
+
+
+def exterior_vertices(p: Polygon) -> np.ndarray:
+    """The vertices of ``p``'s exterior in their order, shape ``(N, 2)`` [m], the closing
+    repeat of the first left out."""
+    return np.asarray(p.exterior.coords, dtype=float)[:-1]
 
 
 def ring_edges(polys: Iterable[Polygon]) -> np.ndarray:

@@ -60,6 +60,7 @@ from visplan.geometry import (
     as_polygon,
     as_region,
     chord_tolerance,
+    exterior_vertices,
     polygons_of,
 )
 from visplan.minkowski import minkowski_sum
@@ -195,10 +196,6 @@ def _inputs(env: Any, body: Any, goal: Any) -> tuple[Environment, Polygon, Polyg
     return env, a, g, swept
 
 
-def _ring(p: Polygon) -> np.ndarray:
-    return np.asarray(p.exterior.coords, dtype=float)[:-1]
-
-
 # -- the exact test --------------------------------------------------------------------------
 
 
@@ -313,7 +310,7 @@ def sees_throughout(env: Environment, body: Any, goal: Any, p: Any) -> bool:
 
 def _frame(env: Environment, a: Polygon, g: Polygon, swept: Region) -> Region:
     """Free space minus the swept area, inside the stationary regions at sampled placements."""
-    ring = _ring(g)
+    ring = exterior_vertices(g)
     samples = np.vstack([ring, 0.5 * (ring + np.roll(ring, -1, axis=0))])
     out: BaseGeometry = env.free_space
     for s in samples:
@@ -336,11 +333,11 @@ def _rays(
 ) -> list[np.ndarray]:
     """Rays from pass-through vertices ``w`` away from ``g_v + a_i`` (goal and target vertices)."""
     w, wp, wn = pv
-    av = _ring(a)
+    av = exterior_vertices(a)
     ap, an = np.roll(av, 1, axis=0), np.roll(av, -1, axis=0)
     reach = 2.0 * env.scale
     out = []
-    for gv in _ring(g):
+    for gv in exterior_vertices(g):
         src = av + gv  # (m, 2)
         d = w[None, :, :] - src[:, None, :]  # (m, V, 2)
         ok = _tangent(d, (wp - w)[None], (wn - w)[None], env.scale)
@@ -394,7 +391,7 @@ def _generators(
     scale: float,
 ) -> _Generators:
     w, wp, wn = pv
-    av = _ring(a)
+    av = exterior_vertices(a)
     ap, an = np.roll(av, 1, axis=0), np.roll(av, -1, axis=0)
     m, n = len(av), len(w)
     grid_i, grid_j = np.meshgrid(np.arange(m), np.arange(n), indexing="ij")
@@ -433,7 +430,7 @@ def _conics(
     x0, y0, x1, y1 = env.bounds
     pad = 1e-6 * env.scale
     box = (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
-    ring = _ring(g)
+    ring = exterior_vertices(g)
     arcs: list[ConicArc] = []
     for k in range(len(ring)):
         g0, g1 = ring[k], ring[(k + 1) % len(ring)]

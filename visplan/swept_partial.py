@@ -56,7 +56,14 @@ from visplan.cells import (
     split_in_four,
 )
 from visplan.environment import Environment, as_environment
-from visplan.geometry import Region, as_polygon, as_region, polygons_of, regular_polygon
+from visplan.geometry import (
+    Region,
+    as_polygon,
+    as_region,
+    exterior_vertices,
+    polygons_of,
+    regular_polygon,
+)
 from visplan.minkowski import common_part, minkowski_sum
 from visplan.overlay import meet, union_polygons
 from visplan.stationary_partial import check_aim_uncertainty, clip_to_free, fan_union
@@ -109,10 +116,6 @@ class PartialBounds:
     samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     swept: Region = field(default_factory=Polygon)
     uncertified_area: float = 0.0
-
-
-def _coords(p: Polygon) -> np.ndarray:
-    return np.asarray(p.exterior.coords, dtype=float)[:-1]
 
 
 def _default_resolution(a: Polygon, g: Polygon) -> float:
@@ -170,7 +173,7 @@ def _motion(a: Polygon, g: Polygon, rotating: bool) -> _Motion:
     # disc of its radius, and the part common to all of them is the disc of the distance from
     # the reference point to its boundary (empty if the point lies outside the target).
     origin = Point(0.0, 0.0)
-    r_max = float(np.max(np.hypot(*_coords(a).T)))
+    r_max = float(np.max(np.hypot(*exterior_vertices(a).T)))
     r_in = float(a.exterior.distance(origin)) if a.contains(origin) else 0.0
     common = _disc(r_in, outside=False) if r_in > 0.0 else None
     sweep = _disc(r_max, outside=True)

@@ -475,14 +475,10 @@ def _edge_flags(visible: Sequence[bool] | np.ndarray | None, m: int, ccw: bool) 
     return flags[(m - 2 - np.arange(m)) % m]
 
 
-def _outward(seg: np.ndarray) -> tuple[float, float]:
-    """Directions towards the outward side of a target edge (material on its left) [rad]."""
-    return half_plane(seg[::-1])
-
-
 def _outward_arcs(tseg: np.ndarray) -> list[tuple[float, float]]:
-    """:func:`_outward` of every edge ``(m, 2, 2)``, in plain floats: the same subtractions
-    and ``atan2`` on the same numbers, without numpy calls per edge."""
+    """Per target edge ``(m, 2, 2)``, the directions towards its outward side (material on its
+    left) [rad]: ``half_plane`` of the edge reversed, in plain floats (the same subtractions
+    and ``atan2`` on the same numbers, without numpy calls per edge)."""
     out = []
     for (x0, y0), (x1, y1) in tseg.tolist():
         lo = math.atan2(y0 - y1, x0 - x1)
