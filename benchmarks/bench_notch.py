@@ -104,24 +104,25 @@ def _old_pinch_rule() -> Iterator[None]:
     as clear when both of its halves are free, whichever free wedges they lie in."""
     import numpy as np
 
-    from visplan import angular_sweep as sw
-    from visplan import visibility_graph as vg
+    from visplan import direction_arcs as da
+    from visplan import edge_index as ei
+    from visplan import target_apexes as ta
 
     def old_pass_through(free: list[tuple[float, float]]) -> list[tuple[float, float]]:
         if not free:
             return []
-        cuts = sw._cuts([a + s for arc in free for a in arc for s in (0.0, math.pi)])
-        mids = sw._mids(cuts)
-        keep = np.asarray(sw._in_arcs(mids, free) & sw._in_arcs(mids + math.pi, free))
-        return sw._arcs_from_mask(cuts, keep)
+        cuts = da._cuts([a + s for arc in free for a in arc for s in (0.0, math.pi)])
+        mids = da._mids(cuts)
+        keep = np.asarray(da._in_arcs(mids, free) & da._in_arcs(mids + math.pi, free))
+        return da._arcs_from_mask(cuts, keep)
 
-    saved = vg.pass_through_arcs, vg.beside
-    vg.pass_through_arcs = old_pass_through
-    vg.beside = lambda free, material: free
+    saved = ei.pass_through_arcs, ta.pass_through_arcs, ta.beside
+    ei.pass_through_arcs = ta.pass_through_arcs = old_pass_through
+    ta.beside = lambda free, material: free
     try:
         yield
     finally:
-        vg.pass_through_arcs, vg.beside = saved
+        ei.pass_through_arcs, ta.pass_through_arcs, ta.beside = saved
 
 
 def _corner_boxes() -> tuple[visplan.Environment, Polygon]:

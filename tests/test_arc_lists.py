@@ -1,4 +1,4 @@
-"""The arc helpers of :mod:`visplan.angular_sweep` on plain float lists, against the numpy ones.
+"""The arc helpers of :mod:`visplan.direction_arcs` on plain float lists, against the numpy ones.
 
 ``free_arcs`` and ``intersect_arcs`` (the free directions at a vertex, and their common part
 with a half-plane or an end arc) now cut, test and merge arcs with Python floats instead of
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from visplan.angular_sweep import TWO_PI, free_arcs, intersect_arcs
+from visplan.direction_arcs import TWO_PI, free_arcs, intersect_arcs
 
 # -- the array implementation, as it was ------------------------------------------------------
 

@@ -26,6 +26,7 @@ from shapely.geometry import LineString, Point
 
 import visplan.visibility_graph as vg
 from visplan.angular_sweep import SweepContext
+from visplan.triangle_fans import VisibilityTriangles
 
 
 def _context(seed: int, *, progressive: bool) -> tuple[SweepContext, np.ndarray]:
@@ -90,7 +91,7 @@ def test_large_map_rays_meet_the_target_through_the_tree(seed: int) -> None:
     assert on_target > 0  # the target's edges were found through the tree
 
 
-def _triangles_equal(x: vg.VisibilityTriangles, y: vg.VisibilityTriangles) -> None:
+def _triangles_equal(x: VisibilityTriangles, y: VisibilityTriangles) -> None:
     for name in ("apex", "p0", "p1", "angle0", "angle1", "kind", "far_polygon", "run", "rays"):
         assert np.array_equal(getattr(x, name), getattr(y, name)), name
     assert len(x.fans) == len(y.fans)

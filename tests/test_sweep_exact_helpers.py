@@ -3,21 +3,21 @@
 The lab's EDR (paper 5) runs some 600 small sweeps; these helpers take numpy's per-call
 overhead out of them without changing a float:
 
-* :func:`visplan.angular_sweep.mod_two_pi` against ``np.mod(x, 2 pi)``: random values over
+* :func:`visplan.direction_arcs.mod_two_pi` against ``np.mod(x, 2 pi)``: random values over
   and beyond its fast range, multiples of ``2 pi`` and their neighbouring floats, ``-0.0``,
   NaN and infinities, small and large arrays, compared by their bits;
-* ``angular_sweep._directions`` against ``arctan2`` of the tiled points minus the repeated
+* ``direction_arcs._directions`` against ``arctan2`` of the tiled points minus the repeated
   apexes (the expression it replaced);
 * :meth:`SweepContext._events` against a copy of the previous implementation (``np.mod``,
   ``np.tile``) on random scenes' contexts, at environment vertices (cached angles) and
   elsewhere, with arcs starting anywhere in ``[-3 pi, 3 pi]`` and extra breakpoints;
-* :func:`visplan.angular_sweep.points_on` against a copy of the previous implementation
+* :func:`visplan.sweep_rays.points_on` against a copy of the previous implementation
   (parallel rays and segments included);
-* ``visibility_graph._unique_rows`` against ``np.unique(..., axis=0)`` (duplicates, zeros);
+* ``target_apexes._unique_rows`` against ``np.unique(..., axis=0)`` (duplicates, zeros);
 * ``visibility_graph._near_hull`` against ``shapely.distance(hull, p) <= tol`` on points
   inside, on the boundary, just inside and just outside the tolerance, and far, for polygon,
   segment and point hulls;
-* ``visibility_graph._outward_arcs`` against ``half_plane`` of each edge reversed, and
+* ``target_apexes._outward_arcs`` against ``half_plane`` of each edge reversed, and
   ``_convex`` given the rolled ring against ``_convex`` rolling it.
 
 The wrap-round pairs of ``_angular_hits`` (now found among the pairs past ``2 pi`` only) are
@@ -34,9 +34,12 @@ import pytest
 import shapely
 from random_scenes import random_scene
 
-import visplan.angular_sweep as asw
+import visplan.direction_arcs as da
+import visplan.target_apexes as ta
 import visplan.visibility_graph as vg
-from visplan.angular_sweep import ANGLE_EPS, TWO_PI, SweepContext, mod_two_pi, points_on
+from visplan.angular_sweep import SweepContext
+from visplan.direction_arcs import ANGLE_EPS, TWO_PI, mod_two_pi
+from visplan.sweep_rays import points_on
 
 T = TWO_PI
 
@@ -61,7 +64,7 @@ def test_mod_two_pi_is_np_mod_bit_for_bit(seed: int) -> None:
     rng = np.random.default_rng(seed)
     special = _special()
     for trial in range(300):
-        n = int(rng.choice([0, 1, 7, asw._MOD_FAST - 1, asw._MOD_FAST, 2000, 5000]))
+        n = int(rng.choice([0, 1, 7, da._MOD_FAST - 1, da._MOD_FAST, 2000, 5000]))
         kind = trial % 5
         if kind == 0:
             x = rng.uniform(-2.0 * T, 2.0 * T, n)
@@ -84,7 +87,7 @@ def test_mod_two_pi_is_np_mod_bit_for_bit(seed: int) -> None:
 
 
 def test_mod_two_pi_zero_is_positive() -> None:
-    x = np.full(2 * asw._MOD_FAST, -0.0)
+    x = np.full(2 * da._MOD_FAST, -0.0)
     x[::2] = -T
     got = mod_two_pi(x)
     assert not np.signbit(got).any()
@@ -104,7 +107,7 @@ def test_directions_are_the_tiled_arctan2() -> None:
         tiled = np.tile(pts, (n, 1))
         owner = np.repeat(np.arange(n), m)
         old = np.arctan2(tiled[:, 1] - apex[owner, 1], tiled[:, 0] - apex[owner, 0])
-        assert _bits(asw._directions(apex, pts)) == _bits(old)
+        assert _bits(da._directions(apex, pts)) == _bits(old)
 
 
 def _old_events(
@@ -249,7 +252,7 @@ def test_unique_rows_is_np_unique() -> None:
             p[0] = -0.0  # a signed zero: np.unique itself
         if k:
             p = np.concatenate([p, p[rng.integers(0, k, k)]])  # duplicates
-        got = vg._unique_rows(p)
+        got = ta._unique_rows(p)
         want = np.unique(p, axis=0)
         assert got.shape == want.shape and _bits(got) == _bits(want), trial
 
@@ -301,9 +304,9 @@ def test_outward_arcs_and_convex_as_before() -> None:
             tc = np.round(tc, 1)
         nxt = np.roll(tc, -1, axis=0)
         tseg = np.stack([tc, nxt], axis=1)
-        assert vg._outward_arcs(tseg) == [asw.half_plane(s[::-1]) for s in tseg]
-        assert vg._convex(tc, np.concatenate((tc[1:], tc[:1]))) == vg._convex(tc)
-        convex += vg._convex(tc)
+        assert ta._outward_arcs(tseg) == [da.half_plane(s[::-1]) for s in tseg]
+        assert ta._convex(tc, np.concatenate((tc[1:], tc[:1]))) == ta._convex(tc)
+        convex += ta._convex(tc)
     assert 50 < convex < 300
 
 

@@ -2,7 +2,7 @@
 
 :meth:`visplan.angular_sweep.SweepContext._angular_hits` casts each middle ray only against the
 segments whose angular span contains it, and searches only the (interval, segment) pairs whose
-span can hold one of the interval's rays; :func:`visplan.angular_sweep._first_per_group` picks
+span can hold one of the interval's rays; :func:`visplan.sweep_rays._first_per_group` picks
 each ray's nearest hit without sorting. Checked here:
 
 * ``_first_per_group`` against a plain Python loop over the rows (smallest value, first row on
@@ -24,7 +24,8 @@ import shapely
 from random_scenes import random_scene
 
 import visplan.visibility_graph as vg
-from visplan.angular_sweep import SweepContext, _first_per_group
+from visplan.angular_sweep import SweepContext
+from visplan.sweep_rays import _first_per_group
 
 
 def _first_by_loop(group: np.ndarray, value: np.ndarray, n: int) -> np.ndarray:

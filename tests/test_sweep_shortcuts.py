@@ -2,9 +2,9 @@
 
 Each shortcut is checked against the general computation it stands in for:
 
-* :func:`visplan.visibility_graph.outside_arc` against ``free_arcs`` and ``beside`` of
-  :mod:`visplan.angular_sweep` on random wedges: the same floats, bit for bit;
-* :func:`visplan.angular_sweep.ring_wedges` against ``wedge`` at every vertex of random rings
+* :func:`visplan.direction_arcs.outside_arc` against ``free_arcs`` and ``beside`` of
+  :mod:`visplan.direction_arcs` on random wedges: the same floats, bit for bit;
+* :func:`visplan.direction_arcs.ring_wedges` against ``wedge`` at every vertex of random rings
   (rounded ones with collinear edges and repeated points too): the same floats, bit for bit;
 * the union of :meth:`VisibilityTriangles.region_fans` (forward fans left out) against the
   pairwise union of every triangle, on random scenes with every edge, or a random set of
@@ -26,9 +26,12 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 import visplan
+import visplan.target_apexes as ta
+import visplan.triangle_fans as tf
 import visplan.visibility_graph as vg
-from visplan.angular_sweep import beside, free_arcs, ring_wedges, wedge
-from visplan.visibility_graph import KIND_FORWARD, outside_arc, sweep_visibility_triangles
+from visplan.direction_arcs import beside, free_arcs, outside_arc, ring_wedges, wedge
+from visplan.triangle_fans import KIND_FORWARD
+from visplan.visibility_graph import sweep_visibility_triangles
 
 
 def test_outside_arc_is_free_arcs_of_one_wedge() -> None:
@@ -99,8 +102,8 @@ def test_region_only_sweep_of_a_convex_target(seed: int) -> None:
     assert env.free_space.contains(target), seed  # these seeds' hulls stay in free space
     full = sweep_visibility_triangles(env, target)
     only = sweep_visibility_triangles(env, target, region_only=True)
-    direct = full.kind == vg.KIND_DIRECT
-    only_direct = only.kind == vg.KIND_DIRECT
+    direct = full.kind == tf.KIND_DIRECT
+    only_direct = only.kind == tf.KIND_DIRECT
     spread = (full.angle1 - full.angle0)[direct].sum()
     assert (only.angle1 - only.angle0)[only_direct].sum() < 0.75 * spread, seed
     everything = _pairwise(full.polygons())
@@ -111,9 +114,9 @@ def test_region_only_sweep_of_a_convex_target(seed: int) -> None:
     assert abs(region.intersection(keep).area - visplan.partial_visibility(env, target).area) < 1e-7
 
 
-def _flagged_forward(tri: vg.VisibilityTriangles) -> set[tuple[float, ...]]:
+def _flagged_forward(tri: tf.VisibilityTriangles) -> set[tuple[float, ...]]:
     """The forward triangles (rounded corners) that end on the target."""
-    keep = (tri.kind == KIND_FORWARD) & (tri.far_polygon == vg.TARGET)
+    keep = (tri.kind == KIND_FORWARD) & (tri.far_polygon == tf.TARGET)
     rows = np.round(np.column_stack([tri.apex, tri.p0, tri.p1])[keep], 9)
     return {tuple(r) for r in rows.tolist()}
 
@@ -129,7 +132,7 @@ def test_clip_to_the_flagged_edges_drops_nothing(
     flags = _random_flags(rng, m)
     clipped = sweep_visibility_triangles(env, target, flags)
 
-    def whole_hull(tgt: vg._Target, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    def whole_hull(tgt: ta._Target, v: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
         hull = orient(Polygon(tgt.tc), sign=1.0).convex_hull
         full = shapely.distance(hull, shapely.points(v)) <= tol
         rel = tgt.tc[None, :, :] - v[:, None, :]
@@ -154,7 +157,7 @@ def _nonconvex_scenes(k: int) -> list[int]:
     seeds = [
         s
         for s in range(60)
-        if not vg._convex(np.asarray(orient(random_scene(s)[1], 1.0).exterior.coords)[:-1])
+        if not ta._convex(np.asarray(orient(random_scene(s)[1], 1.0).exterior.coords)[:-1])
     ][:k]
     assert len(seeds) == k
     return seeds

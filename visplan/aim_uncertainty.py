@@ -20,7 +20,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from visplan.visibility_graph import VisibilityTriangles
+from visplan.triangle_fans import VisibilityTriangles
 
 __all__ = ["VisibilityPolygon", "aim_filtered_triangles", "core_triangle", "visibility_polygons"]
 
@@ -42,7 +42,7 @@ class VisibilityPolygon:
     chain : ndarray, shape (K, 2)
         Its far boundary, in angular order [m]: the polygon is ``apex, chain[0], ..., chain[-1]``.
     far_polygon : int
-        The polygon it ends on (see :data:`visplan.visibility_graph.TARGET`).
+        The polygon it ends on (see :data:`visplan.triangle_fans.TARGET`).
     kind : int
         The kind of its triangles (forward, backward or direct).
     """

@@ -29,7 +29,8 @@ from visplan.stationary_partial import (
     stationary_region,
 )
 from visplan.swept_partial import partial_visibility_bounds_details
-from visplan.visibility_graph import VisibilityTriangles, sweep_visibility_triangles
+from visplan.triangle_fans import VisibilityTriangles
+from visplan.visibility_graph import sweep_visibility_triangles
 
 __all__ = [
     "PartialVisibility",
@@ -79,7 +80,7 @@ def visibility_triangles(env: Environment, target: Any) -> VisibilityTriangles:
     """The visibility triangles and visibility rays of a stationary target (paper 3.2.1).
 
     Their union, intersected with free space and minus the target, is the partial visibility
-    region; see :class:`~visplan.visibility_graph.VisibilityTriangles`.
+    region; see :class:`~visplan.triangle_fans.VisibilityTriangles`.
 
     Examples
     --------

@@ -24,7 +24,8 @@ from visplan.aim_uncertainty import aim_filtered_triangles
 from visplan.environment import Environment
 from visplan.geometry import Region, as_region, real_number
 from visplan.overlay import union_polygons
-from visplan.visibility_graph import VisibilityTriangles, sweep_visibility_triangles
+from visplan.triangle_fans import VisibilityTriangles
+from visplan.visibility_graph import sweep_visibility_triangles
 
 __all__ = [
     "PartialVisibility",
@@ -92,7 +93,7 @@ def fan_union(
 
     ``region_only`` sweeps and unites only what the region needs (the ``region_only`` sweep of
     :func:`~visplan.visibility_graph.sweep_visibility_triangles` and
-    :meth:`~visplan.visibility_graph.VisibilityTriangles.region_fans`, without aim
+    :meth:`~visplan.triangle_fans.VisibilityTriangles.region_fans`, without aim
     uncertainty): the same region, in about half the time, with fewer vertices marking its
     boundary. The public regions keep every fan: the exact swept region
     (:mod:`visplan.swept_exact`) is built from those boundaries and was tuned on them.
