@@ -64,7 +64,7 @@ _HOMES: dict[str, str] = {
     "partial_visibility_bounds": "swept_partial",
     "partial_visibility_bounds_details": "swept_partial",
     "shrink": "uncertainty",
-    "ConicArc": "swept_exact",
+    "ConicArc": "swept_shadow_curves",
     "ExactSweptPartial": "swept_exact",
     "hidden_placements": "swept_exact",
     "sees_throughout": "swept_exact",
@@ -235,7 +235,6 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
     from visplan.scenario import Scenario, available_scenarios, load_scenario
     from visplan.scene import Door, Obstacle, Scene, available_scenes, load_scene, scene_from_dict
     from visplan.swept_exact import (
-        ConicArc,
         ExactSweptPartial,
         hidden_placements,
         sees_throughout,
@@ -247,6 +246,7 @@ if TYPE_CHECKING:  # type checkers and IDEs see the names as ordinary imports
         partial_visibility_bounds,
         partial_visibility_bounds_details,
     )
+    from visplan.swept_shadow_curves import ConicArc
     from visplan.uncertainty import shrink
     from visplan.viewing_plan import ViewingPlan
     from visplan.vision import (
