@@ -18,9 +18,10 @@ from oracles_motion import assert_path_free, clearance, path_clearance
 from shapely.geometry import LineString, MultiPoint, Polygon
 
 from visplan import Environment, PlanningError, SceneError
-from visplan.placement import FAILURES, ViewingPlan, boundary_candidates, plan_viewpoint
+from visplan.placement import FAILURES, ViewingPlan, plan_viewpoint
 from visplan.scene import load_scene
 from visplan.testing import random_environment
+from visplan.viewpoint_candidates import boundary_candidates
 
 TOMMY_R = 0.20
 EPS = 0.10

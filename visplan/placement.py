@@ -27,46 +27,41 @@ cannot reach the region, OMPL found nothing in time) is a :class:`ViewingPlan` w
 ``reachable=False`` and a ``reason``, not an exception. Malformed input raises
 :class:`~visplan.errors.SceneError` or :class:`~visplan.errors.PlanningError`.
 
+Phases 1 and 2 live in :mod:`visplan.placement_region`, phase 3's candidates and one-step
+search in :mod:`visplan.viewpoint_candidates`; this module runs the phases and builds the plan.
+
 Frames and units: world frame, metres, radians (docs/architecture.md, Conventions).
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from shapely.geometry import Point, Polygon
-from shapely.ops import unary_union
+from shapely.geometry import Point
 
-from visplan.complete_visibility import (
-    complete_visibility,
-    goal_visibility,
-    piece_hulls,
-    swept_hull,
-    swept_target,
-)
-from visplan.convex_pieces import convex_pieces
 from visplan.environment import Environment
 from visplan.errors import PlanningError, SceneError
-from visplan.geometry import Region, arc_factor, as_polygon, as_pose, as_region, polygons_of
+from visplan.geometry import as_polygon, as_pose
 from visplan.motion import DEFAULT_ITERATIONS, DiscChecker, path_length, plan_motion, poses_along
-from visplan.sensing import SensingModel, SensingRegion, sensing_region
-from visplan.uncertainty import QUAD_SEGMENTS, shrink
+from visplan.placement_region import _Regions, _regions
+from visplan.sensing import SensingModel
 from visplan.viewing_plan import FAILURES, PlanTimings, ViewingPlan
-
-#: Outward buffers are polygons with vertices on the arc: growing the radius by this puts every
-#: chord outside the true circle (visplan.geometry.arc_factor).
-ARC = arc_factor(QUAD_SEGMENTS)
+from visplan.viewpoint_candidates import (
+    _candidates,
+    _check_candidate_count,
+    _first_one_step,
+    _improve_end,
+    _positive,
+)
 
 __all__ = [
     "FAILURES",
     "PlanTimings",
     "ViewingPlan",
-    "boundary_candidates",
     "plan_viewpoint",
 ]
 
@@ -74,206 +69,6 @@ Pose = tuple[float, float, float]
 
 #: How a sensing model may shape the viewpoint (see :func:`plan_viewpoint`).
 SENSING_RULES = ("required", "fallback")
-
-
-def _positive(value: Any, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise PlanningError(f"{what}: expected a number, got {type(value).__name__}")
-    v = float(value)
-    if not math.isfinite(v) or v <= 0.0:
-        raise PlanningError(f"{what}: must be finite and > 0, got {v}")
-    return v
-
-
-def boundary_candidates(region: Region, spacing: float) -> np.ndarray:
-    """Points on the boundary of ``region``: its vertices and points along each edge.
-
-    Each edge (of every exterior and hole) of length ``L`` is split into ``ceil(L / spacing)``
-    equal pieces; the piece ends are the candidates, so no boundary point is farther than
-    ``spacing / 2`` along the boundary from a candidate (paper 6.2: "we discretize the edges of
-    the shrunk visibility region").
-
-    Parameters
-    ----------
-    region
-        A Polygon or MultiPolygon [m].
-    spacing
-        The largest distance between neighbouring candidates along an edge [m], > 0.
-
-    Returns
-    -------
-    ndarray, shape (N, 2)
-        The points [m], without repeats, in boundary order.
-
-    Examples
-    --------
-    >>> from shapely.geometry import box
-    >>> len(boundary_candidates(box(0, 0, 2, 1), 0.5))
-    12
-    """
-    step = _positive(spacing, "spacing")
-    chunks: list[np.ndarray] = []
-    for poly in polygons_of(region):
-        for ring in (poly.exterior, *poly.interiors):
-            c = np.asarray(ring.coords, dtype=float)
-            for a, b in itertools.pairwise(c):
-                n = max(1, math.ceil(float(np.hypot(*(b - a))) / step))
-                f = np.arange(n)[:, None] / n
-                chunks.append(a + f * (b - a))
-    if not chunks:
-        return np.zeros((0, 2))
-    pts = np.concatenate(chunks)
-    _, first = np.unique(pts, axis=0, return_index=True)
-    return pts[np.sort(first)]
-
-
-def _component(fit: Region, x: float, y: float, slack: float) -> Region:
-    """The connected part of ``fit`` holding ``(x, y)`` (or within ``slack`` of it)."""
-    p = Point(x, y)
-    parts = polygons_of(fit)
-    if not parts:
-        return Polygon()
-    best = min(parts, key=lambda q: q.distance(p))
-    return best if best.distance(p) <= slack else Polygon()
-
-
-@dataclass
-class _Regions:
-    """The regions of phases 1 and 2 (module docstring), and what each constraint removed."""
-
-    visibility: Region
-    hull: Polygon
-    centroid: tuple[float, float]
-    sensed: Region
-    shrunk: Region
-    placement: Region
-    reach: Region
-    constraints: list[dict[str, Any]]
-    sensing: SensingRegion | None
-    sensing_satisfied: bool | None
-    t_vis: float
-
-
-def _regions(
-    env: Environment,
-    goal: Polygon,
-    start: Pose,
-    *,
-    r: float,
-    eps: float,
-    target: Any,
-    rotating: bool,
-    goal_pieces: str,
-    sensing: SensingModel | None,
-    sensing_rule: str,
-    check: DiscChecker,
-) -> _Regions:
-    """Phases 1 and 2: the visibility region, the sensing constraints, the shrink and the fit."""
-    t0 = time.perf_counter()
-    if target is None:
-        if rotating:
-            raise PlanningError("rotating: only a target moving through the goal can rotate")
-        region = goal_visibility(env, goal, goal_pieces=goal_pieces)
-        hulls: tuple[Polygon, ...] = (
-            tuple(convex_pieces(goal, "goal")) if goal_pieces == "convex" else (swept_hull(goal),)
-        )
-        centroid_pt = goal.centroid
-    else:
-        region = complete_visibility(env, target, goal, rotating=rotating, goal_pieces=goal_pieces)
-        hulls = piece_hulls(target, goal, rotating=rotating, goal_pieces=goal_pieces)
-        centroid_pt = swept_target(target, goal, rotating=rotating).centroid
-    hull = _occupied(hulls)
-    centroid = (float(centroid_pt.x), float(centroid_pt.y))
-    t_vis = time.perf_counter() - t0
-    constraints: list[dict[str, Any]] = [
-        {"name": "complete visibility", "area_m2": region.area, "removed_m2": None}
-    ]
-
-    def step(name: str, before: Region, after: Region, **extra: Any) -> Region:
-        constraints.append(
-            {
-                "name": name,
-                "area_m2": after.area,
-                "removed_m2": max(0.0, before.area - after.area),
-                **extra,
-            }
-        )
-        return after
-
-    sensed: Region = region
-    found: SensingRegion | None = None
-    satisfied: bool | None = None
-    if sensing is not None:
-        found = sensing_region(env, goal, sensing)
-        near, far = found.recognition_range
-        fov = step("field of view", region, as_region(region.intersection(found.field_of_view)))
-        close = step(
-            "near enough to recognize",
-            fov,
-            as_region(fov.intersection(found.far)),
-            max_distance_m=far,
-        )
-        sensed = step(
-            "far enough to frame",
-            close,
-            as_region(close.intersection(found.near)),
-            min_distance_m=near,
-        )
-        satisfied = not sensed.is_empty
-        if not satisfied and sensing_rule == "fallback":
-            sensed = region  # the paper's rule, as the user allowed; the plan says so
-    shrunk = step("shrunk by the position uncertainty", sensed, shrink(sensed, eps))
-    # The robot must fit at the viewpoint even when it stops eps off it: its disc (wheels
-    # included) stays clear by the position uncertainty too.
-    clear = shrink(env.free_space, r + eps)
-    keep_out = hull.buffer(r * ARC, quad_segs=QUAD_SEGMENTS)
-    placement = step(
-        "the robot fits, clear by the uncertainty",
-        shrunk,
-        as_region(shrunk.intersection(clear).difference(keep_out)),
-    )
-    sx, sy, _ = start
-    fit = shrink(env.free_space, r)
-    start_free = check.disc_free(sx, sy)
-    # A start exactly r from an obstacle may fall just outside the conservative erosion.
-    component = _component(fit, sx, sy, 0.01 * r + env.tolerance) if start_free else Polygon()
-    reach = as_region(placement.intersection(component)) if not component.is_empty else Polygon()
-    step("reachable from the start", placement, reach)
-    return _Regions(
-        region,
-        hull,
-        centroid,
-        sensed,
-        shrunk,
-        placement,
-        reach,
-        constraints,
-        found,
-        satisfied,
-        t_vis,
-    )
-
-
-def _occupied(hulls: tuple[Polygon, ...]) -> Polygon:
-    """Where the target may be: the one hull, or the union of the pieces' hulls (a polygon: the
-    pieces of a connected goal overlap or share edges; its hull if rounding split it)."""
-    if len(hulls) == 1:
-        return hulls[0]
-    union = unary_union(hulls)
-    return union if isinstance(union, Polygon) else as_polygon(union.convex_hull, "target hull")
-
-
-def _candidates(reach: Region, spacing: float, start: Pose, check: DiscChecker) -> np.ndarray:
-    """Phase 3's candidates: boundary points of ``reach``, nearest to the start first, where the
-    disc fits."""
-    sx, sy, _ = start
-    cands = boundary_candidates(reach, spacing) if not reach.is_empty else np.zeros((0, 2))
-    if len(cands):
-        order = np.argsort(np.hypot(cands[:, 0] - sx, cands[:, 1] - sy), kind="stable")
-        cands = cands[order]
-        cands = cands[[check.disc_free(float(x), float(y)) for x, y in cands]]
-    cands.setflags(write=False)
-    return cands
 
 
 def plan_viewpoint(
@@ -479,22 +274,6 @@ def plan_viewpoint(
     return build.result("", "", points, "ompl", t_one, time.perf_counter() - t2)
 
 
-#: Candidate viewpoints one plan may consider at most (``spacing`` against the room's size).
-MAX_CANDIDATES = 200_000
-
-
-def _check_candidate_count(env: Environment, spacing: float) -> None:
-    """Refuse a spacing that would lay out more candidates than :data:`MAX_CANDIDATES`."""
-    perimeter = env.free_space.length
-    estimate = perimeter / spacing
-    if estimate > MAX_CANDIDATES:
-        raise PlanningError(
-            f"spacing: {spacing:g} m lays out about {estimate:.3g} candidates along "
-            f"{perimeter:.3g} m of free-space boundary (at most {MAX_CANDIDATES}); use a spacing "
-            f"of at least {perimeter / MAX_CANDIDATES:.2g} m"
-        )
-
-
 def _removed(constraints: list[dict[str, Any]]) -> str:
     parts = [
         f"{c['name']} removed {c['removed_m2']:.3g} m^2"
@@ -592,48 +371,3 @@ class _Builder:
             recognition_range=None if reg.sensing is None else reg.sensing.recognition_range,
             motion_capped=self.capped,
         )
-
-
-def _first_one_step(
-    check: DiscChecker, origin: tuple[float, float], cands: np.ndarray
-) -> tuple[float, float] | None:
-    """The first candidate (in the given order) reachable from ``origin`` in one straight move."""
-    for x, y in cands:
-        c = (float(x), float(y))
-        if check.segment_free(origin, c):
-            return c
-    return None
-
-
-def _improve_end(
-    check: DiscChecker, points: list[tuple[float, float]], cands: np.ndarray
-) -> list[tuple[float, float]]:
-    """Cut the path short: from the vertex that gives the shortest total, go straight to the
-    nearest candidate visible from it (the paper's one-step search, run from each vertex).
-
-    The vertices ``0 .. k`` of the path are kept and a straight stretch to the nearest
-    one-step-reachable candidate from vertex ``k`` is appended; the ``k`` with the shortest
-    total wins. The planned path itself is one option, so the result is never longer. Vertex 0
-    (the start) has no one-step candidate, or no planner would have run.
-    """
-    best = points
-    best_len = path_length(points)
-    along = 0.0
-    for k in range(1, len(points)):
-        along += math.dist(points[k - 1], points[k])
-        if along >= best_len:
-            break
-        px, py = points[k]
-        order = np.argsort(np.hypot(cands[:, 0] - px, cands[:, 1] - py), kind="stable")
-        for i in order:
-            c = (float(cands[i, 0]), float(cands[i, 1]))
-            total = along + math.dist(points[k], c)
-            if total >= best_len:
-                break  # farther candidates only make it longer
-            if check.segment_free(points[k], c):
-                best = [*points[: k + 1], c]
-                best_len = total
-                break
-    if best is not points:
-        assert check.path_free(best)
-    return best
