@@ -21,8 +21,9 @@ import shapely
 from shapely.geometry import Point, box
 
 from visplan.camera import CameraSpec
-from visplan.footprint_search import FootprintSearch, TargetModel
+from visplan.footprint_search import FootprintSearch
 from visplan.recognition import accept_zone
+from visplan.target_model import TargetModel
 
 CAM = CameraSpec(320, 240, math.radians(60.0), forward=0.1, mount_height=0.48)
 TARGET = TargetModel.cylinder(0.17, 0.56, CAM)

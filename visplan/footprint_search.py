@@ -1,11 +1,12 @@
-"""The footprint search: LILY's 3-D edge model and the scoring of every floor position at once.
+"""The footprint search: the scoring of every floor position of LILY at once (paper 6.4).
 
-:class:`TargetModel` is the calibrated edge model with its meaning in the world (the anchor
-point's height, the footprint radius, the depth it was taken at). :class:`FootprintSearch`
-lays out, for one camera pose, the hypotheses the footprint rule allows: floor positions in
-depth levels, the model scaled to each level's depth, and scores each frame's edges at all of
-them (forward fraction, contact fraction, reverse fraction, mean distance). The decision rule
-that turns the scores into sightings is :func:`visplan.recognition.decide` (paper 6.4).
+:class:`FootprintSearch` lays out, for one camera pose, the hypotheses the footprint rule
+allows: floor positions in depth levels, the target's model scaled to each level's depth
+(:mod:`visplan.footprint_levels`), and scores each frame's edges at all of them (forward
+fraction, contact fraction, reverse fraction, mean distance). The model is a
+:class:`visplan.target_model.TargetModel`: the calibrated edge model with its meaning in the
+world. The decision rule that turns the scores into sightings is
+:func:`visplan.recognition.decide`.
 
 Frames and units: world (x, y, z) [m], image pixels (u, v) as in :mod:`visplan.camera`, depths
 [m] along the optical axis.
@@ -16,7 +17,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import overload
 
 import cv2
 import numpy as np
@@ -25,153 +25,17 @@ import shapely
 from visplan.camera import CameraSpec
 from visplan.edge_model import scaled_box
 from visplan.errors import VisionError
+from visplan.footprint_levels import _disc, _Levels
 from visplan.geometry import Region
-from visplan.vision import EdgeModel, intensity_edges, scale_model
+from visplan.target_model import TargetModel
+from visplan.vision import intensity_edges
 
-__all__ = ["MAX_LEVELS", "FootprintSearch", "Scores", "TargetModel"]
+__all__ = ["MAX_LEVELS", "FootprintSearch", "Scores"]
 
 Pose = tuple[float, float, float]
 
 #: Largest number of depth levels one search lays out (bounds the work per frame).
 MAX_LEVELS = 400
-
-
-@dataclass(frozen=True, eq=False)
-class TargetModel:
-    """A target's edge model with its meaning in 3-D (what the footprint search needs).
-
-    Attributes
-    ----------
-    edges : EdgeModel
-        The calibrated edge model (paper 6.4): Canny edges of one image of the target, its
-        reference point ``edges.distance`` [m] ahead of the camera (depth along the optical
-        axis), facing it, the anchor at the image of the reference point.
-    reference_height : float
-        Height of the target's reference point above the floor [m] (on its vertical axis).
-    focal : float
-        Focal length of the calibration camera [px].
-    camera_height : float
-        Height of the calibration camera's optical centre above the floor [m]; its axis level.
-    footprint_radius : float
-        Radius of the target's footprint on the floor [m]: the target is *in the goal* when
-        the disc of this radius about its reference point reaches the goal region.
-    height : float
-        The target's height [m].
-    contact_band : float
-        Height [m] above its lowest model point within which a model point counts as the
-        ground contact (:meth:`contact_mask`).
-    """
-
-    edges: EdgeModel
-    reference_height: float
-    focal: float
-    camera_height: float
-    footprint_radius: float
-    height: float
-    contact_band: float = 0.04
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.edges, EdgeModel):
-            raise VisionError("TargetModel: edges must be an EdgeModel")
-        names = ("reference_height", "focal", "camera_height", "footprint_radius", "height")
-        for name in (*names, "contact_band"):
-            v = float(getattr(self, name))
-            if not (math.isfinite(v) and v > 0):
-                raise VisionError(f"TargetModel: {name} must be a positive number, got {v!r}")
-            object.__setattr__(self, name, v)
-
-    def plane_points(self) -> np.ndarray:
-        """The model's edge points on the target's plane: ``(N, 2)`` of (lateral offset to the
-        right of the reference point, height above the floor) [m] (pinhole back-projection of
-        each pixel centre at the calibration depth)."""
-        e = self.edges
-        s = e.distance / self.focal  # metres per pixel at the calibration depth
-        x = (e.points[:, 0] + 0.5 - e.anchor[0]) * s
-        z = self.reference_height - (e.points[:, 1] + 0.5 - e.anchor[1]) * s
-        return np.column_stack([x, z])
-
-    def contact_mask(self) -> np.ndarray:
-        """Which model points are the target's *ground contact*: ``(N,)`` bool, the points
-        within :attr:`contact_band` of the lowest one (its outline against the floor). Their
-        image row pins the target's distance: of all its points they move the most when it
-        moves along the viewing ray (:meth:`lever_arms`)."""
-        z = self.plane_points()[:, 1]
-        return z <= z.min() + self.contact_band
-
-    def lever_arms(self, camera_height: float) -> np.ndarray:
-        """For each model point, how far it moves in the image per unit of inverse depth,
-        divided by the focal length: ``|(x, h - z)|`` [m] for a camera at height ``h``
-        (level). A point at the camera's height on the target's axis does not move at all when
-        the target moves along the viewing ray; the foot of the target moves the most."""
-        p = self.plane_points()
-        return np.hypot(p[:, 0], camera_height - p[:, 1])
-
-    def matching_extent(
-        self, depth: float, camera: CameraSpec, *, threshold: float, fraction: float
-    ) -> tuple[float, float]:
-        """How far along the viewing ray the footprint hypotheses still fit the target [m].
-
-        The footprint rule needs a ``fraction`` of the ground-contact points within
-        ``threshold`` of an edge. A hypothesis at depth ``d'`` shows a contact point at height
-        ``z`` ``f * (h - z) * |1/d' - 1/d|`` pixels above or below where the target at depth
-        ``d`` has it (its edge is nearly horizontal: it is the vertical motion that counts), so
-        the fit holds while ``|1/d' - 1/d| <= w = (threshold + 0.5) / (f * a)`` (half a pixel
-        of quantisation added), ``a`` being the ``fraction``-quantile of the contact points'
-        ``h - z``. Other edges of the image can only make the fitting set larger: this is the
-        extent on the target's own outline.
-
-        Returns
-        -------
-        (near, far) : tuple of float
-            The extent towards the camera and away from it [m]; ``far`` is ``inf`` when the
-            whole ray beyond the target fits.
-        """
-        d = float(depth)
-        z = self.plane_points()[self.contact_mask(), 1]
-        a_q = float(np.quantile(np.abs(camera.mount_height - z), fraction))
-        if a_q <= 0:
-            return d, math.inf
-        w = (float(threshold) + 0.5) / (camera.focal * a_q)
-        near = d - 1.0 / (1.0 / d + w)
-        far = math.inf if d * w >= 1.0 else 1.0 / (1.0 / d - w) - d
-        return near, far
-
-    @classmethod
-    def cylinder(
-        cls,
-        radius: float,
-        height: float,
-        camera: CameraSpec,
-        *,
-        distance: float = 4.0,
-        reference_height: float | None = None,
-    ) -> TargetModel:
-        """A synthetic model: the outline of an upright cylinder seen from the side (its two
-        sides, its bottom and top edges), for planning without a calibrated picture."""
-        f = camera.focal
-        s = f / distance  # px per metre at that depth
-        w_px = max(2, round(2 * radius * s))
-        h_px = max(2, round(height * s))
-        pts = [(x, 0) for x in range(w_px)] + [(x, h_px - 1) for x in range(w_px)]
-        pts += [(0, y) for y in range(h_px)] + [(w_px - 1, y) for y in range(h_px)]
-        ref = 0.5 * height if reference_height is None else float(reference_height)
-        anchor = (0.5 * w_px, (height - ref) * s)
-        edges = EdgeModel(np.array(pts, dtype=np.int32), distance, (w_px, h_px), anchor)
-        return cls(edges, ref, f, camera.mount_height, radius, height)
-
-
-@dataclass(frozen=True)
-class _Level:
-    depth: float
-    model: EdgeModel
-    py: np.ndarray  # (n,) rows of the model's points in its box
-    px: np.ndarray  # (n,) columns
-    contact: np.ndarray  # (n,) bool: the ground-contact points
-    ry: np.ndarray  # rows of the pixels within threshold of a model point (its box only)
-    rx: np.ndarray  # their columns
-    top: int  # frame row of the model box's top
-    tu0: int  # first frame column of the model box searched
-    tu1: int  # one past the last
 
 
 @dataclass(frozen=True)
@@ -528,99 +392,3 @@ class FootprintSearch:
         tu = math.ceil(self.c0 + j - lv.model.anchor[0])
         w, h = lv.model.size
         return tu, lv.top, tu + w, lv.top + h
-
-
-class _Levels(Sequence[_Level]):
-    """The depth levels of a search, each built on first use (``levels[k]``).
-
-    A frame tests every few levels and grows from those that fit
-    (:meth:`FootprintSearch.score`), so a watch that ends after a few frames builds a fraction
-    of the scaled models; a level built late is the same as one built at once
-    (:func:`_build_level` is pure).
-    """
-
-    def __init__(
-        self,
-        target: TargetModel,
-        layout: list[tuple[float, int, int, int]],
-        disc: np.ndarray,
-    ) -> None:
-        self._target = target
-        self._layout = layout  # (depth [m], top row, first column, one past the last) per level
-        self._disc = disc
-        self._contact = target.contact_mask()
-        self._built: list[_Level | None] = [None] * len(layout)
-
-    def __len__(self) -> int:
-        return len(self._layout)
-
-    @overload
-    def __getitem__(self, k: int) -> _Level: ...
-
-    @overload
-    def __getitem__(self, k: slice) -> list[_Level]: ...
-
-    def __getitem__(self, k: int | slice) -> _Level | list[_Level]:
-        if isinstance(k, slice):
-            return [self[i] for i in range(*k.indices(len(self)))]
-        i = range(len(self._layout))[k]  # negative indices; IndexError past the end
-        lv = self._built[i]
-        if lv is None:
-            lv = self._built[i] = _build_level(
-                self._target, self._contact, self._disc, *self._layout[i]
-            )
-        return lv
-
-    @property
-    def built(self) -> int:
-        """How many levels have been built so far."""
-        return sum(lv is not None for lv in self._built)
-
-
-def _build_level(
-    target: TargetModel,
-    contact_mask: np.ndarray,
-    disc: np.ndarray,
-    d: float,
-    top: int,
-    tu0: int,
-    tu1: int,
-) -> _Level:
-    """One depth level: the model scaled to depth ``d`` [m], its points, its ground-contact
-    points, and the pixels within the threshold (``disc``) of a model point in its box."""
-    m = scale_model(target.edges, d)
-    tmpl = m.mask().astype(np.uint8)
-    # Pixels within threshold of a model point (inside the model's box): the reverse test
-    # counts the image edges there.
-    reach = cv2.dilate(tmpl, disc, borderType=cv2.BORDER_CONSTANT, borderValue=0)
-    contact = _scaled_subset(target.edges, contact_mask, m)
-    ry, rx = np.nonzero(reach)
-    py, px = m.points[:, 1].astype(np.intp), m.points[:, 0].astype(np.intp)
-    return _Level(
-        depth=d,
-        model=m,
-        py=py,
-        px=px,
-        contact=contact[py, px],
-        ry=ry.astype(np.intp),
-        rx=rx.astype(np.intp),
-        top=top,
-        tu0=tu0,
-        tu1=tu1,
-    )
-
-
-def _disc(radius: float) -> np.ndarray:
-    """A binary disc kernel: pixels whose centre is within ``radius`` of the centre pixel's."""
-    r = max(0, math.floor(radius + 1e-9))
-    yy, xx = np.mgrid[-r : r + 1, -r : r + 1]
-    return ((xx * xx + yy * yy) <= math.floor(radius * radius + 1e-9)).astype(np.uint8)
-
-
-def _scaled_subset(model: EdgeModel, keep: np.ndarray, scaled: EdgeModel) -> np.ndarray:
-    """The mask, in ``scaled``'s box, of the points of ``model`` where ``keep`` is True,
-    scaled exactly as :func:`visplan.vision.scale_model` scaled the whole model."""
-    sub = EdgeModel(model.points[keep], model.distance, model.size, model.anchor)
-    part = scale_model(sub, scaled.distance)
-    assert part.size == scaled.size
-    return part.mask()

@@ -55,8 +55,9 @@ import numpy as np
 import shapely
 
 from visplan.errors import VisionError
-from visplan.footprint_search import FootprintSearch, Scores, TargetModel
+from visplan.footprint_search import FootprintSearch, Scores
 from visplan.geometry import Region
+from visplan.target_model import TargetModel
 
 __all__ = [
     "FootprintSearch",
