@@ -102,7 +102,6 @@ def bench_goals(repeat: int) -> None:
 def _old_pinch_rule() -> Iterator[None]:
     """The pass-through rule before pinch points were handled: a line through a vertex counts
     as clear when both of its halves are free, whichever free wedges they lie in."""
-    import numpy as np
 
     from visplan import direction_arcs as da
     from visplan import edge_index as ei
@@ -113,7 +112,11 @@ def _old_pinch_rule() -> Iterator[None]:
             return []
         cuts = da._cuts([a + s for arc in free for a in arc for s in (0.0, math.pi)])
         mids = da._mids(cuts)
-        keep = np.asarray(da._in_arcs(mids, free) & da._in_arcs(mids + math.pi, free))
+        opposite = [m + math.pi for m in mids]
+        keep = [
+            a and b
+            for a, b in zip(da._in_arcs(mids, free), da._in_arcs(opposite, free), strict=True)
+        ]
         return da._arcs_from_mask(cuts, keep)
 
     saved = ei.pass_through_arcs, ta.pass_through_arcs, ta.beside
