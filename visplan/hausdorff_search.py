@@ -68,9 +68,9 @@ _FEW = 8
 #: Derived data of each model, kept across frames while the model lives: ``{step: _Level}``,
 #: ``{(step, width): flat offsets of its cells}`` and ``{("quarters", width): _Quarters}``
 #: (benign if two threads fill one entry at once).
-_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[object, _Level | _Quarters | np.ndarray]] = (
-    weakref.WeakKeyDictionary()
-)
+_PYRAMIDS: weakref.WeakKeyDictionary[
+    EdgeModel, dict[object, _Level | _Quarters | _Corners | np.ndarray]
+] = weakref.WeakKeyDictionary()
 
 
 def _limit(threshold: float) -> int:
@@ -202,15 +202,34 @@ def _within_padded(edges: np.ndarray, threshold: float, pad: int) -> np.ndarray:
     return out
 
 
+def _union(
+    x: np.ndarray, y: np.ndarray, weights: np.ndarray, width: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The positions ``(x + du, y + dv)`` for the four shifts ``(dv, du)`` of :data:`_DV`,
+    :data:`_DU`, each once, as flat indices ``row * width + column`` (int64, ascending), and
+    the ``(n, 4)`` float32 matrix whose column ``i`` holds, at each position, the weight of
+    the point that shift ``i`` brings there (0 if none): ``sum over points of weight *
+    m[s + shift_i + point]`` is then ``m[s + positions] @ matrix[:, i]`` for all four shifts
+    at once, with one read of each pixel the four share (about half as many at step 2)."""
+    sx = (x[None, :] + _DU[:, None]).ravel()
+    sy = (y[None, :] + _DV[:, None]).ravel()
+    keys, inverse = np.unique(sy * width + sx, return_inverse=True)
+    matrix = np.zeros((len(keys), 4), np.float32)
+    np.add.at(matrix, (inverse.ravel(), np.repeat(np.arange(4), len(x))), np.tile(weights, 4))
+    keys.setflags(write=False)
+    matrix.setflags(write=False)
+    return keys, matrix
+
+
 @dataclass(frozen=True)
 class _Quarters:
-    """The model's cells at step 2 as flat offsets in a padded map of row stride ``Wp``, for
-    the four quarters of a 4 x 4 block of translations at once (see :func:`_translations`)."""
+    """The four 2 x 2 quarters of a 4 x 4 block of translations, bounded at step 2 in a padded
+    map ``G`` of row stride ``Wp`` (see :func:`_blocks`): quarter ``i``'s bound is
+    ``G[t + offsets] @ weights[:, i]`` for the block's first translation ``t``."""
 
-    offsets: np.ndarray  # (4 * n_cells,) int64: quarter (dv, du) then cell (y, x)
-    weights: np.ndarray  # (n_cells,) float32, points to a cell
+    offsets: np.ndarray  # (n,) int64: 2 ((y + dv) Wp + (x + du)), cells (x, y), quarters (dv, du)
+    weights: np.ndarray  # (n, 4) float32: the points of the cell quarter i reads there, or 0
     starts: np.ndarray  # (4,) int64: the quarters' first translations, 2 (dv Wp + du)
-    corners: np.ndarray  # (4,) int64: a quarter's four translations, dv Wp + du
 
 
 def _quarters(model: EdgeModel, width: int) -> _Quarters:
@@ -218,13 +237,33 @@ def _quarters(model: EdgeModel, width: int) -> _Quarters:
     key = ("quarters", width)
     if key not in levels:
         lv = _level(model, 2)
-        starts = 2 * (_DV * width + _DU)
-        cells = 2 * (lv.y * width + lv.x)
-        levels[key] = _Quarters(
-            (starts[:, None] + cells[None, :]).ravel(), lv.weights, starts, _DV * width + _DU
-        )
+        cells, weights = _union(lv.x, lv.y, lv.weights, width)
+        levels[key] = _Quarters(2 * cells, weights, 2 * (_DV * width + _DU))
     out = levels[key]
     assert isinstance(out, _Quarters)
+    return out
+
+
+@dataclass(frozen=True)
+class _Corners:
+    """The four translations of a 2 x 2 block, counted in a map of row stride ``Wp`` (see
+    :func:`_exact_blocks`): the count at corner ``i`` is ``near[t + offsets] @ hits[:, i]``
+    for the block's first translation ``t``."""
+
+    offsets: np.ndarray  # (n,) int64: (y + dv) Wp + (x + du), points (x, y), corners (dv, du)
+    hits: np.ndarray  # (n, 4) float32: 1 where corner i puts a model point, else 0
+    corners: np.ndarray  # (4,) int64: the corners' translations from the first, dv Wp + du
+
+
+def _corners(model: EdgeModel, width: int) -> _Corners:
+    levels = _PYRAMIDS.setdefault(model, {})
+    key = ("corners", width)
+    if key not in levels:
+        lv = _level(model, 1)
+        points, hits = _union(lv.x, lv.y, lv.weights, width)
+        levels[key] = _Corners(points, hits, _DV * width + _DU)
+    out = levels[key]
+    assert isinstance(out, _Corners)
     return out
 
 
@@ -239,39 +278,45 @@ def _valid(rows: int, width: int, nv: int, nu: int) -> np.ndarray:
     return flat
 
 
-def _translations(
+def _blocks(
     nearp: np.ndarray, shape: tuple[int, int], model: EdgeModel, k: int, top: int
 ) -> np.ndarray | None:
-    """The translations that may have at least ``k`` model points on the thresholded map, as
-    flat indices ``v * Wp + u`` (int64, no set order) in ``nearp``, the map of
-    :func:`_within_padded` of an image of ``shape`` ``(H, W)`` padded by ``top`` (a power of
-    two, at least 2; ``Wp = W + top``): a superset of those that have, which :func:`_exact`
-    counts exactly. None when the gathers would cost more than one full correlation (dense
-    clutter, :data:`_GATHER_BUDGET`).
+    """The 2 x 2 blocks of translations that may hold one with at least ``k`` model points on
+    the thresholded map, as the flat index ``v * Wp + u`` of each block's first translation
+    (int64, no set order) in ``nearp``, the map of :func:`_within_padded` of an image of
+    ``shape`` ``(H, W)`` padded by ``top`` (a power of two, at least 2; ``Wp = W + top``):
+    their translations inside (``v < H - h + 1``, ``u < W - w + 1``) are a superset of those
+    with ``k`` points, which :func:`_exact_blocks` counts exactly. None when the gathers would
+    cost more than one full correlation (dense clutter, :data:`_GATHER_BUDGET`).
 
     A branch-and-bound over blocks of translations (Huttenlocher and Rucklidge's
     coarse-to-fine search, with exact integer bounds). Write a model point as ``p = s q + r``
     with its cell ``q = p // s`` and ``0 <= r < s``. For every translation ``t = s J + d``
     (``0 <= d < s``) of the ``s x s`` block ``J``, ``t + p = s (J + q) + (d + r)`` with
-    ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= S_s[J + q]``, the max of ``near`` over the
-    ``(2 s - 1)``-square at ``s (J + q)`` (:func:`_sampled_maps`). Summed over the points,
-    ``count(t) <= sum over cells q of weight(q) S_s[J + q]`` for the whole block. At the top
-    step the bound of every block is one small correlation (:func:`_bound`, ``top^2`` times
-    fewer pixels than the full correlation); a block whose bound reaches ``k`` is split in
-    four and its quarters bounded at step ``s / 2`` by gathering ``S_{s/2}`` at their cells,
-    and so on down to blocks of 2 x 2 translations, whose four translations are the result. A
-    translation with ``k`` points has every block around it bounded by at least ``k``, so none
-    is lost; the bounds are sums of small integers (float32 sums exact, and the correlation's
-    rounding is below 0.5).
+    ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= S_s[J + q]``, where ``S_s[a, b]`` is the
+    max of ``near`` over the ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s -
+    2]`` (0 past the edge). Summed over the points, ``count(t) <= sum over cells q of
+    weight(q) S_s[J + q]`` for the whole block. ``S_1 = near``; each ``S_2s`` comes from
+    ``S_s`` by a 3 x 3 max anchored at the top-left (:func:`_grow`) sampled every other pixel
+    (the three squares of side ``2 s - 1`` at ``s a``, ``s (a + 1)``, ``s (a + 2)`` cover the
+    square of side ``4 s - 1`` at ``2 s (a / 2)``). At the top step the bound of every block
+    is one small correlation (:func:`_bound`, ``top^2`` times fewer pixels than the full
+    correlation); a block whose bound reaches ``k`` is split in four and its quarters bounded
+    at step ``s / 2`` by gathering ``S_{s/2}`` at their cells, and so on down to blocks of
+    2 x 2 translations, the result. A translation with ``k`` points has every block around it
+    bounded by at least ``k``, so none is lost; the bounds are sums of small integers (float32
+    sums exact, and the correlation's rounding is below 0.5).
 
     The last gather (step 2) is made in the padded full-size map ``G = _grow(nearp)``, where
     ``S_2[a, b] = G[2 a, 2 b]``: a quarter starting at translation ``(v, u)`` reads
     ``G[v + 2 y, u + 2 x]`` for its cells ``(x, y)``, at flat index ``(v Wp + u) + 2 (y Wp +
     x)``, so its index is its first translation's plus a fixed offset per cell, and the
-    quarters' translations come out as flat indices with no division. Quarters past the last
-    translation are bounded too (they read the zeros of the pad: every index stays within
-    ``H + top - 3`` rows and ``W + top - 3`` columns) and dropped with their translations by
-    one lookup (:func:`_valid`); a quarter with a translation inside reads only the image.
+    quarters come out as flat indices with no division. The four quarters of a block are
+    bounded together from one read of the pixels their cells share (:func:`_union`: 296
+    pixels instead of 576 for LILY at 2.5 m). Quarters past the last translation are bounded
+    too (they read the zeros of the pad: every index stays within ``H + top - 3`` rows and
+    ``W + top - 3`` columns) and their translations are dropped by :func:`_exact_blocks`; a
+    quarter with a translation inside reads only the image.
     """
     H, W = shape
     Wp = nearp.shape[1]
@@ -282,7 +327,6 @@ def _translations(
     maps = _coarser(_even_pixels(grown, H, W), top)  # S_2, S_4, ..., S_top
     bound = _bound(maps[-1], _level(model, top))
     over = bound[: -(-nv // top), : -(-nu // top)] >= k - 0.5
-    q = _quarters(model, Wp)
     if top <= 4:  # the blocks' first translations, by one lookup
         t: np.ndarray | None = _starts(over.shape, top, Wp)[over]
     else:
@@ -291,16 +335,29 @@ def _translations(
     if t is None:
         return None
     if top > 2:  # the quarters of the blocks of 4 x 4, bounded in the padded full-size map
+        q = _quarters(model, Wp)
         if len(t) * len(q.offsets) > budget:
             return None
         gathered = grown.ravel()[t[:, None] + q.offsets[None, :]]
-        keep = gathered.reshape(-1, len(q.weights)).astype(np.float32) @ q.weights >= k - 0.5
-        t = (t[:, None] + q.starts[None, :]).ravel()[keep]
-    t = (t[:, None] + q.corners[None, :]).ravel()
-    t = t[_valid(nearp.shape[0], Wp, nv, nu)[t]]
-    if len(t) * model.n_points > budget:
+        keep = gathered.astype(np.float32) @ q.weights >= k - 0.5
+        t = (t[:, None] + q.starts[None, :])[keep]
+    if len(t) * len(_corners(model, Wp).offsets) > budget:
         return None
     return t
+
+
+def _translations(
+    nearp: np.ndarray, shape: tuple[int, int], model: EdgeModel, k: int, top: int
+) -> np.ndarray | None:
+    """The translations inside of the blocks of :func:`_blocks`, as flat indices ``v * Wp +
+    u`` in ``nearp``; for tests of the bound."""
+    t = _blocks(nearp, shape, model, k, top)
+    if t is None:
+        return None
+    H, W = shape
+    w, h = model.size
+    t = (t[:, None] + _corners(model, nearp.shape[1]).corners[None, :]).ravel()
+    return t[_valid(nearp.shape[0], nearp.shape[1], H - h + 1, W - w + 1)[t]]
 
 
 def _blocks_of_four(
@@ -406,12 +463,13 @@ def _search(
     top = _TOP if top is None else top
     H, W = edges.shape
     nearp = _within_padded(edges, threshold, max(top, 1))
-    t = _translations(nearp, (H, W), model, k, top) if top > 1 else None
-    if t is None:  # top == 1, or dense clutter
-        ok = _correlate(nearp[:H, :W], model.mask(), exact=False) >= k - 1.5
-        v, u = np.nonzero(ok)
-        t = v * nearp.shape[1] + u
-    return _exact(nearp, edges, model, k, _limit(threshold), t)
+    blocks = _blocks(nearp, (H, W), model, k, top) if top > 1 else None
+    if blocks is not None:
+        return _exact_blocks(nearp, edges, model, k, _limit(threshold), blocks)
+    # top == 1, or dense clutter
+    ok = _correlate(nearp[:H, :W], model.mask(), exact=False) >= k - 1.5
+    v, u = np.nonzero(ok)
+    return _exact(nearp, edges, model, k, _limit(threshold), v * nearp.shape[1] + u)
 
 
 @functools.lru_cache(maxsize=8)
@@ -477,6 +535,35 @@ def _exact(
     total = np.uint16 if n < 1 << 16 else np.int64
     count = near.ravel()[at].sum(axis=1, dtype=total)
     keep = count >= k
+    v, u = np.divmod(t[keep], width)
+    return _Found(v, u, count[keep].astype(np.int64), edges, model, k, limit)
+
+
+def _exact_blocks(
+    near: np.ndarray,
+    edges: np.ndarray,
+    model: EdgeModel,
+    k: int,
+    limit: int,
+    blocks: np.ndarray,
+) -> _Found:
+    """:func:`_exact` at the translations inside of the 2 x 2 blocks of translations whose
+    first translations are ``blocks`` (flat indices in ``near``, as :func:`_blocks` gives
+    them; every index the model's points reach from them inside ``near``).
+
+    The four translations of a block are counted together from one read of the pixels their
+    points share (:func:`_union`: 366 instead of 708 for LILY at 4 m, 578 at 2.5 m) and one
+    product with the points' 0/1 matrix (float32 sums of at most ``N < 2^24`` ones, exact);
+    the translations past the last one inside are dropped by one lookup (:func:`_valid`).
+    """
+    H, W = edges.shape
+    w, h = model.size
+    width = near.shape[1]
+    c = _corners(model, width)
+    assert model.n_points < 1 << 24, "float32 counts exact"
+    count = near.ravel()[blocks[:, None] + c.offsets[None, :]].astype(np.float32) @ c.hits
+    t = blocks[:, None] + c.corners[None, :]
+    keep = (count >= k - 0.5) & _valid(near.shape[0], width, H - h + 1, W - w + 1)[t]
     v, u = np.divmod(t[keep], width)
     return _Found(v, u, count[keep].astype(np.int64), edges, model, k, limit)
 
