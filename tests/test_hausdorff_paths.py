@@ -9,6 +9,7 @@ the exact distance transform path of tests/oracles_vision.py.
 
 from __future__ import annotations
 
+import hausdorff_adapters
 import numpy as np
 import pytest
 from oracles_vision import exact_matches, lily_frame, lily_model_image
@@ -44,7 +45,7 @@ def test_the_top_bound_is_the_weighted_sum_of_the_sampled_map(seed, direct, monk
     model = EdgeModel(np.column_stack([flat % w, flat // w]), 4.0, (w, h), (w / 2, h / 2))
     near = (rng.random((H, W)) < rng.choice([0.05, 0.3, 0.8])).astype(np.uint8)
     for top in (2, 4, 8):
-        sampled = hausdorff_search._sampled_maps(near, top)[-1]
+        sampled = hausdorff_adapters.sampled_maps(near, top)[-1]
         level = hausdorff_search._level(model, top)
         rows, cols = -(-(H - h + 1) // top), -(-(W - w + 1) // top)
         got = hausdorff_search._bound(sampled, level)[:rows, :cols]
@@ -98,7 +99,7 @@ def test_counts_and_distances_at_any_translations_are_the_oracle_s(seed):
     for k in range(1, n + 1):
         want = exact_matches(edges, pts, (w, h), k / n, threshold)
         want = {t: (c, hk) for t, (c, hk, _) in want.items() if t[1] * W + t[0] in set(found)}
-        gv, gu, gc, ghk = hausdorff_search._counts_and_distances(
+        gv, gu, gc, ghk = hausdorff_adapters.counts_and_distances(
             edges, near, model, k, threshold, *np.divmod(found, W)
         )
         got = {

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import hausdorff_adapters
 import numpy as np
 import pytest
 from oracles_vision import exact_matches, lily_frame, lily_model_image, squared_distances
@@ -198,7 +199,7 @@ def test_h_k_sees_edges_beyond_the_rows_of_the_translations_checked(above):
         edges[15, 0] = True  # 1 px below the lone point at (0, 14)
     near = hausdorff_search._within(edges, 1.5)
     found = np.array([10]), np.array([0])
-    v, u, count, hk = hausdorff_search._counts_and_distances(edges, near, model, 11, 1.5, *found)
+    v, u, count, hk = hausdorff_adapters.counts_and_distances(edges, near, model, 11, 1.5, *found)
     assert (v.tolist(), u.tolist(), count.tolist(), hk.tolist()) == ([10], [0], [11], [1.0])
     want = exact_matches(edges, model.points, model.size, 1.0, 1.5)
     assert want[(0, 10)] == (11, 1.0, None)
@@ -230,7 +231,7 @@ def test_the_block_bound_keeps_every_translation_with_k_points(seed):
         counts += near[y : y + H - h + 1, x : x + W - w + 1]
     for top in (2, 4, 8):
         for k in range(1, model.n_points + 1):
-            found = hausdorff_search._pyramid(near, model, k, top)
+            found = hausdorff_adapters.pyramid(near, model, k, top)
             if found is None:
                 continue
             v, u = found

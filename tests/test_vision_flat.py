@@ -5,10 +5,11 @@ oracle written another way (tests/oracles_vision.py: the exact distance transfor
 copy per model point, sorted distances; and :func:`visplan.vision.group_matches`, a plain
 breadth-first grouping of Match objects):
 
-- :func:`hausdorff_search._translations` (flat indices in a zero-padded map): every translation
-  it returns keeps the model inside the image, none twice, and it keeps every translation with
-  ``k`` points, for every ``k``, on maps where the model is as wide or as tall as the image and
-  the translations end one pixel before a block does;
+- :func:`hausdorff_search._blocks` (flat indices in a zero-padded map), its translations by
+  ``hausdorff_adapters.translations``: every translation it returns keeps the model inside
+  the image, none twice, and it keeps every translation with ``k`` points, for every ``k``,
+  on maps where the model is as wide or as tall as the image and the translations end one
+  pixel before a block does;
 - :func:`hausdorff_search._code_filter` and :func:`hausdorff_search._distances`: the largest
   code read off the weighted sum over the disc is the code of the exact squared distance, for
   every squared length up to 12 (uint8, uint16 and float32 sums), and h_K at arbitrary
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import math
 
+import hausdorff_adapters
 import numpy as np
 import pytest
 from oracles_vision import exact_matches, squared_distances
@@ -79,7 +81,7 @@ def test_flat_translations_are_inside_once_and_keep_every_k(seed, top, monkeypat
     nv, nu = counts.shape
     for k in range(1, model.n_points + 1):
         nearp = hausdorff_search._within_padded(edges, threshold, top)
-        t = hausdorff_search._translations(nearp, (H, W), model, k, top)
+        t = hausdorff_adapters.translations(nearp, (H, W), model, k, top)
         assert t is not None
         v, u = np.divmod(t, W + top)
         assert len(set(t.tolist())) == len(t), (k, "a translation twice")
@@ -146,7 +148,7 @@ def test_h_k_at_any_translations_for_every_k_is_the_oracle_s(seed, threshold):
     for k in range(1, n + 1):
         want = exact_matches(edges, pts, (w, h), k / n, threshold)
         want = {t: (c, hk) for t, (c, hk, _) in want.items() if t in asked}
-        gv, gu, gc, ghk = hausdorff_search._counts_and_distances(
+        gv, gu, gc, ghk = hausdorff_adapters.counts_and_distances(
             edges, near, model, k, threshold, v, u
         )
         got = {

@@ -7,13 +7,14 @@ distance transform and without one correlation per frame:
 
 - :func:`_within`: the pixels within ``threshold`` of an edge, a dilation by the exact pixel
   disc (the thresholded Euclidean distance transform, without the distances);
-- :func:`_translations`: a coarse-to-fine search over blocks
-  of translations with exact integer bounds (Huttenlocher and Rucklidge's cell
-  decomposition; the top blocks' bounds by one small filter, :func:`_bound`), a superset of
-  the matches, as flat indices in a zero-padded map (no division, no wrap round a row);
-- :func:`_exact`: the exact counts at those translations, and ``h_K`` at those that match
-  (:func:`_distances`, over the window of the matches only);
-- :func:`_search`: the three in turn (one full correlation instead in dense clutter).
+- :func:`_blocks`: a coarse-to-fine search over blocks of translations with exact integer
+  bounds (Huttenlocher and Rucklidge's cell decomposition; the top blocks' bounds by one small
+  filter, :func:`_bound`), down to 2 x 2 blocks whose translations are a superset of the
+  matches, as flat indices in a zero-padded map (no division, no wrap round a row);
+- :func:`_exact_blocks`: the exact counts at those translations, four at a time, and ``h_K``
+  at those that match when asked (:func:`_distances`, over the window of the matches only);
+- :func:`_search`: the three in turn (one full correlation and :func:`_exact` instead in dense
+  clutter).
 
 Private to :mod:`visplan.vision` (its public functions check the input). Frames as there:
 image pixels ``(x, y)`` = ``(u, v)``, x right, y down; a translation ``(u, v)`` puts model point
@@ -34,7 +35,7 @@ import numpy as np
 from visplan.edge_model import EdgeModel
 
 #: Side [px] of the blocks of translations whose bounds one small correlation gives (a power of
-#: two): the pyramid in :func:`_translations` halves the blocks down to 2 x 2 translations.
+#: two): the pyramid in :func:`_blocks` halves the blocks down to 2 x 2 translations.
 _TOP = 4
 
 #: :func:`_search` falls back to one full correlation when the blocks that survive the
@@ -54,7 +55,7 @@ _DU = np.array([0, 1, 0, 1])
 #: bounds, so this changes only the time.
 _DIRECT_CELLS = 100
 
-#: The 3 x 3 square of :func:`_sampled_maps` (read-only).
+#: The 3 x 3 square of :func:`_grow` (read-only).
 _SQUARE = np.ones((3, 3), np.uint8)
 _SQUARE.setflags(write=False)
 
@@ -66,7 +67,8 @@ _CHUNK = 2048
 _FEW = 8
 
 #: Derived data of each model, kept across frames while the model lives: ``{step: _Level}``,
-#: ``{(step, width): flat offsets of its cells}`` and ``{("quarters", width): _Quarters}``
+#: ``{(step, width): flat offsets of its cells}``, ``{("quarters", width): _Quarters}`` and
+#: ``{("corners", width): _Corners}``
 #: (benign if two threads fill one entry at once).
 _PYRAMIDS: weakref.WeakKeyDictionary[
     EdgeModel, dict[object, _Level | _Quarters | _Corners | np.ndarray]
@@ -99,8 +101,7 @@ def _within(edges: np.ndarray, threshold: float) -> np.ndarray:
 
     A dilation by the disc of the offsets ``dx^2 + dy^2 <= threshold^2``: exactly the pixels
     whose distance transform is within the threshold, without computing the distances (the
-    matcher needs them only at the few translations that match, see
-    :func:`_counts_and_distances`).
+    matcher needs them only at the few translations that match, see :func:`_distances`).
     """
     src = edges.view(np.uint8) if edges.dtype == np.bool_ else edges
     return cv2.dilate(src, _disc(_limit(threshold)), borderType=cv2.BORDER_CONSTANT, borderValue=0)
@@ -161,23 +162,11 @@ def _even_pixels(m: np.ndarray, rows: int, cols: int) -> np.ndarray:
     return m[:rows:2, :span].view(np.dtype("<u2")).astype(np.uint8)
 
 
-def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
-    """``[S_1, S_2, S_4, ..., S_top]``: ``S_s[a, b]`` is the max of ``near`` over the
-    ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s - 2]`` (0 past the edge), so
-    ``S_1 = near``. Each map comes from the one before by a 3 x 3 max anchored at the top-left
-    (:func:`_grow`), sampled every other pixel: the three squares of side ``2 s - 1`` at
-    ``s a``, ``s (a + 1)`` and ``s (a + 2)`` cover ``[s a, s a + 4 s - 2]``, the square of side
-    ``4 s - 1`` at ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near``
-    is full size.
-    """
-    if top < 2:
-        return [near]
-    rows, cols = near.shape
-    return [near, *_coarser(_even_pixels(_grow(near), rows, cols), top)]
-
-
 def _coarser(s2: np.ndarray, top: int) -> list[np.ndarray]:
-    """``[S_2, S_4, ..., S_top]`` of :func:`_sampled_maps` from ``S_2``."""
+    """``[S_2, S_4, ..., S_top]`` from ``S_2``: each map the one before grown by a 3 x 3 max
+    anchored at the top-left (:func:`_grow`) and sampled every other pixel, where ``S_s[a, b]``
+    is the max of the thresholded map over the ``(2 s - 1)``-square at ``(s a, s b)`` (see
+    :func:`_blocks`)."""
     maps = [s2]
     while len(maps) < top.bit_length() - 1:
         rows, cols = maps[-1].shape
@@ -188,7 +177,7 @@ def _coarser(s2: np.ndarray, top: int) -> list[np.ndarray]:
 def _within_padded(edges: np.ndarray, threshold: float, pad: int) -> np.ndarray:
     """:func:`_within` of a C-contiguous ``(H, W)`` edge map (bool or uint8) in the top-left
     corner of an ``(H + pad, W + pad)`` uint8 map of zeros: the flat indices ``v * (W + pad) +
-    u`` of :func:`_translations` then never wrap round to the next row, and the blocks past the
+    u`` of :func:`_blocks` then never wrap round to the next row, and the blocks past the
     last translation read zeros, in bounds, instead of the next row."""
     H, W = edges.shape
     src = edges.view(np.uint8) if edges.dtype == np.bool_ else edges
@@ -346,20 +335,6 @@ def _blocks(
     return t
 
 
-def _translations(
-    nearp: np.ndarray, shape: tuple[int, int], model: EdgeModel, k: int, top: int
-) -> np.ndarray | None:
-    """The translations inside of the blocks of :func:`_blocks`, as flat indices ``v * Wp +
-    u`` in ``nearp``; for tests of the bound."""
-    t = _blocks(nearp, shape, model, k, top)
-    if t is None:
-        return None
-    H, W = shape
-    w, h = model.size
-    t = (t[:, None] + _corners(model, nearp.shape[1]).corners[None, :]).ravel()
-    return t[_valid(nearp.shape[0], nearp.shape[1], H - h + 1, W - w + 1)[t]]
-
-
 def _blocks_of_four(
     maps: list[np.ndarray],
     model: EdgeModel,
@@ -373,7 +348,7 @@ def _blocks_of_four(
 ) -> np.ndarray | None:
     """The blocks of 4 x 4 translations inside the blocks ``(bj, bi)`` of ``top x top``
     (``top`` at least 8) whose bounds reach ``k``, as their first translations' flat indices
-    in a map of row stride ``width``; by the steps of :func:`_translations` on the sampled
+    in a map of row stride ``width``; by the steps of :func:`_blocks` on the sampled
     maps ``[S_2, S_4, ..., S_top]``, blocks as (row, column). None past the ``budget``."""
     nv, nu = size
     step = top
@@ -402,18 +377,6 @@ def _starts(shape: tuple[int, int], step: int, width: int) -> np.ndarray:
     out = (step * width * np.arange(rows))[:, None] + (step * np.arange(cols))[None, :]
     out.setflags(write=False)
     return out
-
-
-def _pyramid(
-    near: np.ndarray, model: EdgeModel, k: int, top: int
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`_translations` of an unpadded thresholded map ``near`` (a copy is padded), as
-    rows and columns ``(v, u)``; for tests of the bound."""
-    H, W = near.shape
-    nearp = np.zeros((H + top, W + top), np.uint8)
-    nearp[:H, :W] = near
-    t = _translations(nearp, (H, W), model, k, top)
-    return None if t is None else np.divmod(t, W + top)
 
 
 def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
@@ -454,11 +417,12 @@ def _search(
 ) -> _Found:
     """Every translation ``(v, u)`` keeping the model inside the C-contiguous bool edge map
     ``edges`` with at least ``k`` model points within ``threshold`` [px] of an edge, with its
-    count, and ``h_K`` on demand (:func:`_exact`).
+    count, and ``h_K`` on demand (:class:`_Found`).
 
-    The translations that may match come from :func:`_translations` (``top``, by default
-    :data:`_TOP`, the side of its top blocks); ``top=1``, or dense clutter, counts every
-    translation by one full correlation instead (the same matches).
+    The translations that may match come from :func:`_blocks` (``top``, by default
+    :data:`_TOP`, the side of its top blocks) and are counted by :func:`_exact_blocks`;
+    ``top=1``, or dense clutter, bounds every translation by one full correlation instead and
+    counts those that may match by :func:`_exact` (the same matches).
     """
     top = _TOP if top is None else top
     H, W = edges.shape
@@ -661,22 +625,3 @@ def _distances(
         d = dist[at[start : start + _CHUNK]].astype(np.float64)
         hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
     return hk
-
-
-def _counts_and_distances(
-    edges: np.ndarray,
-    near: np.ndarray,
-    model: EdgeModel,
-    k: int,
-    threshold: float,
-    v: np.ndarray,
-    u: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(v, u, count, h_K)`` by :func:`_exact` at the translations ``(v, u)`` (int64 arrays,
-    each keeping the model inside the image) of the C-contiguous bool edge map ``edges``, with
-    ``near`` its :func:`_within` at ``threshold`` [px]."""
-    if len(v) == 0:
-        empty = np.zeros(0, np.int64)
-        return empty, empty, empty, np.zeros(0)
-    found = _exact(near, edges, model, k, _limit(threshold), v * near.shape[1] + u)
-    return found.v, found.u, found.count, found.distances()

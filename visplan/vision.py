@@ -31,7 +31,7 @@ Here:
   ``K`` points on it are found by a coarse-to-fine search over blocks of translations with
   exact integer bounds (Huttenlocher and Rucklidge's cell decomposition: one small
   correlation bounds every 4 x 4 block, gathers refine the few that may match, see
-  :func:`visplan.hausdorff_search._translations`), and their counts and ``h_K`` are exact
+  :func:`visplan.hausdorff_search._blocks`), and their counts and ``h_K`` are exact
   (one full correlation in dense clutter instead, the same result). An optional *reverse*
   check (the fraction of the image edge points inside the translated model's box that lie
   within ``threshold`` of a model point) rejects translations where the model only fits
