@@ -195,7 +195,8 @@ def _union(
     x: np.ndarray, y: np.ndarray, weights: np.ndarray, width: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """The positions ``(x + du, y + dv)`` for the four shifts ``(dv, du)`` of :data:`_DV`,
-    :data:`_DU`, each once, as flat indices ``row * width + column`` (int64, ascending), and
+    :data:`_DU`, each once, as flat indices ``row * width + column`` (int64, ascending; a
+    ``width`` above every ``x + 1``, as a padded map's is, keeps distinct positions apart), and
     the ``(n, 4)`` float32 matrix whose column ``i`` holds, at each position, the weight of
     the point that shift ``i`` brings there (0 if none): ``sum over points of weight *
     m[s + shift_i + point]`` is then ``m[s + positions] @ matrix[:, i]`` for all four shifts
