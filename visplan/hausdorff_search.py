@@ -7,13 +7,14 @@ distance transform and without one correlation per frame:
 
 - :func:`_within`: the pixels within ``threshold`` of an edge, a dilation by the exact pixel
   disc (the thresholded Euclidean distance transform, without the distances);
-- :func:`_translations`: a coarse-to-fine search over blocks
-  of translations with exact integer bounds (Huttenlocher and Rucklidge's cell
-  decomposition; the top blocks' bounds by one small filter, :func:`_bound`), a superset of
-  the matches, as flat indices in a zero-padded map (no division, no wrap round a row);
-- :func:`_exact`: the exact counts at those translations, and ``h_K`` at those that match
-  (:func:`_distances`, over the window of the matches only);
-- :func:`_search`: the three in turn (one full correlation instead in dense clutter).
+- :func:`_blocks`: a coarse-to-fine search over blocks of translations with exact integer
+  bounds (Huttenlocher and Rucklidge's cell decomposition; the top blocks' bounds by one small
+  filter, :func:`_bound`), down to 2 x 2 blocks whose translations are a superset of the
+  matches, as flat indices in a zero-padded map (no division, no wrap round a row);
+- :func:`_exact_blocks`: the exact counts at those translations, four at a time, and ``h_K``
+  at those that match when asked (:func:`_distances`, over the window of the matches only);
+- :func:`_search`: the three in turn (one full correlation and :func:`_exact` instead in dense
+  clutter).
 
 Private to :mod:`visplan.vision` (its public functions check the input). Frames as there:
 image pixels ``(x, y)`` = ``(u, v)``, x right, y down; a translation ``(u, v)`` puts model point
@@ -34,7 +35,7 @@ import numpy as np
 from visplan.edge_model import EdgeModel
 
 #: Side [px] of the blocks of translations whose bounds one small correlation gives (a power of
-#: two): the pyramid in :func:`_translations` halves the blocks down to 2 x 2 translations.
+#: two): the pyramid in :func:`_blocks` halves the blocks down to 2 x 2 translations.
 _TOP = 4
 
 #: :func:`_search` falls back to one full correlation when the blocks that survive the
@@ -54,7 +55,7 @@ _DU = np.array([0, 1, 0, 1])
 #: bounds, so this changes only the time.
 _DIRECT_CELLS = 100
 
-#: The 3 x 3 square of :func:`_sampled_maps` (read-only).
+#: The 3 x 3 square of :func:`_grow` (read-only).
 _SQUARE = np.ones((3, 3), np.uint8)
 _SQUARE.setflags(write=False)
 
@@ -66,11 +67,12 @@ _CHUNK = 2048
 _FEW = 8
 
 #: Derived data of each model, kept across frames while the model lives: ``{step: _Level}``,
-#: ``{(step, width): flat offsets of its cells}`` and ``{("quarters", width): _Quarters}``
+#: ``{(step, width): flat offsets of its cells}``, ``{("quarters", width): _Quarters}`` and
+#: ``{("corners", width): _Corners}``
 #: (benign if two threads fill one entry at once).
-_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[object, _Level | _Quarters | np.ndarray]] = (
-    weakref.WeakKeyDictionary()
-)
+_PYRAMIDS: weakref.WeakKeyDictionary[
+    EdgeModel, dict[object, _Level | _Quarters | _Corners | np.ndarray]
+] = weakref.WeakKeyDictionary()
 
 
 def _limit(threshold: float) -> int:
@@ -99,8 +101,7 @@ def _within(edges: np.ndarray, threshold: float) -> np.ndarray:
 
     A dilation by the disc of the offsets ``dx^2 + dy^2 <= threshold^2``: exactly the pixels
     whose distance transform is within the threshold, without computing the distances (the
-    matcher needs them only at the few translations that match, see
-    :func:`_counts_and_distances`).
+    matcher needs them only at the few translations that match, see :func:`_distances`).
     """
     src = edges.view(np.uint8) if edges.dtype == np.bool_ else edges
     return cv2.dilate(src, _disc(_limit(threshold)), borderType=cv2.BORDER_CONSTANT, borderValue=0)
@@ -161,23 +162,11 @@ def _even_pixels(m: np.ndarray, rows: int, cols: int) -> np.ndarray:
     return m[:rows:2, :span].view(np.dtype("<u2")).astype(np.uint8)
 
 
-def _sampled_maps(near: np.ndarray, top: int) -> list[np.ndarray]:
-    """``[S_1, S_2, S_4, ..., S_top]``: ``S_s[a, b]`` is the max of ``near`` over the
-    ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s - 2]`` (0 past the edge), so
-    ``S_1 = near``. Each map comes from the one before by a 3 x 3 max anchored at the top-left
-    (:func:`_grow`), sampled every other pixel: the three squares of side ``2 s - 1`` at
-    ``s a``, ``s (a + 1)`` and ``s (a + 2)`` cover ``[s a, s a + 4 s - 2]``, the square of side
-    ``4 s - 1`` at ``2 s (a / 2)``; every map is a quarter of the one before, and only ``near``
-    is full size.
-    """
-    if top < 2:
-        return [near]
-    rows, cols = near.shape
-    return [near, *_coarser(_even_pixels(_grow(near), rows, cols), top)]
-
-
 def _coarser(s2: np.ndarray, top: int) -> list[np.ndarray]:
-    """``[S_2, S_4, ..., S_top]`` of :func:`_sampled_maps` from ``S_2``."""
+    """``[S_2, S_4, ..., S_top]`` from ``S_2``: each map the one before grown by a 3 x 3 max
+    anchored at the top-left (:func:`_grow`) and sampled every other pixel, where ``S_s[a, b]``
+    is the max of the thresholded map over the ``(2 s - 1)``-square at ``(s a, s b)`` (see
+    :func:`_blocks`)."""
     maps = [s2]
     while len(maps) < top.bit_length() - 1:
         rows, cols = maps[-1].shape
@@ -188,7 +177,7 @@ def _coarser(s2: np.ndarray, top: int) -> list[np.ndarray]:
 def _within_padded(edges: np.ndarray, threshold: float, pad: int) -> np.ndarray:
     """:func:`_within` of a C-contiguous ``(H, W)`` edge map (bool or uint8) in the top-left
     corner of an ``(H + pad, W + pad)`` uint8 map of zeros: the flat indices ``v * (W + pad) +
-    u`` of :func:`_translations` then never wrap round to the next row, and the blocks past the
+    u`` of :func:`_blocks` then never wrap round to the next row, and the blocks past the
     last translation read zeros, in bounds, instead of the next row."""
     H, W = edges.shape
     src = edges.view(np.uint8) if edges.dtype == np.bool_ else edges
@@ -202,15 +191,35 @@ def _within_padded(edges: np.ndarray, threshold: float, pad: int) -> np.ndarray:
     return out
 
 
+def _union(
+    x: np.ndarray, y: np.ndarray, weights: np.ndarray, width: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The positions ``(x + du, y + dv)`` for the four shifts ``(dv, du)`` of :data:`_DV`,
+    :data:`_DU`, each once, as flat indices ``row * width + column`` (int64, ascending; a
+    ``width`` above every ``x + 1``, as a padded map's is, keeps distinct positions apart), and
+    the ``(n, 4)`` float32 matrix whose column ``i`` holds, at each position, the weight of
+    the point that shift ``i`` brings there (0 if none): ``sum over points of weight *
+    m[s + shift_i + point]`` is then ``m[s + positions] @ matrix[:, i]`` for all four shifts
+    at once, with one read of each pixel the four share (about half as many at step 2)."""
+    sx = (x[None, :] + _DU[:, None]).ravel()
+    sy = (y[None, :] + _DV[:, None]).ravel()
+    keys, inverse = np.unique(sy * width + sx, return_inverse=True)
+    matrix = np.zeros((len(keys), 4), np.float32)
+    np.add.at(matrix, (inverse.ravel(), np.repeat(np.arange(4), len(x))), np.tile(weights, 4))
+    keys.setflags(write=False)
+    matrix.setflags(write=False)
+    return keys, matrix
+
+
 @dataclass(frozen=True)
 class _Quarters:
-    """The model's cells at step 2 as flat offsets in a padded map of row stride ``Wp``, for
-    the four quarters of a 4 x 4 block of translations at once (see :func:`_translations`)."""
+    """The four 2 x 2 quarters of a 4 x 4 block of translations, bounded at step 2 in a padded
+    map ``G`` of row stride ``Wp`` (see :func:`_blocks`): quarter ``i``'s bound is
+    ``G[t + offsets] @ weights[:, i]`` for the block's first translation ``t``."""
 
-    offsets: np.ndarray  # (4 * n_cells,) int64: quarter (dv, du) then cell (y, x)
-    weights: np.ndarray  # (n_cells,) float32, points to a cell
+    offsets: np.ndarray  # (n,) int64: 2 ((y + dv) Wp + (x + du)), cells (x, y), quarters (dv, du)
+    weights: np.ndarray  # (n, 4) float32: the points of the cell quarter i reads there, or 0
     starts: np.ndarray  # (4,) int64: the quarters' first translations, 2 (dv Wp + du)
-    corners: np.ndarray  # (4,) int64: a quarter's four translations, dv Wp + du
 
 
 def _quarters(model: EdgeModel, width: int) -> _Quarters:
@@ -218,13 +227,33 @@ def _quarters(model: EdgeModel, width: int) -> _Quarters:
     key = ("quarters", width)
     if key not in levels:
         lv = _level(model, 2)
-        starts = 2 * (_DV * width + _DU)
-        cells = 2 * (lv.y * width + lv.x)
-        levels[key] = _Quarters(
-            (starts[:, None] + cells[None, :]).ravel(), lv.weights, starts, _DV * width + _DU
-        )
+        cells, weights = _union(lv.x, lv.y, lv.weights, width)
+        levels[key] = _Quarters(2 * cells, weights, 2 * (_DV * width + _DU))
     out = levels[key]
     assert isinstance(out, _Quarters)
+    return out
+
+
+@dataclass(frozen=True)
+class _Corners:
+    """The four translations of a 2 x 2 block, counted in a map of row stride ``Wp`` (see
+    :func:`_exact_blocks`): the count at corner ``i`` is ``near[t + offsets] @ hits[:, i]``
+    for the block's first translation ``t``."""
+
+    offsets: np.ndarray  # (n,) int64: (y + dv) Wp + (x + du), points (x, y), corners (dv, du)
+    hits: np.ndarray  # (n, 4) float32: 1 where corner i puts a model point, else 0
+    corners: np.ndarray  # (4,) int64: the corners' translations from the first, dv Wp + du
+
+
+def _corners(model: EdgeModel, width: int) -> _Corners:
+    levels = _PYRAMIDS.setdefault(model, {})
+    key = ("corners", width)
+    if key not in levels:
+        lv = _level(model, 1)
+        points, hits = _union(lv.x, lv.y, lv.weights, width)
+        levels[key] = _Corners(points, hits, _DV * width + _DU)
+    out = levels[key]
+    assert isinstance(out, _Corners)
     return out
 
 
@@ -239,39 +268,45 @@ def _valid(rows: int, width: int, nv: int, nu: int) -> np.ndarray:
     return flat
 
 
-def _translations(
+def _blocks(
     nearp: np.ndarray, shape: tuple[int, int], model: EdgeModel, k: int, top: int
 ) -> np.ndarray | None:
-    """The translations that may have at least ``k`` model points on the thresholded map, as
-    flat indices ``v * Wp + u`` (int64, no set order) in ``nearp``, the map of
-    :func:`_within_padded` of an image of ``shape`` ``(H, W)`` padded by ``top`` (a power of
-    two, at least 2; ``Wp = W + top``): a superset of those that have, which :func:`_exact`
-    counts exactly. None when the gathers would cost more than one full correlation (dense
-    clutter, :data:`_GATHER_BUDGET`).
+    """The 2 x 2 blocks of translations that may hold one with at least ``k`` model points on
+    the thresholded map, as the flat index ``v * Wp + u`` of each block's first translation
+    (int64, no set order) in ``nearp``, the map of :func:`_within_padded` of an image of
+    ``shape`` ``(H, W)`` padded by ``top`` (a power of two, at least 2; ``Wp = W + top``):
+    their translations inside (``v < H - h + 1``, ``u < W - w + 1``) are a superset of those
+    with ``k`` points, which :func:`_exact_blocks` counts exactly. None when the gathers would
+    cost more than one full correlation (dense clutter, :data:`_GATHER_BUDGET`).
 
     A branch-and-bound over blocks of translations (Huttenlocher and Rucklidge's
     coarse-to-fine search, with exact integer bounds). Write a model point as ``p = s q + r``
     with its cell ``q = p // s`` and ``0 <= r < s``. For every translation ``t = s J + d``
     (``0 <= d < s``) of the ``s x s`` block ``J``, ``t + p = s (J + q) + (d + r)`` with
-    ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= S_s[J + q]``, the max of ``near`` over the
-    ``(2 s - 1)``-square at ``s (J + q)`` (:func:`_sampled_maps`). Summed over the points,
-    ``count(t) <= sum over cells q of weight(q) S_s[J + q]`` for the whole block. At the top
-    step the bound of every block is one small correlation (:func:`_bound`, ``top^2`` times
-    fewer pixels than the full correlation); a block whose bound reaches ``k`` is split in
-    four and its quarters bounded at step ``s / 2`` by gathering ``S_{s/2}`` at their cells,
-    and so on down to blocks of 2 x 2 translations, whose four translations are the result. A
-    translation with ``k`` points has every block around it bounded by at least ``k``, so none
-    is lost; the bounds are sums of small integers (float32 sums exact, and the correlation's
-    rounding is below 0.5).
+    ``0 <= d + r <= 2 s - 2``, so ``near[t + p] <= S_s[J + q]``, where ``S_s[a, b]`` is the
+    max of ``near`` over the ``(2 s - 1)``-square ``[s a, s a + 2 s - 2] x [s b, s b + 2 s -
+    2]`` (0 past the edge). Summed over the points, ``count(t) <= sum over cells q of
+    weight(q) S_s[J + q]`` for the whole block. ``S_1 = near``; each ``S_2s`` comes from
+    ``S_s`` by a 3 x 3 max anchored at the top-left (:func:`_grow`) sampled every other pixel
+    (the three squares of side ``2 s - 1`` at ``s a``, ``s (a + 1)``, ``s (a + 2)`` cover the
+    square of side ``4 s - 1`` at ``2 s (a / 2)``). At the top step the bound of every block
+    is one small correlation (:func:`_bound`, ``top^2`` times fewer pixels than the full
+    correlation); a block whose bound reaches ``k`` is split in four and its quarters bounded
+    at step ``s / 2`` by gathering ``S_{s/2}`` at their cells, and so on down to blocks of
+    2 x 2 translations, the result. A translation with ``k`` points has every block around it
+    bounded by at least ``k``, so none is lost; the bounds are sums of small integers (float32
+    sums exact, and the correlation's rounding is below 0.5).
 
     The last gather (step 2) is made in the padded full-size map ``G = _grow(nearp)``, where
     ``S_2[a, b] = G[2 a, 2 b]``: a quarter starting at translation ``(v, u)`` reads
     ``G[v + 2 y, u + 2 x]`` for its cells ``(x, y)``, at flat index ``(v Wp + u) + 2 (y Wp +
     x)``, so its index is its first translation's plus a fixed offset per cell, and the
-    quarters' translations come out as flat indices with no division. Quarters past the last
-    translation are bounded too (they read the zeros of the pad: every index stays within
-    ``H + top - 3`` rows and ``W + top - 3`` columns) and dropped with their translations by
-    one lookup (:func:`_valid`); a quarter with a translation inside reads only the image.
+    quarters come out as flat indices with no division. The four quarters of a block are
+    bounded together from one read of the pixels their cells share (:func:`_union`: 296
+    pixels instead of 576 for LILY at 2.5 m). Quarters past the last translation are bounded
+    too (they read the zeros of the pad: every index stays within ``H + top - 3`` rows and
+    ``W + top - 3`` columns) and their translations are dropped by :func:`_exact_blocks`; a
+    quarter with a translation inside reads only the image.
     """
     H, W = shape
     Wp = nearp.shape[1]
@@ -282,7 +317,6 @@ def _translations(
     maps = _coarser(_even_pixels(grown, H, W), top)  # S_2, S_4, ..., S_top
     bound = _bound(maps[-1], _level(model, top))
     over = bound[: -(-nv // top), : -(-nu // top)] >= k - 0.5
-    q = _quarters(model, Wp)
     if top <= 4:  # the blocks' first translations, by one lookup
         t: np.ndarray | None = _starts(over.shape, top, Wp)[over]
     else:
@@ -291,14 +325,13 @@ def _translations(
     if t is None:
         return None
     if top > 2:  # the quarters of the blocks of 4 x 4, bounded in the padded full-size map
+        q = _quarters(model, Wp)
         if len(t) * len(q.offsets) > budget:
             return None
         gathered = grown.ravel()[t[:, None] + q.offsets[None, :]]
-        keep = gathered.reshape(-1, len(q.weights)).astype(np.float32) @ q.weights >= k - 0.5
-        t = (t[:, None] + q.starts[None, :]).ravel()[keep]
-    t = (t[:, None] + q.corners[None, :]).ravel()
-    t = t[_valid(nearp.shape[0], Wp, nv, nu)[t]]
-    if len(t) * model.n_points > budget:
+        keep = gathered.astype(np.float32) @ q.weights >= k - 0.5
+        t = (t[:, None] + q.starts[None, :])[keep]
+    if len(t) * len(_corners(model, Wp).offsets) > budget:
         return None
     return t
 
@@ -316,7 +349,7 @@ def _blocks_of_four(
 ) -> np.ndarray | None:
     """The blocks of 4 x 4 translations inside the blocks ``(bj, bi)`` of ``top x top``
     (``top`` at least 8) whose bounds reach ``k``, as their first translations' flat indices
-    in a map of row stride ``width``; by the steps of :func:`_translations` on the sampled
+    in a map of row stride ``width``; by the steps of :func:`_blocks` on the sampled
     maps ``[S_2, S_4, ..., S_top]``, blocks as (row, column). None past the ``budget``."""
     nv, nu = size
     step = top
@@ -345,18 +378,6 @@ def _starts(shape: tuple[int, int], step: int, width: int) -> np.ndarray:
     out = (step * width * np.arange(rows))[:, None] + (step * np.arange(cols))[None, :]
     out.setflags(write=False)
     return out
-
-
-def _pyramid(
-    near: np.ndarray, model: EdgeModel, k: int, top: int
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """:func:`_translations` of an unpadded thresholded map ``near`` (a copy is padded), as
-    rows and columns ``(v, u)``; for tests of the bound."""
-    H, W = near.shape
-    nearp = np.zeros((H + top, W + top), np.uint8)
-    nearp[:H, :W] = near
-    t = _translations(nearp, (H, W), model, k, top)
-    return None if t is None else np.divmod(t, W + top)
 
 
 def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
@@ -397,21 +418,23 @@ def _search(
 ) -> _Found:
     """Every translation ``(v, u)`` keeping the model inside the C-contiguous bool edge map
     ``edges`` with at least ``k`` model points within ``threshold`` [px] of an edge, with its
-    count, and ``h_K`` on demand (:func:`_exact`).
+    count, and ``h_K`` on demand (:class:`_Found`).
 
-    The translations that may match come from :func:`_translations` (``top``, by default
-    :data:`_TOP`, the side of its top blocks); ``top=1``, or dense clutter, counts every
-    translation by one full correlation instead (the same matches).
+    The translations that may match come from :func:`_blocks` (``top``, by default
+    :data:`_TOP`, the side of its top blocks) and are counted by :func:`_exact_blocks`;
+    ``top=1``, or dense clutter, bounds every translation by one full correlation instead and
+    counts those that may match by :func:`_exact` (the same matches).
     """
     top = _TOP if top is None else top
     H, W = edges.shape
     nearp = _within_padded(edges, threshold, max(top, 1))
-    t = _translations(nearp, (H, W), model, k, top) if top > 1 else None
-    if t is None:  # top == 1, or dense clutter
-        ok = _correlate(nearp[:H, :W], model.mask(), exact=False) >= k - 1.5
-        v, u = np.nonzero(ok)
-        t = v * nearp.shape[1] + u
-    return _exact(nearp, edges, model, k, _limit(threshold), t)
+    blocks = _blocks(nearp, (H, W), model, k, top) if top > 1 else None
+    if blocks is not None:
+        return _exact_blocks(nearp, edges, model, k, _limit(threshold), blocks)
+    # top == 1, or dense clutter
+    ok = _correlate(nearp[:H, :W], model.mask(), exact=False) >= k - 1.5
+    v, u = np.nonzero(ok)
+    return _exact(nearp, edges, model, k, _limit(threshold), v * nearp.shape[1] + u)
 
 
 @functools.lru_cache(maxsize=8)
@@ -477,6 +500,35 @@ def _exact(
     total = np.uint16 if n < 1 << 16 else np.int64
     count = near.ravel()[at].sum(axis=1, dtype=total)
     keep = count >= k
+    v, u = np.divmod(t[keep], width)
+    return _Found(v, u, count[keep].astype(np.int64), edges, model, k, limit)
+
+
+def _exact_blocks(
+    near: np.ndarray,
+    edges: np.ndarray,
+    model: EdgeModel,
+    k: int,
+    limit: int,
+    blocks: np.ndarray,
+) -> _Found:
+    """:func:`_exact` at the translations inside of the 2 x 2 blocks of translations whose
+    first translations are ``blocks`` (flat indices in ``near``, as :func:`_blocks` gives
+    them; every index the model's points reach from them inside ``near``).
+
+    The four translations of a block are counted together from one read of the pixels their
+    points share (:func:`_union`: 366 instead of 708 for LILY at 4 m, 578 at 2.5 m) and one
+    product with the points' 0/1 matrix (float32 sums of at most ``N < 2^24`` ones, exact);
+    the translations past the last one inside are dropped by one lookup (:func:`_valid`).
+    """
+    H, W = edges.shape
+    w, h = model.size
+    width = near.shape[1]
+    c = _corners(model, width)
+    assert model.n_points < 1 << 24, "float32 counts exact"
+    count = near.ravel()[blocks[:, None] + c.offsets[None, :]].astype(np.float32) @ c.hits
+    t = blocks[:, None] + c.corners[None, :]
+    keep = (count >= k - 0.5) & _valid(near.shape[0], width, H - h + 1, W - w + 1)[t]
     v, u = np.divmod(t[keep], width)
     return _Found(v, u, count[keep].astype(np.int64), edges, model, k, limit)
 
@@ -574,22 +626,3 @@ def _distances(
         d = dist[at[start : start + _CHUNK]].astype(np.float64)
         hk[start : start + _CHUNK] = np.partition(d, k - 1, axis=1)[:, k - 1]
     return hk
-
-
-def _counts_and_distances(
-    edges: np.ndarray,
-    near: np.ndarray,
-    model: EdgeModel,
-    k: int,
-    threshold: float,
-    v: np.ndarray,
-    u: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """``(v, u, count, h_K)`` by :func:`_exact` at the translations ``(v, u)`` (int64 arrays,
-    each keeping the model inside the image) of the C-contiguous bool edge map ``edges``, with
-    ``near`` its :func:`_within` at ``threshold`` [px]."""
-    if len(v) == 0:
-        empty = np.zeros(0, np.int64)
-        return empty, empty, empty, np.zeros(0)
-    found = _exact(near, edges, model, k, _limit(threshold), v * near.shape[1] + u)
-    return found.v, found.u, found.count, found.distances()
