@@ -8,16 +8,17 @@ builds, from the scene alone:
 - a plain grey floor (no checker texture: it floods Canny edge images); cameras paint it into
   their images rather than have the renderer draw it (pixel-identical and faster, see
   :class:`sim.sensors.FloorPaint`);
-- the walls: one rectangle ``wall_thickness`` deep outside each boundary edge, extruded to
-  ``scene.wall_height`` and split at every door (``scene.doors``);
+- the walls (:mod:`sim.walls`): one rectangle ``wall_thickness`` deep outside each boundary
+  edge, extruded to ``scene.wall_height`` and split at every door (``scene.doors``);
 - a corridor beyond every door, ``corridor_length`` long and as wide as the door, walled on
   both sides and closed at its far end, so that a robot can wait outside;
 - every obstacle (``scene.obstacles``, unmerged) extruded to its height and coloured by kind
   (:data:`visplan.drawing.scene.KIND_COLOURS`); non-convex footprints are split into convex
-  pieces (:func:`convex_pieces`: rectangles for rectilinear footprints such as an L-shaped
-  desk, otherwise constrained Delaunay triangles merged while convex), one static body each,
-  named ``"<obstacle>"`` or ``"<obstacle>#<i>"``. Rectangles become boxes, other pieces convex
-  meshes (PyBullet keeps some memory of every mesh after its client is gone; boxes none).
+  pieces (:func:`sim.convex_pieces.convex_pieces`: rectangles for rectilinear footprints such
+  as an L-shaped desk, otherwise constrained Delaunay triangles merged while convex), one
+  static body each, named ``"<obstacle>"`` or ``"<obstacle>#<i>"``. Rectangles become boxes,
+  other pieces convex meshes (PyBullet keeps some memory of every mesh after its client is
+  gone; boxes none).
 
 Then ``world.add_robot(TOMMY, pose)`` returns a :class:`sim.robots.Robot` and
 ``world.add_person(path)`` a kinematic :class:`sim.people.Person`.
@@ -76,7 +77,6 @@ Example
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -85,28 +85,21 @@ from typing import Any
 import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
-from shapely.geometry.polygon import orient
 
 from sim.bullet import BulletClient, Shape
+from sim.convex_pieces import _as_box, convex_pieces
 from sim.motion import Behaviour, Status
 from sim.people import Outfit, Person, PersonPath
 from sim.robots import Robot, RobotSpec
 from sim.schedule import TickSchedule
 from sim.sensors import Camera, CameraSpec, FloorPaint, OdometryNoise
-from visplan.conditions import CameraValues, LightingValues, door_normal
+from sim.walls import wall_footprint, wall_rectangles
+from visplan.conditions import CameraValues, LightingValues
 from visplan.drawing.scene import KIND_COLOURS
 from visplan.errors import SceneError
 from visplan.scene import Scene
 
-__all__ = [
-    "Event",
-    "RunResult",
-    "World",
-    "convex_pieces",
-    "door_normal",
-    "wall_footprint",
-    "wall_rectangles",
-]
+__all__ = ["Event", "RunResult", "World"]
 
 FLOOR_RGBA = (0.78, 0.78, 0.76, 1.0)
 
@@ -154,207 +147,6 @@ class RunResult:
     def ok(self) -> bool:
         """Whether the run succeeded."""
         return self.status is Status.SUCCEEDED
-
-
-# -- geometry of the static world ------------------------------------------------------------
-
-
-def _is_convex(poly: Polygon, tol: float = 1e-9) -> bool:
-    return poly.convex_hull.area - poly.area <= tol * max(poly.area, 1e-12) + 1e-12
-
-
-def _rectilinear_pieces(poly: Polygon) -> list[Polygon] | None:
-    """Rectangles covering a rectilinear polygon exactly (slabs, then merged), or None.
-
-    The polygon is rotated so that its first edge is horizontal; it is rectilinear when every
-    edge is then horizontal or vertical. Vertical slabs between consecutive vertex abscissae
-    cut it into rectangles; neighbours in adjacent slabs with the same vertical extent merge.
-    """
-    coords = np.asarray(poly.exterior.coords)
-    d = coords[1] - coords[0]
-    angle = math.atan2(d[1], d[0])
-    c, s = math.cos(-angle), math.sin(-angle)
-    rot = np.array([[c, -s], [s, c]])
-    rings = [np.asarray(poly.exterior.coords)] + [np.asarray(r.coords) for r in poly.interiors]
-    scale = max(poly.length, 1e-12)
-    local = []
-    for ring in rings:
-        q = ring @ rot.T
-        e = np.diff(q, axis=0)
-        if not np.all(np.minimum(np.abs(e[:, 0]), np.abs(e[:, 1])) <= 1e-9 * scale):
-            return None
-        local.append(q)
-    shape = Polygon(local[0], local[1:])
-    xs = np.unique(np.round(np.concatenate([q[:, 0] for q in local]), 12))
-    y0, y1 = shape.bounds[1] - 1.0, shape.bounds[3] + 1.0
-    rects: list[list[float]] = []  # [x0, x1, ya, yb]
-    open_: dict[tuple[float, float], list[float]] = {}
-    for xa, xb in itertools.pairwise(xs):
-        if xb - xa <= 1e-9 * scale:  # rounding duplicates of one abscissa
-            continue
-        # Inset the slab a little: rounding can leave a sliver of the next slab inside it.
-        inset = min(1e-7 * scale, 0.25 * (xb - xa))
-        cut = shape.intersection(shapely.box(xa + inset, y0, xb - inset, y1))
-        spans = sorted(
-            (round(g.bounds[1], 12), round(g.bounds[3], 12))
-            for g in (cut.geoms if hasattr(cut, "geoms") else [cut])
-            if isinstance(g, Polygon) and g.area > 1e-12 * scale * scale
-        )
-        now: dict[tuple[float, float], list[float]] = {}
-        for span in spans:
-            prev = open_.get(span)
-            if prev is not None and abs(prev[1] - xa) <= 1e-9 * scale:
-                prev[1] = float(xb)
-                now[span] = prev
-            else:
-                r = [float(xa), float(xb), span[0], span[1]]
-                rects.append(r)
-                now[span] = r
-        open_ = now
-    back = rot.T
-    out = []
-    for xa, xb, ya, yb in rects:
-        pts = np.array([(xa, ya), (xb, ya), (xb, yb), (xa, yb)]) @ back.T
-        out.append(orient(Polygon(pts), 1.0))
-    if abs(sum(p.area for p in out) - poly.area) > 1e-9 * max(poly.area, 1.0):
-        return None
-    return out
-
-
-def convex_pieces(geom: Polygon | MultiPolygon, min_area: float = 1e-8) -> list[Polygon]:
-    """Split a polygon (holes allowed) into convex polygons whose union is ``geom``.
-
-    A convex polygon is its own piece; a rectilinear one (an L-shaped desk, a U-shaped couch)
-    is cut into rectangles (which the world builds as boxes); anything else is triangulated
-    (constrained Delaunay) and neighbours sharing an edge are merged greedily while their union
-    stays convex (a Hertel-Mehlhorn style decomposition: not minimal, but few pieces).
-    """
-    out: list[Polygon] = []
-    polys = list(geom.geoms) if isinstance(geom, MultiPolygon) else [geom]
-    for poly in polys:
-        if poly.is_empty or poly.area <= min_area:
-            continue
-        poly = orient(poly.simplify(0.0), 1.0)
-        if not poly.interiors and _is_convex(poly):
-            out.append(poly)
-            continue
-        rects = _rectilinear_pieces(poly)
-        if rects is not None:
-            out.extend(rects)
-            continue
-        tris = [
-            orient(t, 1.0)
-            for t in shapely.constrained_delaunay_triangles(poly).geoms
-            if t.area > min_area
-        ]
-        merged = True
-        while merged:
-            merged = False
-            for i in range(len(tris)):
-                for j in range(i + 1, len(tris)):
-                    shared = tris[i].boundary.intersection(tris[j].boundary)
-                    if shared.length <= 1e-9:
-                        continue
-                    union = shapely.union(tris[i], tris[j]).simplify(0.0)
-                    if isinstance(union, Polygon) and _is_convex(union):
-                        tris[i] = orient(union, 1.0)
-                        del tris[j]
-                        merged = True
-                        break
-                if merged:
-                    break
-        out.extend(tris)
-    return out
-
-
-def wall_rectangles(scene: Scene, wall_thickness: float, corridor_length: float) -> list[Polygon]:
-    """The walls as rectangles [m]: one per boundary edge (split at doors) and per corridor wall.
-
-    Each boundary edge gets a rectangle ``wall_thickness`` deep on its outer side, extended by
-    the thickness at convex corners so that corners close (at reflex corners the neighbours
-    overlap outside the room already). A door on an edge splits its rectangle. Each door gets
-    a corridor as wide as the door and ``corridor_length`` long beyond the wall: two side walls
-    and an end wall.
-    """
-    t = wall_thickness
-    ring = list(scene.environment.boundary.exterior.coords)[:-1]
-    n = len(ring)
-    tol = 1e-6 * scene.environment.scale
-    out: list[Polygon] = []
-
-    def rect(origin, along, normal, s0, s1, d0, d1) -> Polygon:  # type: ignore[no-untyped-def]
-        ox, oy = origin
-        pts = [
-            (ox + along[0] * s + normal[0] * d, oy + along[1] * s + normal[1] * d)
-            for s, d in ((s0, d0), (s1, d0), (s1, d1), (s0, d1))
-        ]
-        return orient(Polygon(pts), 1.0)
-
-    def convex(i: int) -> bool:
-        (ax, ay), (bx, by), (cx, cy) = ring[i - 1], ring[i], ring[(i + 1) % n]
-        return (bx - ax) * (cy - by) - (by - ay) * (cx - bx) > 0
-
-    for i in range(n):
-        a, b = ring[i], ring[(i + 1) % n]
-        length = math.dist(a, b)
-        if length <= tol:
-            continue
-        d = ((b[0] - a[0]) / length, (b[1] - a[1]) / length)
-        normal = (d[1], -d[0])  # outward for a counter-clockwise ring
-        lo = -t if convex(i) else 0.0
-        hi = length + (t if convex((i + 1) % n) else 0.0)
-        gaps = []
-        for door in scene.doors:
-            ss = []
-            for q in (door.a, door.b):
-                rel = (q[0] - a[0], q[1] - a[1])
-                if abs(rel[0] * normal[0] + rel[1] * normal[1]) > tol:
-                    break
-                ss.append(rel[0] * d[0] + rel[1] * d[1])
-            else:
-                s0, s1 = sorted(ss)
-                if s1 > -tol and s0 < length + tol:
-                    gaps.append((s0, s1))
-        cursor = lo
-        for s0, s1 in sorted(gaps):
-            if s0 - cursor > tol:
-                out.append(rect(a, d, normal, cursor, s0, 0.0, t))
-            cursor = max(cursor, s1)
-        if hi - cursor > tol:
-            out.append(rect(a, d, normal, cursor, hi, 0.0, t))
-    for door in scene.doors:
-        nrm = door_normal(scene, door)
-        tangent = (-nrm[1], nrm[0])
-        half = door.width / 2.0
-        depth = t + corridor_length
-        mid = door.midpoint
-        out.append(rect(mid, tangent, nrm, half, half + t, 0.0, depth + t))
-        out.append(rect(mid, tangent, nrm, -half - t, -half, 0.0, depth + t))
-        out.append(rect(mid, tangent, nrm, -half, half, depth, depth + t))
-    return out
-
-
-def wall_footprint(
-    scene: Scene, wall_thickness: float, corridor_length: float
-) -> Polygon | MultiPolygon:
-    """The walls seen from above (the union of :func:`wall_rectangles`) [m]."""
-    union = shapely.union_all(wall_rectangles(scene, wall_thickness, corridor_length))
-    return union.difference(scene.environment.boundary).buffer(0)
-
-
-def _as_box(poly: Polygon) -> tuple[float, float, float, float, float] | None:
-    """``(cx, cy, half_length, half_width, yaw)`` if ``poly`` is a rectangle, else None."""
-    pts = list(orient(poly.simplify(0.0), 1.0).exterior.coords)[:-1]
-    if len(pts) != 4:
-        return None
-    e = [(pts[(i + 1) % 4][0] - pts[i][0], pts[(i + 1) % 4][1] - pts[i][1]) for i in range(4)]
-    lengths = [math.hypot(*v) for v in e]
-    for i in range(4):
-        j = (i + 1) % 4
-        if abs(e[i][0] * e[j][0] + e[i][1] * e[j][1]) > 1e-9 * lengths[i] * lengths[j]:
-            return None
-    c = poly.centroid
-    return c.x, c.y, lengths[0] / 2, lengths[1] / 2, math.atan2(e[0][1], e[0][0])
 
 
 # -- the world -------------------------------------------------------------------------------

@@ -16,10 +16,13 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from sim.bullet import BulletError
+from sim.convex_pieces import convex_pieces
 from sim.motion import GuardedMove, Translate
 from sim.robots import LILY, TOMMY, urdf
-from sim.world import World, convex_pieces, door_normal, wall_footprint
+from sim.walls import wall_footprint
+from sim.world import World
 from visplan import SceneError, load_scene, scene_from_dict
+from visplan.conditions import door_normal
 from visplan.testing import random_environment, random_polygon
 
 LAB = load_scene("cornell_lab")
@@ -55,7 +58,7 @@ def test_convex_pieces_of_a_polygon_with_a_hole_and_of_the_lab():
 def test_rectilinear_footprints_become_rectangles_at_any_rotation(angle):
     from shapely import affinity
 
-    from sim.world import _as_box
+    from sim.convex_pieces import _as_box
 
     plus = Polygon(
         [
