@@ -20,7 +20,7 @@ from shapely.geometry import box
 
 import sim.envs  # noqa: F401  (registers the ids)
 from sim.envs.distance import RegionDistance
-from sim.envs.viewpoint import viewpoint_region
+from sim.envs.viewpoint_region import viewpoint_region
 
 
 def _agree(region, index, pts):

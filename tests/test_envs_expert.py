@@ -21,7 +21,8 @@ from oracles_envs import heading_error, sees_goal
 import sim.envs
 from sim.envs.evaluation import evaluate
 from sim.envs.expert import ViewpointExpert, WaypointFollower
-from sim.envs.viewpoint import env_config, viewpoint_region
+from sim.envs.viewpoint import env_config
+from sim.envs.viewpoint_region import viewpoint_region
 
 IDS = sorted(sim.envs.ENV_IDS)
 

@@ -19,7 +19,7 @@ from oracles_motion import clearance
 from shapely.geometry import Point, Polygon, box
 
 from sim.envs.geodesic import PathDistance, configuration_space
-from sim.envs.viewpoint import viewpoint_region
+from sim.envs.viewpoint_region import viewpoint_region
 from visplan import Environment, load_scene
 
 ROOM = [[0, 0], [10, 0], [10, 10], [0, 10]]

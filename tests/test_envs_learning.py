@@ -250,7 +250,7 @@ def test_a_clearance_in_the_path_potential_takes_the_wide_way_round():
     """From tommy-west the shortest path squeezes west of the coffee table (0.6 m between it and
     the cabinet for a 0.43 m disc); 0.1 m of clearance closes that gap: the way is longer."""
     from sim.envs.geodesic import PathDistance
-    from sim.envs.viewpoint import viewpoint_region
+    from sim.envs.viewpoint_region import viewpoint_region
 
     potentials = []
     for clearance in (0.0, 0.1):

@@ -21,47 +21,28 @@ Example
 
 from __future__ import annotations
 
-import functools
 import inspect
 import math
-import reprlib
 from typing import Any
 
 import gymnasium
 import numpy as np
-import shapely
 from gymnasium import spaces
 
-from sim.envs.distance import RegionDistance
-from sim.envs.geodesic import PathDistance
+from sim.envs.viewpoint_arguments import _describe, _number, _short, check_image_size
+from sim.envs.viewpoint_map import render_map
+from sim.envs.viewpoint_region import _path_distance, _region_distance, _scene, viewpoint_region
+from sim.envs.viewpoint_start import check_start, free_start_pose
 from sim.robots import TOMMY, Robot
 from sim.sensors import OdometryNoise
 from sim.tommy import collision_radius
 from sim.world import World
-from visplan.complete_visibility import complete_visibility
 from visplan.errors import SceneError
-from visplan.geometry import Region, wrap_angle
-from visplan.scene import Scene, load_scene
-from visplan.uncertainty import shrink
+from visplan.geometry import wrap_angle
 
-__all__ = [
-    "MAX_IMAGE_PIXELS",
-    "MAX_IMAGE_SIDE",
-    "SHAPINGS",
-    "ActionError",
-    "ViewpointEnv",
-    "env_config",
-    "viewpoint_region",
-]
-
-Pose = tuple[float, float, float]
+__all__ = ["SHAPINGS", "ActionError", "ViewpointEnv", "env_config"]
 
 _RENDER_VIEWS = ("map", "camera")
-
-#: The largest camera image side [px] and pixel count: a larger ``image_size`` is refused
-#: before anything is allocated (the observation space alone holds two arrays of that size).
-MAX_IMAGE_SIDE = 2048
-MAX_IMAGE_PIXELS = 2048 * 1536
 
 
 class ActionError(gymnasium.error.InvalidAction, ValueError):
@@ -70,93 +51,12 @@ class ActionError(gymnasium.error.InvalidAction, ValueError):
     ``InvalidAction`` and a ``ValueError``."""
 
 
-@functools.lru_cache(maxsize=16)
-def _scene(name: str) -> Scene:
-    return load_scene(name)
-
-
-@functools.lru_cache(maxsize=16)
-def viewpoint_region(scene: str, goal: str, position_uncertainty: float) -> Region:
-    """The shrunk complete visibility region of a scene's goal region [m] (paper 3.1 and 4).
-
-    Parameters
-    ----------
-    scene
-        A shipped scene name or a scene file path.
-    goal
-        The name of a region of the scene.
-    position_uncertainty
-        Placement error ``eps`` [m] by which the region is eroded.
-
-    Returns
-    -------
-    Polygon or MultiPolygon
-        ``shrink(complete_visibility(env, G), eps)``, world frame [m]. Cached.
-    """
-    s = _scene(scene)
-    return shrink(complete_visibility(s.environment, s.region(goal)), position_uncertainty)
-
-
-@functools.lru_cache(maxsize=16)
-def _path_distance(
-    scene: str, goal: str, position_uncertainty: float, radius: float
-) -> PathDistance:
-    s = _scene(scene)
-    return PathDistance(s.environment, viewpoint_region(scene, goal, position_uncertainty), radius)
-
-
-@functools.lru_cache(maxsize=16)
-def _region_distance(
-    scene: str, goal: str, position_uncertainty: float, floor: tuple[float, float, float, float]
-) -> RegionDistance:
-    return RegionDistance(viewpoint_region(scene, goal, position_uncertainty), floor)
-
-
 #: The potentials the progress reward may use (``shaping``).
 SHAPINGS = ("distance", "path")
 
 
-def _number(value: Any, what: str, *, low: float, low_open: bool = True) -> float:
-    if isinstance(value, (bool, np.bool_)) or not isinstance(
-        value, (int, float, np.integer, np.floating)
-    ):
-        raise SceneError(f"ViewpointEnv: {what} must be a number, got {type(value).__name__}")
-    try:
-        v = float(value)
-    except OverflowError:  # an int beyond float range
-        v = math.inf
-    bad = not math.isfinite(v) or (v <= low if low_open else v < low)
-    if bad:
-        sign = ">" if low_open else ">="
-        raise SceneError(
-            f"ViewpointEnv: {what} = {_short(value)} must be finite and {sign} {low:g}"
-        )
-    return v
-
-
 def _rebuild(kwargs: dict[str, Any]) -> ViewpointEnv:
     return ViewpointEnv(**kwargs)
-
-
-_SHORT = reprlib.Repr()  # bounded reprs (keyword arguments need Python 3.12)
-_SHORT.maxstring = _SHORT.maxother = 40
-_SHORT.maxlist = _SHORT.maxtuple = 6
-_SHORT.maxlevel = 2
-
-
-def _short(value: Any) -> str:
-    """The repr of a rejected value, cut short (never the whole repr of a huge one)."""
-    try:
-        return _SHORT.repr(value)
-    except Exception:  # a repr that fails (an int of more than 4300 digits, a broken object)
-        return f"<{type(value).__name__}>"
-
-
-def _describe(value: Any) -> str:
-    """A short description of a rejected value: its type and a cut repr."""
-    if isinstance(value, np.ndarray):
-        return f"an array of dtype {value.dtype} and shape {value.shape}"
-    return f"{type(value).__name__} {_short(value)}"
 
 
 def env_config(env_id: str, **overrides: Any) -> dict[str, Any]:
@@ -379,7 +279,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         clearance = _number(shaping_clearance, "shaping_clearance", low=0.0, low_open=False)
         self.start_clearance = _number(start_clearance, "start_clearance", low=0.0, low_open=False)
         slip = _number(odometry_slip, "odometry_slip", low=0.0, low_open=False)
-        self.image_size = self._check_image_size(image_size)
+        self.image_size = check_image_size(image_size)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise SceneError(
                 f"ViewpointEnv: render_mode {_short(render_mode)} is not supported "
@@ -405,7 +305,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
             if shaping == "path"
             else None
         )
-        self._start_spec = self._check_start(start)
+        self._start_spec = check_start(self.scene, start, self._radius)
         self.start_distance: tuple[float, float] | None = None
         self.set_start_distance(start_distance)
 
@@ -441,7 +341,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
 
         self._steps_per_action = max(1, round(period / self._world.time_step))
         self.control_period = self._steps_per_action * self._world.time_step
-        first = self._start_spec if self._start_spec is not None else self._free_pose()
+        first = self._start_spec if self._start_spec is not None else self._free_start_pose()
         self._tommy: Robot = self._world.add_robot(spec, first, noise=OdometryNoise(slip=slip))
         self._steps = 0
         self._potential = 0.0
@@ -453,29 +353,6 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
     def config(self) -> dict[str, Any]:
         """The arguments this environment was built with (a copy; see :func:`env_config`)."""
         return dict(self._kwargs)
-
-    @staticmethod
-    def _check_image_size(image_size: Any) -> tuple[int, int]:
-        ok = (
-            isinstance(image_size, (tuple, list))
-            and len(image_size) == 2
-            and all(
-                isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_)) and n > 0
-                for n in image_size
-            )
-        )
-        if not ok:
-            raise SceneError(
-                "ViewpointEnv: image_size must be (width, height), two integers > 0 [px], "
-                f"got {_describe(image_size)}"
-            )
-        w, h = int(image_size[0]), int(image_size[1])
-        if max(w, h) > MAX_IMAGE_SIDE or w * h > MAX_IMAGE_PIXELS:
-            raise SceneError(
-                f"ViewpointEnv: image_size {w} x {h} px is too large: at most {MAX_IMAGE_SIDE} px "
-                f"a side and {MAX_IMAGE_PIXELS:,} px in all (80 x 60 is the default)"
-            )
-        return w, h
 
     def set_start_distance(self, band: tuple[float, float] | None) -> None:
         """Draw later random starts between ``lo`` and ``hi`` metres from the region.
@@ -500,49 +377,15 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
             )
         self.start_distance = (lo, hi)
 
-    def _check_start(self, start: Any) -> Pose | None:
-        if start is None:
-            return None
-        if isinstance(start, str):
-            if start not in self.scene.poses:
-                raise SceneError(
-                    f"ViewpointEnv: start {_short(start)} is not a pose of scene "
-                    f"{self.scene.name!r} "
-                    f"(poses: {sorted(self.scene.poses)})"
-                )
-            x, y, t = self.scene.pose(start)
-            return (float(x), float(y), float(t))
-        try:
-            x, y, t = (float(v) for v in start)
-        except (TypeError, ValueError, OverflowError):
-            raise SceneError(
-                "ViewpointEnv: start must be a pose name, (x, y, theta) or None, got "
-                f"{_short(start)}"
-            ) from None
-        if not all(math.isfinite(v) for v in (x, y, t)):
-            raise SceneError(f"ViewpointEnv: start {_short(start)} is not finite")
-        if not self.scene.environment.disc_is_free(x, y, self._radius):
-            raise SceneError(
-                f"ViewpointEnv: start {(x, y, t)} puts TOMMY (radius {self._radius} m) in collision"
-            )
-        return (x, y, t)
-
-    def _free_pose(self) -> Pose:
-        """A uniformly drawn free pose outside the region (rejection sampling)."""
-        env = self.scene.environment
-        x0, y0, x1, y1 = env.bounds
-        r = self._radius + self.start_clearance
-        lo, hi = self.start_distance or (0.0, math.inf)
-        lo = max(lo, self.start_clearance, 1e-6)
-        for _ in range(100_000):
-            x, y = (float(v) for v in self.np_random.uniform((x0, y0), (x1, y1)))
-            if (
-                env.disc_is_free(x, y, r)
-                and lo <= shapely.distance(self.region, shapely.Point(x, y)) <= hi
-            ):
-                return (x, y, float(self.np_random.uniform(-math.pi, math.pi)))
-        band = "" if self.start_distance is None else f" within {self.start_distance} m"
-        raise SceneError(f"ViewpointEnv: no free start pose found in {self.scene.name!r}{band}")
+    def _free_start_pose(self) -> tuple[float, float, float]:
+        return free_start_pose(
+            self.scene,
+            self.region,
+            self._radius,
+            self.start_clearance,
+            self.start_distance,
+            self.np_random,
+        )
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (_rebuild, (dict(self._kwargs),))
@@ -614,12 +457,12 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
             raise gymnasium.error.ClosedEnvironmentError("ViewpointEnv: reset() after close()")
         start = self._start_spec
         if options and "start" in options:
-            start = self._check_start(options["start"])
+            start = check_start(self.scene, options["start"], self._radius)
         elif options:
             raise SceneError(
                 f"ViewpointEnv: unknown reset options {_short(list(options))} (known: 'start')"
             )
-        pose = start if start is not None else self._free_pose()
+        pose = start if start is not None else self._free_start_pose()
         self._tommy.start = pose
         self._world.reset(seed=int(self.np_random.integers(2**31)))
         self._steps = 0
@@ -687,26 +530,7 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
             return None
         if self.render_view == "camera":
             return self._capture()
-        return self._render_map()
-
-    def _render_map(self) -> np.ndarray:
-        import matplotlib.pyplot as plt
-
-        from visplan.drawing.scene import draw_polygon, draw_pose, draw_scene, frame, new_figure
-
-        bounds = self.scene.environment.bounds
-        fig, ax = new_figure(bounds, width_in=5.0)
-        try:
-            draw_scene(ax, self.scene, labels=False, poses=False)
-            draw_polygon(ax, self.region, facecolor="#2ca02c", alpha=0.25, edgecolor="none")
-            draw_polygon(ax, self.goal_region, facecolor="#d62728", alpha=0.6, edgecolor="none")
-            draw_pose(ax, self._tommy.true_pose(), colour="#1f77b4")
-            frame(ax, bounds)
-            fig.canvas.draw()
-            rgba = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
-            return np.ascontiguousarray(rgba[:, :, :3], dtype=np.uint8)
-        finally:
-            plt.close(fig)
+        return render_map(self.scene, self.region, self.goal_region, self._tommy.true_pose())
 
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""

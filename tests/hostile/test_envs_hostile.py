@@ -20,7 +20,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import sim.envs  # noqa: F401  (registers the ids)
-from sim.envs.viewpoint import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE, ActionError, ViewpointEnv
+from sim.envs.viewpoint import ActionError, ViewpointEnv
+from sim.envs.viewpoint_arguments import MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from visplan import SceneError
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*symmetric and normalized space")
