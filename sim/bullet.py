@@ -1,10 +1,11 @@
 """The one module of :mod:`sim` that imports pybullet: a client wrapper with bodies by name.
 
 Everything else in ``sim/`` speaks in poses, images and scene objects and goes through
-:class:`BulletClient`. Each instance owns its own physics server, connected with ``p.DIRECT``
-(no GUI, the tiny CPU renderer), and passes ``physicsClientId`` on every call, so that many
-clients live side by side in one process; :meth:`BulletClient.close` disconnects it (a client
-that is never disconnected leaks about 30 MB, as measured on the development machines).
+:class:`BulletClient`; the bodies it builds and the contacts it reports are described by the
+plain data of :mod:`sim.bodies`. Each instance owns its own physics server, connected with
+``p.DIRECT`` (no GUI, the tiny CPU renderer), and passes ``physicsClientId`` on every call, so
+that many clients live side by side in one process; :meth:`BulletClient.close` disconnects it (a
+client that is never disconnected leaks about 30 MB, as measured on the development machines).
 
 Frames and units: world frame (x east, y north, z up), metres, radians, kilograms, seconds.
 Orientations of bodies on the floor are given by a yaw angle about +z; 3-D orientations are
@@ -30,10 +31,11 @@ import os
 import sys
 import tempfile
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from sim.bodies import RGBA, Contact, Quat, Shape, Vec3, prism_mesh, yaw_quat
 
 
 def _import_pybullet() -> Any:
@@ -58,67 +60,11 @@ def _import_pybullet() -> Any:
 
 p = _import_pybullet()
 
-__all__ = ["BulletClient", "BulletError", "Contact", "Shape"]
-
-RGBA = tuple[float, float, float, float]
-Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
+__all__ = ["BulletClient", "BulletError"]
 
 
 class BulletError(RuntimeError):
     """A PyBullet call failed (the message names the body and the operation)."""
-
-
-@dataclass(frozen=True)
-class Shape:
-    """One rigid part of a compound body, in the body's frame.
-
-    Attributes
-    ----------
-    kind : str
-        ``"box"`` (``size`` = half extents), ``"cylinder"`` (``size`` = (radius, length),
-        axis +z), ``"sphere"`` (``size`` = (radius,)) or ``"prism"`` (``footprint`` = convex
-        polygon (k, 2) [m] extruded from ``size[0]`` to ``size[1]`` in z).
-    size : tuple of float
-        See ``kind`` [m].
-    offset : tuple of float
-        Position of the part in the body frame [m].
-    rgba : tuple of float
-        Colour, components in [0, 1].
-    footprint : tuple of (x, y), optional
-        Convex footprint of a prism, counter-clockwise [m].
-    """
-
-    kind: str
-    size: tuple[float, ...]
-    offset: Vec3 = (0.0, 0.0, 0.0)
-    rgba: RGBA = (0.5, 0.5, 0.5, 1.0)
-    footprint: tuple[tuple[float, float], ...] = ()
-
-
-@dataclass(frozen=True)
-class Contact:
-    """One contact point reported by Bullet.
-
-    Attributes
-    ----------
-    other : str
-        Name of the other body.
-    link : int
-        Link index on the queried body (-1 is the base).
-    other_link : int
-        Link index on the other body.
-    distance : float
-        Signed distance [m]; negative is penetration.
-    position : tuple of float
-        Contact point on the queried body, world frame [m].
-    """
-
-    other: str
-    link: int
-    other_link: int
-    distance: float
-    position: Vec3
 
 
 def _flush_c_stdio() -> None:
@@ -142,50 +88,6 @@ def _quiet_stdout() -> Iterator[None]:
         os.dup2(saved, fd)
         os.close(saved)
         os.close(devnull)
-
-
-def _prism_mesh(
-    footprint: Sequence[tuple[float, float]],
-    z0: float,
-    z1: float,
-    *,
-    bottom: bool = True,
-) -> tuple[list[list[float]], list[int], list[list[float]]]:
-    """Vertices, triangle indices and per-vertex normals of an extruded convex polygon.
-
-    Every face gets its own vertices so that the tiny renderer shades it flat (hard edges are
-    what the vision loop's Canny detector sees). The tiny renderer does not cull faces, so
-    faces that can never be seen (the bottom of a body standing on the floor) are best left
-    out: they cost fill time and z-fight with the floor.
-    """
-    pts = [(float(x), float(y)) for x, y in footprint]
-    k = len(pts)
-    verts: list[list[float]] = []
-    norms: list[list[float]] = []
-    idx: list[int] = []
-
-    def face(poly: list[list[float]], normal: list[float]) -> None:
-        base = len(verts)
-        verts.extend(poly)
-        norms.extend([normal] * len(poly))
-        for i in range(1, len(poly) - 1):
-            idx.extend((base, base + i, base + i + 1))
-
-    face([[x, y, z1] for x, y in pts], [0.0, 0.0, 1.0])
-    if bottom:
-        face([[x, y, z0] for x, y in reversed(pts)], [0.0, 0.0, -1.0])
-    for i in range(k):
-        (xa, ya), (xb, yb) = pts[i], pts[(i + 1) % k]
-        length = math.hypot(xb - xa, yb - ya)
-        if length <= 1e-12:
-            continue
-        n = [(yb - ya) / length, -(xb - xa) / length, 0.0]
-        face([[xa, ya, z0], [xb, yb, z0], [xb, yb, z1], [xa, ya, z1]], n)
-    return verts, idx, norms
-
-
-def _yaw_quat(yaw: float) -> Quat:
-    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
 class BulletClient:
@@ -312,7 +214,7 @@ class BulletClient:
             vis = p.createVisualShape(p.GEOM_SPHERE, radius=r, rgbaColor=rgba, physicsClientId=c)
         elif s.kind == "prism":
             z0, z1 = s.size
-            verts, idx, norms = _prism_mesh(s.footprint, z0, z1)
+            verts, idx, norms = prism_mesh(s.footprint, z0, z1)
             hull = [[x, y, z] for x, y in s.footprint for z in (z0, z1)]
             col = p.createCollisionShape(p.GEOM_MESH, vertices=hull, physicsClientId=c)
             vis = p.createVisualShape(
@@ -376,7 +278,7 @@ class BulletClient:
             baseCollisionShapeIndex=made[0][0],
             baseVisualShapeIndex=made[0][1],
             basePosition=list(np.asarray(position, dtype=float) + o0_world),
-            baseOrientation=list(_yaw_quat(yaw)),
+            baseOrientation=list(yaw_quat(yaw)),
             linkMasses=[link_mass] * len(rest),
             linkCollisionShapeIndices=[m[0] for _, m in rest],
             linkVisualShapeIndices=[m[1] for _, m in rest],
@@ -415,7 +317,7 @@ class BulletClient:
         c = self._cid()
         hull = [[float(x), float(y), z] for x, y in footprint for z in (z0, z1)]
         col = p.createCollisionShape(p.GEOM_MESH, vertices=hull, physicsClientId=c)
-        verts, idx, norms = _prism_mesh(footprint, z0, z1, bottom=False)
+        verts, idx, norms = prism_mesh(footprint, z0, z1, bottom=False)
         vis = p.createVisualShape(
             p.GEOM_MESH,
             vertices=verts,
@@ -467,7 +369,7 @@ class BulletClient:
                     body = p.loadURDF(
                         path,
                         basePosition=list(position),
-                        baseOrientation=list(_yaw_quat(yaw)),
+                        baseOrientation=list(yaw_quat(yaw)),
                         flags=flags,
                         physicsClientId=c,
                     )
@@ -527,7 +429,7 @@ class BulletClient:
         c = self._cid()
         body = self.body(name)
         p.resetBasePositionAndOrientation(
-            body, list(position), list(_yaw_quat(yaw)), physicsClientId=c
+            body, list(position), list(yaw_quat(yaw)), physicsClientId=c
         )
         p.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=c)
 

@@ -142,7 +142,7 @@ class Person:
         self._placed: tuple[float, float, float] | None = None  # the pose _move last set
 
     def _build(self, client: BulletClient, now: float) -> None:
-        from sim.bullet import Shape
+        from sim.bodies import Shape
 
         self._client = client
         self._placed = None  # a new body: the first move teleports it, as every move used to

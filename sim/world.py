@@ -86,7 +86,8 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
-from sim.bullet import BulletClient, Shape
+from sim.bodies import Shape
+from sim.bullet import BulletClient
 from sim.convex_pieces import _as_box, convex_pieces
 from sim.motion import Behaviour, Status
 from sim.people import Outfit, Person, PersonPath

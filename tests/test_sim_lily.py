@@ -11,7 +11,7 @@ import math
 import pytest
 import shapely
 
-from sim.bullet import Shape
+from sim.bodies import Shape
 from sim.lily import lily_script
 from sim.motion import GuardedMove, Status
 from sim.people import PersonPath, stop_in_door, through_door, walk

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from sim.bullet import Shape
+from sim.bodies import Shape
 from sim.robots import LILY, TOMMY
 from sim.sensors import CameraSpec
 from sim.world import World
