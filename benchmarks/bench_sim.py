@@ -26,8 +26,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from sim.follow_path import FollowPath
 from sim.lily import lily_script
-from sim.motion import FollowPath
 from sim.robots import LILY, TOMMY
 from sim.sensors import Camera, CameraSpec
 from sim.world import World

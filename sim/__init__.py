@@ -17,40 +17,19 @@ _HOMES = {
     "LilyScript": "sim.lily",
     "lily_script": "sim.lily",
     **dict.fromkeys(
-        (
-            "Behaviour",
-            "FollowPath",
-            "GuardedMove",
-            "Rotate",
-            "RotateTo",
-            "Sequence",
-            "Status",
-            "Translate",
-            "Wait",
-            "WaitForBump",
-            "WaitUntil",
-        ),
-        "sim.motion",
+        ("Behaviour", "Sequence", "Status", "Wait", "WaitForBump", "WaitUntil"), "sim.behaviour"
     ),
+    "FollowPath": "sim.follow_path",
+    **dict.fromkeys(("GuardedMove", "Rotate", "RotateTo", "Translate"), "sim.motion"),
     **dict.fromkeys(("LILY", "TOMMY", "Robot", "RobotSpec"), "sim.robots"),
     **dict.fromkeys(("Event", "RunResult", "World"), "sim.world"),
 }
 
 if TYPE_CHECKING:
+    from sim.behaviour import Behaviour, Sequence, Status, Wait, WaitForBump, WaitUntil
+    from sim.follow_path import FollowPath
     from sim.lily import LilyScript, lily_script
-    from sim.motion import (
-        Behaviour,
-        FollowPath,
-        GuardedMove,
-        Rotate,
-        RotateTo,
-        Sequence,
-        Status,
-        Translate,
-        Wait,
-        WaitForBump,
-        WaitUntil,
-    )
+    from sim.motion import GuardedMove, Rotate, RotateTo, Translate
     from sim.robots import LILY, TOMMY, Robot, RobotSpec
     from sim.world import Event, RunResult, World
 

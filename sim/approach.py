@@ -24,8 +24,9 @@ from dataclasses import dataclass, field
 
 from shapely.geometry import Point
 
+from sim.behaviour import Behaviour, Status
 from sim.drive import BumpMap, DriveSettings, DriveTo
-from sim.motion import Behaviour, GuardedMove, RotateTo, Status, Translate
+from sim.motion import GuardedMove, RotateTo, Translate
 from sim.robots import Robot
 from visplan.environment import Environment
 from visplan.geometry import wrap_angle

@@ -19,8 +19,10 @@ from dataclasses import dataclass
 
 from shapely.geometry import Point, Polygon
 
+from sim.behaviour import Behaviour, Sequence, Status
+from sim.follow_path import FollowPath
 from sim.guards import StopOnBump
-from sim.motion import Behaviour, FollowPath, RotateTo, Sequence, Status, Translate
+from sim.motion import RotateTo, Translate
 from sim.robots import Robot
 from visplan.environment import Environment
 from visplan.motion import DEFAULT_ITERATIONS, DiscChecker, path_length, plan_motion

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.motion import Behaviour, Status
+from sim.behaviour import Behaviour, Status
 from sim.report import annotate
 from sim.robots import Robot
 from sim.world import World

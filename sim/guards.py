@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 
-from sim.motion import Behaviour, Periodic, Status
+from sim.behaviour import Behaviour, Periodic, Status
 from sim.robots import Robot
 
 __all__ = ["SimTimeError", "StopOnBump", "WallGuard", "WallTimeError"]

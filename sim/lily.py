@@ -5,8 +5,8 @@
     translates a fixed distance in reverse, rotates by 180 degrees, and then translates forward
     a fixed distance in order to leave the room."
 
-:class:`LilyScript` is that sequence of primitives (:mod:`sim.motion`), all on odometry; it
-logs the events ``entering``, ``in-doorway``, ``waiting``, ``bumped``,
+:class:`LilyScript` is that sequence of primitives (:mod:`sim.motion`, :mod:`sim.behaviour`),
+all on odometry; it logs the events ``entering``, ``in-doorway``, ``waiting``, ``bumped``,
 ``backing-off``, ``turning``, ``leaving`` and ``left`` on the world's timeline, and keeps its
 own list ``(t, kind)`` in :attr:`LilyScript.events`. :func:`lily_script` computes the fixed
 entry distance from the map: from her start pose to the centre of the ``doorway`` region.
@@ -17,7 +17,8 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-from sim.motion import Behaviour, Rotate, Sequence, Status, Translate, WaitForBump
+from sim.behaviour import Behaviour, Sequence, Status, WaitForBump
+from sim.motion import Rotate, Translate
 from visplan.errors import SceneError
 
 if TYPE_CHECKING:

@@ -38,11 +38,12 @@ from pathlib import Path
 from typing import Any
 
 from sim.approach import ApproachLily, ApproachSettings
+from sim.behaviour import Behaviour, Status
 from sim.calibration import calibrate_model, camera_spec, lily_reference_height, target_model
 from sim.drive import DriveSettings, DriveTo, drive_timeout
 from sim.film import FilmRecorder
 from sim.guards import SimTimeError, StopOnBump, WallGuard, WallTimeError
-from sim.motion import Behaviour, Rotate, Status
+from sim.motion import Rotate
 from sim.report import FrameKeeper, RunReport, plain, rounded
 from sim.robots import LILY, TOMMY, Robot
 from sim.run_record import RunRecord

@@ -1,7 +1,7 @@
 """Which behaviours a control tick calls: every running one, in the order they were started,
-except :class:`sim.motion.Periodic` ones that are asleep until their ``due`` time.
+except :class:`sim.behaviour.Periodic` ones that are asleep until their ``due`` time.
 
-A :class:`sim.motion.Periodic` behaviour's ``tick`` returns RUNNING at once before ``due`` [s]
+A :class:`sim.behaviour.Periodic` behaviour's ``tick`` returns RUNNING at once before ``due`` [s]
 of simulated time (once it has started and while it runs). :class:`TickSchedule` keeps the
 earliest ``due`` of the sleeping ones, so on the ticks before it only the other behaviours are
 called: the same calls, in the same order, with the same results as calling ``tick`` on every
@@ -11,7 +11,7 @@ list changed) calls every behaviour in order, as the plain loop does, and the sc
 worked out again after it.
 
 A sleeping behaviour's ``due``, ``status`` and ``started_at`` are changed only by its own tick
-(the contract of :class:`sim.motion.Periodic`), so nothing can wake it between two rounds but
+(the contract of :class:`sim.behaviour.Periodic`), so nothing can wake it between two rounds but
 the clock.
 """
 
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from sim.motion import Behaviour, Periodic, Status
+from sim.behaviour import Behaviour, Periodic, Status
 
 __all__ = ["TickSchedule"]
 

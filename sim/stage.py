@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from sim.behaviour import Periodic, Status
 from sim.lily import LilyScript
-from sim.motion import Periodic, Status
 from sim.people import Outfit, PersonPath, stop_in_door, through_door, walk
 from sim.robots import LILY, Robot
 from sim.tommy import TrackRecorder

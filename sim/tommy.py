@@ -5,7 +5,7 @@ viewpoint with its heading towards the goal's centroid. TOMMY drives it with the
 primitives (:mod:`sim.motion`), perceiving only its odometry:
 
 1. :class:`sim.motion.RotateTo` the direction of the first stretch (a turn in place);
-2. :class:`sim.motion.FollowPath` along the waypoints (pure pursuit; it stops and turns on the
+2. :class:`sim.follow_path.FollowPath` along the waypoints (pure pursuit; it stops and turns on the
    spot at the path's corners rather than cutting them, since planned paths hug obstacles);
 3. :class:`sim.motion.RotateTo` the planned heading.
 
@@ -24,7 +24,9 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from sim.motion import Behaviour, FollowPath, Periodic, RotateTo, Sequence, Status
+from sim.behaviour import Behaviour, Periodic, Sequence, Status
+from sim.follow_path import FollowPath
+from sim.motion import RotateTo
 from visplan.errors import PlanningError
 from visplan.geometry import wrap_angle
 from visplan.placement import ViewingPlan

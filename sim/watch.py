@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from sim.motion import Behaviour, Status
+from sim.behaviour import Behaviour, Status
 from sim.robots import Robot
 from visplan.geometry import Region
 from visplan.recognition import FootprintSearch, Recognizer, Sighting, TargetModel, accept_zone

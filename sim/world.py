@@ -29,12 +29,12 @@ Time and behaviours
 ``time_step``. Every ``control_every``-th step is a *control tick* (``control_period`` =
 ``control_every * time_step``, 1/60 s by default): the odometry of every robot is updated from
 its wheel angles, then every active behaviour is ticked (in the order they were started; a
-:class:`sim.motion.Periodic` one asleep until its ``due`` time is not called, see
+:class:`sim.behaviour.Periodic` one asleep until its ``due`` time is not called, see
 :mod:`sim.schedule`), then the physics steps. After every physics step the people move (a
 person standing still is not teleported again) and each robot's bumper is updated from its
 contacts, so a bump is sensed on the first step of contact.
 
-Behaviours (:mod:`sim.motion`) run in two ways:
+Behaviours (:mod:`sim.behaviour`, :mod:`sim.motion`) run in two ways:
 
 - ``result = world.run(behaviour, timeout_s=60.0)`` runs one behaviour in the foreground until
   it ends or the timeout passes (then it is halted and the status is ``"timeout"``); background
@@ -64,7 +64,8 @@ Example
 >>> from visplan import load_scene
 >>> from sim.world import World
 >>> from sim.robots import TOMMY
->>> from sim.motion import FollowPath, Rotate
+>>> from sim.follow_path import FollowPath
+>>> from sim.motion import Rotate
 >>> with World(load_scene("cornell_lab"), seed=1) as w:
 ...     tommy = w.add_robot(TOMMY, (3.5, 6.2, 0.0))
 ...     r = w.run(FollowPath(tommy, [(5.5, 6.2), (7.5, 5.0)]), timeout_s=30)
@@ -86,10 +87,10 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from sim.behaviour import Behaviour, Status
 from sim.bodies import Shape
 from sim.bullet import BulletClient
 from sim.convex_pieces import _as_box, convex_pieces
-from sim.motion import Behaviour, Status
 from sim.people import Outfit, Person, PersonPath
 from sim.robots import Robot, RobotSpec
 from sim.schedule import TickSchedule

@@ -11,8 +11,9 @@ import math
 
 import numpy as np
 
+from sim.follow_path import FollowPath
 from sim.lily import lily_script
-from sim.motion import FollowPath, GuardedMove, Rotate
+from sim.motion import GuardedMove, Rotate
 from sim.people import through_door
 from sim.robots import LILY, TOMMY
 from sim.sensors import OdometryNoise

@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.motion import FollowPath, GuardedMove, Rotate, Translate
+from sim.follow_path import FollowPath
+from sim.motion import GuardedMove, Rotate, Translate
 from sim.robots import LILY, TOMMY
 from sim.sensors import Odometry, OdometryNoise
 from sim.world import World

@@ -11,9 +11,10 @@ import math
 
 import pytest
 
+from sim.behaviour import Status
 from sim.drive import BumpMap, DriveSettings, DriveTo
+from sim.follow_path import FollowPath
 from sim.guards import StopOnBump
-from sim.motion import FollowPath, Status
 from sim.people import Outfit, PersonPath
 from sim.robots import LILY, TOMMY, GroundTruthError
 from sim.world import World

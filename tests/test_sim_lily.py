@@ -11,9 +11,10 @@ import math
 import pytest
 import shapely
 
+from sim.behaviour import Status
 from sim.bodies import Shape
 from sim.lily import lily_script
-from sim.motion import GuardedMove, Status
+from sim.motion import GuardedMove
 from sim.people import PersonPath, stop_in_door, through_door, walk
 from sim.robots import LILY, TOMMY
 from sim.world import World

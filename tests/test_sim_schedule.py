@@ -2,7 +2,7 @@
 
 The oracle is the loop :class:`sim.schedule.TickSchedule` replaces, written out here: on every
 control tick, walk a copy of the list of behaviours and call ``tick`` on each, dropping those
-that end. Random mixes of behaviours that act on every tick, :class:`sim.motion.Periodic` ones
+that end. Random mixes of behaviours that act on every tick, :class:`sim.behaviour.Periodic` ones
 with random periods (some that never sleep), behaviours that start others or cancel one while
 they tick, and behaviours that end; the log of every ``on_tick`` call (time, name) and every
 final status must be the same under both.
@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from sim.motion import Behaviour, Periodic, Status
+from sim.behaviour import Behaviour, Periodic, Status
 from sim.schedule import TickSchedule
 
 Log = list[tuple[float, str]]

@@ -1,8 +1,8 @@
 """The per-tick shortcuts of the behaviours give what the plain code gives.
 
-- :class:`sim.motion.Periodic` skips ``on_tick`` only before ``due``: a recorder ticked on every
+- :class:`sim.behaviour.Periodic` skips ``on_tick`` only before ``due``: a recorder ticked on every
   control tick records at the times a plain "is it due?" check over every tick gives;
-- :class:`sim.motion.FollowPath` finds its stretch by bisection: its point at an arc length and
+- :class:`sim.follow_path.FollowPath` finds its stretch by bisection: its point at an arc length and
   its projection equal a scan over every stretch (the oracle, written here as a plain loop), on
   random polylines with repeated vertices and at the ends.
 """
@@ -16,7 +16,8 @@ import math
 import numpy as np
 import pytest
 
-from sim.motion import FollowPath, Periodic, Status
+from sim.behaviour import Periodic, Status
+from sim.follow_path import FollowPath
 from sim.tommy import TrackRecorder
 
 

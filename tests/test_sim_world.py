@@ -241,7 +241,8 @@ def test_bad_arguments_raise_scene_errors():
 
 
 def test_bad_behaviour_and_spec_arguments_raise_errors_naming_them():
-    from sim.motion import FollowPath, Rotate
+    from sim.follow_path import FollowPath
+    from sim.motion import Rotate
     from sim.people import PersonPath
     from sim.sensors import CameraSpec, OdometryNoise
     from visplan import PlanningError
