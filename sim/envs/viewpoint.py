@@ -33,12 +33,12 @@ from sim.envs.viewpoint_arguments import _describe, _number, _short, check_image
 from sim.envs.viewpoint_map import render_map
 from sim.envs.viewpoint_region import _path_distance, _region_distance, _scene, viewpoint_region
 from sim.envs.viewpoint_start import check_start, free_start_pose
+from sim.envs.viewpoint_task import measure, observation_space, odometry_goal, reward
 from sim.robots import TOMMY, Robot
 from sim.sensors import OdometryNoise
 from sim.tommy import collision_radius
 from sim.world import World
 from visplan.errors import SceneError
-from visplan.geometry import wrap_angle
 
 __all__ = ["SHAPINGS", "ActionError", "ViewpointEnv", "env_config"]
 
@@ -322,20 +322,10 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         self._region_distance = _region_distance(
             scene, goal, self.position_uncertainty, (x0, y0, x1, y1)
         )
-        lo = np.array([x0, y0, -math.pi], dtype=np.float32)
-        hi = np.array([x1, y1, math.pi], dtype=np.float32)
-        reach = float(math.hypot(x1 - x0, y1 - y0))
-        obs: dict[str, spaces.Space[Any]] = {
-            "odometry": spaces.Box(lo, hi, dtype=np.float32),
-            "goal": spaces.Box(-reach, reach, shape=(2,), dtype=np.float32),
-        }
-        if camera:
-            w, h = self.image_size
-            obs["image"] = spaces.Box(0, 255, shape=(h, w, 3), dtype=np.uint8)
-        # The bounds as the float32 numbers of the spaces, for clipping observations.
-        self._odometry_box = tuple(float(v) for v in (lo[0], lo[1], hi[0], hi[1]))
-        self._reach = float(np.float32(reach))
-        self.observation_space = spaces.Dict(obs)  # type: ignore[assignment]
+        space, self._odometry_box, self._reach = observation_space(
+            (x0, y0, x1, y1), self.image_size if camera else None
+        )
+        self.observation_space = space  # type: ignore[assignment]
         self._act_high = np.array([spec.max_speed, spec.max_turn_rate], dtype=np.float32)
         self.action_space = spaces.Box(-self._act_high, self._act_high, dtype=np.float32)
 
@@ -393,47 +383,21 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
     # -- the task ------------------------------------------------------------------------------
 
     def _measure(self, bumped: bool) -> dict[str, Any]:
-        """The ``info`` of the true pose: distance to the region [m], heading error, success."""
+        """The ``info`` of the true pose (:func:`sim.envs.viewpoint_task.measure`)."""
         assert self._world is not None
-        pose = self._tommy.true_pose()
-        x, y, t = pose
-        inside, dist = self._region_distance(x, y)
-        potential = dist
-        if self._path is not None and not inside:
-            path = self._path(x, y)
-            potential = path if math.isfinite(path) else dist
-        gx, gy = self.goal_centroid
-        err = abs(wrap_angle(math.atan2(gy - y, gx - x) - t))
-        return {
-            "success": inside and err <= self.facing_tolerance,
-            "bumped": bumped,
-            "distance": dist,
-            "potential": potential,
-            "heading_error": float(err),
-            "true_pose": pose,
-            "time": self._world.time,
-        }
+        return measure(
+            self._tommy.true_pose(),
+            bumped,
+            self._world.time,
+            self._region_distance,
+            self._path,
+            self.goal_centroid,
+            self.facing_tolerance,
+        )
 
     def _observation(self) -> dict[str, np.ndarray]:
-        x, y, t = self._tommy.odometry.pose
-        t = wrap_angle(t)
-        gx, gy = self.goal_centroid
-        dx, dy = gx - x, gy - y
-        c, s = math.cos(t), math.sin(t)
-        x0, y0, x1, y1 = self._odometry_box
-        reach = self._reach
-        # Clipped to the bounds in float64, then stored as float32 (the spaces' bounds are
-        # float32 values, so the stored numbers stay inside them). One array, two views: one
-        # allocation a step.
-        values = np.array(
-            (
-                min(max(x, x0), x1),
-                min(max(y, y0), y1),
-                t,
-                min(max(c * dx + s * dy, -reach), reach),
-                min(max(-s * dx + c * dy, -reach), reach),
-            ),
-            dtype=np.float32,
+        values = odometry_goal(
+            self._tommy.odometry.pose, self.goal_centroid, self._odometry_box, self._reach
         )
         obs = {"odometry": values[:3], "goal": values[3:]}
         if self.camera:
@@ -488,17 +452,15 @@ class ViewpointEnv(gymnasium.Env[dict[str, np.ndarray], np.ndarray]):
         self._steps += 1
         info = self._measure(bumped)
         success = info["success"]
-        reward = self.progress_weight * (self._potential - info["potential"])
+        r = reward(
+            self._potential, info, self.progress_weight, self.success_bonus, self.bump_penalty
+        )
         self._potential = info["potential"]
-        if success:
-            reward += self.success_bonus
-        if bumped:
-            reward -= self.bump_penalty
         terminated = success or (bumped and self.terminate_on_bump)
         truncated = not terminated and self.max_steps is not None and self._steps >= self.max_steps
         if terminated or truncated:
             self._tommy.stop()
-        return self._observation(), float(reward), terminated, truncated, info
+        return self._observation(), float(r), terminated, truncated, info
 
     def _action(self, action: Any) -> tuple[float, float]:
         """``(v, omega)`` clipped to the action space; ActionError for anything but 2 reals."""
