@@ -3,22 +3,8 @@
 Building
 --------
 ``World(scene, seed=0, time_step=1/240)`` creates its own PyBullet client (``p.DIRECT``) and
-builds, from the scene alone:
-
-- a plain grey floor (no checker texture: it floods Canny edge images); cameras paint it into
-  their images rather than have the renderer draw it (pixel-identical and faster, see
-  :class:`sim.sensors.FloorPaint`);
-- the walls (:mod:`sim.walls`): one rectangle ``wall_thickness`` deep outside each boundary
-  edge, extruded to ``scene.wall_height`` and split at every door (``scene.doors``);
-- a corridor beyond every door, ``corridor_length`` long and as wide as the door, walled on
-  both sides and closed at its far end, so that a robot can wait outside;
-- every obstacle (``scene.obstacles``, unmerged) extruded to its height and coloured by kind
-  (:data:`visplan.drawing.scene.KIND_COLOURS`); non-convex footprints are split into convex
-  pieces (:func:`sim.convex_pieces.convex_pieces`: rectangles for rectilinear footprints such
-  as an L-shaped desk, otherwise constrained Delaunay triangles merged while convex), one
-  static body each, named ``"<obstacle>"`` or ``"<obstacle>#<i>"``. Rectangles become boxes,
-  other pieces convex meshes (PyBullet keeps some memory of every mesh after its client is
-  gone; boxes none).
+builds, from the scene alone, the static world of :mod:`sim.static_world`: a plain floor, the
+walls split at the doors, a corridor beyond every door and every obstacle in convex pieces.
 
 Then ``world.add_robot(TOMMY, pose)`` returns a :class:`sim.robots.Robot` and
 ``world.add_person(path)`` a kinematic :class:`sim.people.Person`.
@@ -90,20 +76,17 @@ from shapely.geometry import MultiPolygon, Polygon
 from sim.behaviour import Behaviour, Status
 from sim.bodies import Shape
 from sim.bullet import BulletClient
-from sim.convex_pieces import _as_box, convex_pieces
 from sim.people import Outfit, Person, PersonPath
 from sim.robots import Robot, RobotSpec
 from sim.schedule import TickSchedule
-from sim.sensors import Camera, CameraSpec, FloorPaint, OdometryNoise
+from sim.sensors import FloorPaint, OdometryNoise
+from sim.static_world import build_static, static_pieces
 from sim.walls import wall_footprint, wall_rectangles
 from visplan.conditions import CameraValues, LightingValues
-from visplan.drawing.scene import KIND_COLOURS
 from visplan.errors import SceneError
 from visplan.scene import Scene
 
 __all__ = ["Event", "RunResult", "World"]
-
-FLOOR_RGBA = (0.78, 0.78, 0.76, 1.0)
 
 
 @dataclass(frozen=True)
@@ -214,7 +197,7 @@ class World:
         self._schedule = TickSchedule()
         self._wall_rects = wall_rectangles(scene, self.wall_thickness, self.corridor_length)
         self._walls = wall_footprint(scene, self.wall_thickness, self.corridor_length)
-        self._pieces = self._static_pieces()
+        self._pieces = static_pieces(scene, self._wall_rects)
         self.lighting = lighting or LightingValues()
         self.bullet = BulletClient(time_step=self.time_step)
         light = self.lighting
@@ -234,20 +217,12 @@ class World:
 
     # -- building ----------------------------------------------------------------------------
 
-    def _static_pieces(self) -> list[tuple[str, list[Polygon], float, tuple[float, ...]]]:
-        out: list[tuple[str, list[Polygon], float, tuple[float, ...]]] = []
-        out.append(
-            (
-                "wall",
-                self._wall_rects,
-                self.scene.wall_height,
-                (*KIND_COLOURS["wall"], 1.0),
-            )
+    def _build_static(self) -> None:
+        paint = build_static(
+            self.bullet, self.scene, self._pieces, self.floor_bounds, self.render, self.paint_floor
         )
-        for ob in self.scene.obstacles:
-            rgba = (*KIND_COLOURS.get(ob.kind, KIND_COLOURS["other"]), 1.0)
-            out.append((ob.name, convex_pieces(ob.polygon), ob.height, rgba))
-        return out
+        if paint is not None:
+            self.floor_paint = paint
 
     @property
     def walls(self) -> Polygon | MultiPolygon:
@@ -264,46 +239,6 @@ class World:
         """(xmin, ymin, xmax, ymax) of the floor [m]."""
         x0, y0, x1, y1 = shapely.union(self.scene.environment.boundary, self._walls).bounds
         return x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0
-
-    def _build_static(self) -> None:
-        # Boxes wherever a piece is a rectangle: PyBullet keeps memory of every mesh shape
-        # after the client is gone (about 0.4 MB a lab built from meshes; boxes: none).
-        b = self.bullet
-        x0, y0, x1, y1 = self.floor_bounds
-        b.add_compound(
-            "floor",
-            [Shape("box", ((x1 - x0) / 2, (y1 - y0) / 2, 0.05), rgba=FLOOR_RGBA)],
-            position=((x0 + x1) / 2, (y0 + y1) / 2, -0.05),
-            lateral_friction=1.0,
-        )
-        for name, pieces, height, rgba in self._pieces:
-            for i, piece in enumerate(pieces):
-                label = name if len(pieces) == 1 else f"{name}#{i}"
-                as_box = _as_box(piece)
-                if as_box is not None:
-                    cx, cy, hl, hw, yaw = as_box
-                    b.add_compound(
-                        label,
-                        [Shape("box", (hl, hw, height / 2), rgba=rgba)],  # type: ignore[arg-type]
-                        position=(cx, cy, height / 2),
-                        yaw=yaw,
-                        lateral_friction=0.5,
-                    )
-                    continue
-                coords = [(float(x), float(y)) for x, y in list(piece.exterior.coords)[:-1]]
-                b.add_static_prism(label, coords, 0.0, height, rgba)  # type: ignore[arg-type]
-        if self.paint_floor:
-            self.floor_paint = self._measure_floor()
-            b.set_colour("floor", (*FLOOR_RGBA[:3], 0.0))  # alpha 0: the renderer skips it
-
-    def _measure_floor(self) -> FloorPaint:
-        """Render a few pixels of the lit floor, looking straight down at free space."""
-        p = self.scene.environment.free_space.representative_point()
-        spec = CameraSpec(4, 4, math.radians(2.0), forward=0.0, mount_height=0.3, pitch=math.pi / 2)
-        probe = Camera(spec, lambda: ((p.x, p.y, 0.0), (0.0, 0.0, 0.0, 1.0)), 0.0, self.render)
-        image = probe.capture()
-        rgb = np.median(image.reshape(-1, 3), axis=0).astype(int)
-        return FloorPaint((int(rgb[0]), int(rgb[1]), int(rgb[2])), self.floor_bounds, 0.0)
 
     def add_robot(
         self,
