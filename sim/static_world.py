@@ -11,8 +11,8 @@
   both sides and closed at its far end, so that a robot can wait outside;
 - every obstacle (``scene.obstacles``, unmerged) extruded to its height and coloured by kind
   (:data:`visplan.drawing.scene.KIND_COLOURS`); non-convex footprints are split into convex
-  pieces (:func:`sim.convex_pieces.convex_pieces`: rectangles for rectilinear footprints such
-  as an L-shaped desk, otherwise constrained Delaunay triangles merged while convex), one
+  pieces (:func:`sim.obstacle_pieces.convex_pieces`: rectangles for rectilinear footprints
+  such as an L-shaped desk, otherwise constrained Delaunay triangles merged while convex), one
   static body each, named ``"<obstacle>"`` or ``"<obstacle>#<i>"``. Rectangles become boxes,
   other pieces convex meshes (PyBullet keeps some memory of every mesh after its client is
   gone; boxes none).
@@ -32,7 +32,7 @@ import numpy as np
 from shapely.geometry import Polygon
 
 from sim.bodies import Shape
-from sim.convex_pieces import _as_box, convex_pieces
+from sim.obstacle_pieces import _as_box, convex_pieces
 from sim.sensors import Camera, CameraSpec, FloorPaint
 from visplan.drawing.scene import KIND_COLOURS
 from visplan.scene import Scene

@@ -16,8 +16,8 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from sim.bullet import BulletError
-from sim.convex_pieces import convex_pieces
 from sim.motion import GuardedMove, Translate
+from sim.obstacle_pieces import convex_pieces
 from sim.robots import LILY, TOMMY, urdf
 from sim.walls import wall_footprint
 from sim.world import World
@@ -58,7 +58,7 @@ def test_convex_pieces_of_a_polygon_with_a_hole_and_of_the_lab():
 def test_rectilinear_footprints_become_rectangles_at_any_rotation(angle):
     from shapely import affinity
 
-    from sim.convex_pieces import _as_box
+    from sim.obstacle_pieces import _as_box
 
     plus = Polygon(
         [

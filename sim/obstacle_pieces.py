@@ -1,7 +1,9 @@
 """Convex pieces of a footprint: the bodies a static obstacle is built from (paper section 6).
 
-PyBullet collides convex shapes only, so :class:`sim.world.World` builds every obstacle of a
-scene from convex pieces whose union is its footprint. :func:`convex_pieces` keeps a convex
+PyBullet collides convex shapes only, so :mod:`sim.static_world` builds every obstacle of a
+scene from convex pieces whose union is its footprint (holes allowed). Unlike
+:func:`visplan.convex_pieces.convex_pieces` (the goal's pieces for complete visibility), these
+are bodies to build, so rectangles are preferred: :func:`convex_pieces` keeps a convex
 polygon whole, cuts a rectilinear one (an L-shaped desk, a U-shaped couch) into rectangles at
 any rotation, and otherwise triangulates (constrained Delaunay) and merges neighbours while
 their union stays convex. :func:`_as_box` reads a rectangle back as a box's centre, half sizes
