@@ -17,9 +17,12 @@ from shapely.geometry import Point, Polygon
 
 from sim.bullet import BulletError
 from sim.motion import GuardedMove, Translate
+from sim.obstacle_pieces import convex_pieces
 from sim.robots import LILY, TOMMY, urdf
-from sim.world import World, convex_pieces, door_normal, wall_footprint
+from sim.walls import wall_footprint
+from sim.world import World
 from visplan import SceneError, load_scene, scene_from_dict
+from visplan.conditions import door_normal
 from visplan.testing import random_environment, random_polygon
 
 LAB = load_scene("cornell_lab")
@@ -55,7 +58,7 @@ def test_convex_pieces_of_a_polygon_with_a_hole_and_of_the_lab():
 def test_rectilinear_footprints_become_rectangles_at_any_rotation(angle):
     from shapely import affinity
 
-    from sim.world import _as_box
+    from sim.obstacle_pieces import _as_box
 
     plus = Polygon(
         [
@@ -238,7 +241,8 @@ def test_bad_arguments_raise_scene_errors():
 
 
 def test_bad_behaviour_and_spec_arguments_raise_errors_naming_them():
-    from sim.motion import FollowPath, Rotate
+    from sim.follow_path import FollowPath
+    from sim.motion import Rotate
     from sim.people import PersonPath
     from sim.sensors import CameraSpec, OdometryNoise
     from visplan import PlanningError
