@@ -41,11 +41,13 @@ from typing import Any
 
 from sim.sweep_events import Done, Event, Failed, Lost
 from sim.sweep_folder import SweepFolder
+from sim.sweep_order import dispatch_order, run_estimate, window
 from sim.sweep_ray import import_ray
 from sim.sweep_summary import (
     SUMMARY_FIELDS,
     Journal,
     Tally,
+    prepare_drawing,
     read_rows,
     summary_row,
     write_summary,
@@ -54,7 +56,7 @@ from sim.sweep_summary import format_table as _format_counts
 from sim.sweep_work import Runner, ScenarioSource, Task, crash_report, read_source
 from visplan.atomic import OutputError, inside
 from visplan.errors import SceneError
-from visplan.scenario import load_scenario
+from visplan.scenario import Scenario, load_scenario
 
 __all__ = [
     "BACKENDS",
@@ -348,8 +350,9 @@ class _Progress:
             self.bar.close()
 
 
-def _sources(spec: SweepSpec) -> list[ScenarioSource]:
-    """Every scenario loaded once here, so bad input fails before any work."""
+def _sources(spec: SweepSpec) -> list[tuple[ScenarioSource, Scenario]]:
+    """Every scenario loaded once here, so bad input fails before any work (and kept, for the
+    dispatch order's estimates)."""
     names: dict[str, str] = {}
     out = []
     for given in spec.scenarios:
@@ -364,7 +367,7 @@ def _sources(spec: SweepSpec) -> list[ScenarioSource]:
                 f"{names[scenario.name]} (the run folders would clash)"
             )
         names[scenario.name] = given
-        out.append(read_source(given, scenario.name))
+        out.append((read_source(given, scenario.name), scenario))
     return out
 
 
@@ -383,15 +386,27 @@ def _backend(spec: SweepSpec, folder: SweepFolder, runner: Runner | None) -> Any
 class _Driver:
     """One sweep's bookkeeping: the runs to do, the journal, the counts."""
 
-    def __init__(self, spec: SweepSpec, folder: SweepFolder, sources: list[ScenarioSource]):
+    def __init__(
+        self, spec: SweepSpec, folder: SweepFolder, sources: list[tuple[ScenarioSource, Scenario]]
+    ):
         self.spec = spec
         self.folder = folder
-        self.sources = {s.sha256: s for s in sources}
-        self.order = sources
+        self.sources = {s.sha256: s for s, _ in sources}
+        self.scenarios = {s.sha256: sc for s, sc in sources}
+        self.order = [s for s, _ in sources]
         self.tally = Tally()
         self.journal = Journal(folder.journal)
         self.progress: _Progress | None = None
         self.backend_name = spec.backend
+
+    def dispatch(self, workers: int) -> Iterator[Task]:
+        """The runs still to do in the order they are handed out: sweep order, the last ones
+        longest first (:mod:`sim.sweep_order`: fewer idle workers at the end)."""
+        return dispatch_order(self.tasks(), self.estimate, window(workers))
+
+    def estimate(self, task: Task) -> float:
+        """The run's expected length (:func:`sim.sweep_order.run_estimate`)."""
+        return run_estimate(self.scenarios[task.key], task.seed)
 
     def tasks(self) -> Iterator[Task]:
         """The runs still to do, in sweep order; kept runs (``resume``) are recorded here."""
@@ -486,7 +501,7 @@ def run_sweep(
     sources = _sources(spec)
     mode = "resume" if spec.resume else "overwrite" if spec.overwrite else "new"
     folder = SweepFolder(spec.out, mode)
-    names = [s.name for s in sources]
+    names = [s.name for s, _ in sources]
     folder.write_manifest(spec.as_dict(), names, "running")
     planned = len(sources) * len(spec.seeds)
     t0 = time.perf_counter()
@@ -576,9 +591,10 @@ def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
     A finished run's files are written only after its worker has been given its next task, so
     that no worker waits on the driver's disk (the order of the rows in ``summary.jsonl`` is
     that of completion either way; the summary files are in sweep order)."""
-    todo = driver.tasks()
+    todo = driver.dispatch(backend.workers)
     retry: deque[Task] = deque()
     exhausted = False
+    tail = False
     finished: list[Event] = []  # runs done or failed, not yet written
     while stop.signum is None:
         while backend.free() > 0 and stop.signum is None:
@@ -592,8 +608,15 @@ def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
         for event in finished:
             _handle(driver, event, retry)
         finished = []
-        if exhausted and not retry and not backend.busy():
-            return
+        if exhausted and not retry:
+            if not backend.busy():
+                return
+            # The tail: nothing left to hand out. Idle workers go now, and the driver imports
+            # what the summary draws with while the last runs end (a core is free).
+            backend.retire_idle()
+            if not tail:
+                tail = True
+                prepare_drawing()
         if not backend.alive():  # every worker (node) is gone: the rest cannot run
             for task in [*retry, *todo]:
                 driver.stub(task, "error", "no worker is left to run it")

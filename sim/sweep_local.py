@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
 import signal
+import sys
 from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
@@ -23,6 +25,15 @@ from sim.sweep_events import Done, Event, Failed, Lost
 from sim.sweep_work import Runner, ScenarioSource, Task, WorkerState
 
 __all__ = ["LocalBackend"]
+
+
+def _exit() -> None:
+    """End the worker at once: everything it wrote is closed and renamed and every answer
+    sent, so the interpreter's teardown (0.1-0.3 s of finalizing the simulator's modules, what
+    a forked worker skips too) would only delay the end of the sweep."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 def _worker_main(conn: Connection, runner: Runner | None, pictures: bool, staging: str) -> None:
@@ -36,7 +47,7 @@ def _worker_main(conn: Connection, runner: Runner | None, pictures: bool, stagin
         except (EOFError, OSError):
             return
         if msg is None:
-            return
+            _exit()
         task, source = msg
         try:
             out = state.run(task, source, staging)
@@ -82,6 +93,12 @@ class LocalBackend:
         self._ctx = multiprocessing.get_context("spawn")
         self._args = (runner, pictures, str(staging))
         self._slots = [_Slot(self._ctx, *self._args) for _ in range(workers)]
+        self._retired: list[_Slot] = []
+
+    @property
+    def workers(self) -> int:
+        """How many worker processes the sweep has (not counting retired ones)."""
+        return len(self._slots)
 
     def free(self) -> int:
         """How many tasks can be submitted now."""
@@ -94,6 +111,16 @@ class LocalBackend:
     def alive(self) -> bool:
         """A dead worker is replaced at once, so there is always somewhere to run."""
         return True
+
+    def retire_idle(self) -> None:
+        """Let the idle workers go (there is nothing left for them): they exit while the others
+        finish their last runs, so the sweep's end does not wait for them. A run lost after this
+        is still retried: a dead worker's slot gets a fresh worker."""
+        for slot in [s for s in self._slots if s.task is None]:
+            with contextlib.suppress(BrokenPipeError, OSError):
+                slot.conn.send(None)
+            self._slots.remove(slot)
+            self._retired.append(slot)
 
     def submit(self, task: Task, source: ScenarioSource) -> None:
         """Give ``task`` to an idle worker."""
@@ -137,6 +164,10 @@ class LocalBackend:
 
     def close(self, *, kill: bool) -> None:
         """End every worker: ask them to stop (``kill=False``) or kill them at once."""
+        for slot in self._retired:  # already asked to stop
+            if kill:
+                with contextlib.suppress(OSError, ValueError):
+                    slot.proc.kill()
         for slot in self._slots:
             if kill:
                 with contextlib.suppress(OSError, ValueError):
@@ -144,7 +175,7 @@ class LocalBackend:
             else:
                 with contextlib.suppress(OSError, ValueError):
                     slot.conn.send(None)
-        for slot in self._slots:
+        for slot in [*self._retired, *self._slots]:
             slot.proc.join(5.0)
             if slot.proc.is_alive():
                 slot.proc.kill()

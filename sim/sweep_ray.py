@@ -143,6 +143,7 @@ class RayBackend:
         self._idle: list[Any] = []
         self._running: dict[Any, tuple[Any, Task]] = {}  # run ref -> (actor, task)
         self.nodes: dict[int, str] = {}  # id(actor) -> node id
+        self.workers = n  #: the actors asked for (replacements of lost ones keep the number)
         for _ in range(n):
             self._start_actor()
 
@@ -168,6 +169,15 @@ class RayBackend:
             nodes = self.ray.nodes()
             return any(n.get("Alive") and n.get("Resources", {}).get("CPU") for n in nodes)
         return True
+
+    def retire_idle(self) -> None:
+        """Let the idle actors go (there is nothing left for them), freeing their CPUs; a run
+        lost after this is still retried (a lost actor is replaced)."""
+        for actor in self._idle:
+            with contextlib.suppress(Exception):
+                self.ray.kill(actor, no_restart=True)
+            self.nodes.pop(id(actor), None)
+        self._idle.clear()
 
     def submit(self, task: Task, source: ScenarioSource) -> None:
         """Give ``task`` to an idle actor (its scenario put in the object store once)."""

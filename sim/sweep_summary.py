@@ -30,6 +30,7 @@ __all__ = [
     "Journal",
     "Tally",
     "format_table",
+    "prepare_drawing",
     "read_rows",
     "summary_row",
     "write_summary",
@@ -227,6 +228,17 @@ def write_summary(
     write_text(paths["summary_csv"], csv_buf.getvalue())
     _draw(tally.counts, latencies, paths["summary_png"])
     return {k: str(v) for k, v in paths.items()}
+
+
+def prepare_drawing() -> None:
+    """Import what :func:`write_summary` draws with (matplotlib: 0.4 s), ahead of time: a sweep
+    calls this once its last runs are handed out, while a worker would otherwise idle, so that
+    after the last run only the drawing itself remains."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+    import matplotlib.ticker
 
 
 def _draw(counts: dict[str, dict[str, int]], latencies: dict[str, list[float]], path: Path) -> None:
