@@ -213,3 +213,42 @@ def test_a_sweep_stopped_in_its_tail_and_resumed_runs_each_run_once(
     # every run finished exactly once over the two sweeps: the interrupted ones ran again
     finished_second = {r["seed"] for r in rows if not r["kept"]}
     assert finished_second == set(seeds) - done_first
+
+
+def dying_runner(scenario: Any, seed: int, folder: Path) -> dict[str, Any]:
+    """Seed 9 kills its worker; the others as :func:`order_runner`."""
+    if seed == 9:
+        os._exit(5)
+    return order_runner(scenario, seed, folder)
+
+
+def test_retired_local_workers_exit_and_a_run_lost_after_still_has_a_worker(
+    tmp_path: Path,
+) -> None:
+    from sim.sweep_events import Done, Lost
+    from sim.sweep_local import LocalBackend
+    from sim.sweep_work import read_source
+
+    src = read_source("lab_east", "lab-east")
+    backend = LocalBackend(2, tmp_path, dying_runner, pictures=False)
+    try:
+        backend.submit(Task(0, src.sha256, "lab-east", 9), src)
+        idle = [s for s in backend._slots if s.task is None]
+        assert len(idle) == 1
+        backend.retire_idle()  # nothing left to hand out: the idle worker goes
+        assert backend.free() == 0 and backend.workers == 1
+        idle[0].proc.join(60.0)
+        assert idle[0].proc.exitcode == 0  # it ended by itself, cleanly
+        events: list[Any] = []
+        while not events:
+            events = backend.wait(0.2)
+        assert isinstance(events[0], Lost) and "exit code 5" in events[0].reason
+        assert backend.free() == 1  # the dead worker's slot has a fresh worker: a retry can run
+        backend.submit(Task(0, src.sha256, "lab-east", 4), src)
+        events = []
+        while not events:
+            events = backend.wait(0.2)
+        assert isinstance(events[0], Done) and events[0].report["seed"] == 4
+    finally:
+        backend.close(kill=False)
+    assert all(not s.proc.is_alive() for s in [*backend._retired, *backend._slots])
