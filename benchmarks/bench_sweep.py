@@ -10,13 +10,17 @@ Prints, measured on this machine:
    --ray-address`` in a new process each, whose start (about 1.5 s of imports, matplotlib's
    0.4 s among them) is in their figures. Every figure includes the workers' start (each imports
    the simulator, builds its scenarios and calibrates LILY's model once) and the summary files;
-   the reports of all four sweeps are compared (a sweep is deterministic: they must be equal);
+   the reports of all four sweeps are compared (a sweep is deterministic: they must be equal).
+   For the local sweeps it also prints the CPU seconds of the workers and of the driver
+   (``getrusage``), and the workers' seconds not spent in CPU (``workers x wall - their CPU``:
+   starting, waiting for the driver, idling in the tail): on a shared machine these say more
+   than the wall clock (other processes' load inflates the wall, not the CPU a run needs);
 2. the driver's memory over a sweep of M runs (default 1,000) of a short scenario made in the
    temporary folder (LILY never comes, 0.5 s of watching: about half a second a run): its
    resident set size sampled from ``/proc`` while it runs, at each quarter of the runs, and its
    peak (``ru_maxrss``); flat means the last quarter's figure is that of the first.
 
-How busy the machine was is printed first (load average and the share of CPU time other
+How busy the machine was is printed first and last (``uptime``, and the share of CPU time other
 processes used over two seconds): the 2-worker figures need two idle cores.
 
 3. the fixed cost of a sweep, fitted as ``wall = fixed + runs x per run`` from the smallest and
@@ -74,11 +78,26 @@ def _reports(out: Path) -> list[Any]:
     return got
 
 
+#: CPU accounting of the local sweeps: label -> (driver CPU s, workers' CPU s, wall s, workers)
+CPU: dict[str, tuple[float, float, float, int]] = {}
+
+
+def _cpu_s(who: int) -> float:
+    use = resource.getrusage(who)
+    return use.ru_utime + use.ru_stime
+
+
 def _local(n_runs: int, workers: int, out: Path) -> float:
     seeds = tuple(range(max(1, n_runs // len(SCENARIOS))))
+    self0, kids0 = _cpu_s(resource.RUSAGE_SELF), _cpu_s(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     run_sweep(SweepSpec(SCENARIOS, seeds, out, workers=workers), progress=False)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    # the workers are this process's children, joined by the end of the sweep
+    driver = _cpu_s(resource.RUSAGE_SELF) - self0
+    kids = _cpu_s(resource.RUSAGE_CHILDREN) - kids0
+    CPU[f"local {workers}"] = (driver, kids, wall, workers)
+    return wall
 
 
 def _ray(n_runs: int, workers: int, out: Path, address: str, env: dict[str, str]) -> float:
@@ -151,6 +170,16 @@ def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> dict[str, float]:
         cli = walls["ray cli 1"] / walls["ray cli 2"]
         print(f"  ratio ray through `visplan sweep` (a new driver process each): {cli:.2f}x")
     print(f"  same reports (timing aside) in every sweep: {same}")
+    # Load-independent where the wall clock is not: CPU seconds spent, and how many of the
+    # workers' seconds went unused (starting, waiting for the driver, the tail)
+    for label, (driver, kids, wall, workers) in CPU.items():
+        idle = workers * wall - kids
+        print(
+            f"  {label} worker(s), CPU: workers {kids:5.1f} s ({kids / n:4.2f} s a run), "
+            f"driver {driver:4.1f} s; worker time not spent in CPU {idle:4.1f} s "
+            f"({100 * idle / (workers * wall):3.0f} %)"
+        )
+    CPU.clear()
     return walls
 
 
@@ -235,6 +264,7 @@ def parse(argv: list[str]) -> argparse.Namespace:
 def main(argv: list[str]) -> None:
     args = parse(argv)
     load = os.getloadavg()
+    print(f"uptime: {_uptime()}")
     busy = _cpu_busy()
     print(f"{os.cpu_count()} CPUs; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; ")
     print(f"CPU busy over 2 s before the benchmark: {100 * busy:.0f} % (other processes)")
@@ -248,7 +278,12 @@ def main(argv: list[str]) -> None:
             _memory(args.memory_runs, Path(tmp))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\nthis process's peak RSS: {peak:.0f} MiB")
-    print(f"load average after: {os.getloadavg()[0]:.2f}")
+    print(f"load average after: {os.getloadavg()[0]:.2f}; uptime: {_uptime()}")
+
+
+def _uptime() -> str:
+    done = subprocess.run(["uptime"], capture_output=True, text=True, check=False)
+    return done.stdout.strip() or "(uptime not available)"
 
 
 def _fixed_cost(walls: dict[int, dict[str, float]]) -> None:
