@@ -12,6 +12,8 @@ of all of them. The pieces:
   actors (results come home through Ray's object store in chunks: no shared file system);
 - :mod:`sim.sweep_folder`: the output folder (refuse, ``resume`` or ``overwrite`` an earlier
   sweep; every name checked to stay inside; atomic writes);
+- :mod:`sim.sweep_order`: the order runs are handed out in (the last ones longest first, by
+  an estimate from the scenario and the seed);
 - :mod:`sim.sweep_summary`: the rows, appended to ``summary.jsonl`` as runs finish, and
   ``summary.json``, ``.csv``, ``.png`` written at the end.
 
@@ -588,6 +590,9 @@ def _medians(journal: Path, names: list[str], seeds: tuple[int, ...]) -> dict[st
 def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
     """Keep every worker busy until the runs are done or a signal arrives.
 
+    Runs are handed out in sweep order, the last ones longest first (:mod:`sim.sweep_order`),
+    so that the workers end together rather than one idling through another's long last run.
+
     A finished run's files are written only after its worker has been given its next task, so
     that no worker waits on the driver's disk (the order of the rows in ``summary.jsonl`` is
     that of completion either way; the summary files are in sweep order)."""
@@ -616,7 +621,8 @@ def _drive(driver: _Driver, backend: Any, stop: _Stop) -> None:
             backend.retire_idle()
             if not tail:
                 tail = True
-                prepare_drawing()
+                with contextlib.suppress(ImportError):  # then the summary says so, as before
+                    prepare_drawing()
         if not backend.alive():  # every worker (node) is gone: the rest cannot run
             for task in [*retry, *todo]:
                 driver.stub(task, "error", "no worker is left to run it")
