@@ -23,6 +23,10 @@ Prints, measured on this machine:
 How busy the machine was is printed first and last (``uptime``, and the share of CPU time other
 processes used over two seconds): the 2-worker figures need two idle cores.
 
+   It then schedules the 1-worker sweep's runs, each costing its report's CPU seconds, on two
+   workers as the driver does, in sweep order and in the dispatch order of
+   :mod:`sim.sweep_order`: where the sweep would end and how long one worker would idle at the
+   end (the tail), with no other process's load in the figure;
 3. the fixed cost of a sweep, fitted as ``wall = fixed + runs x per run`` from the smallest and
    the largest size: the start-up and the tail that keep a short sweep below linear.
 
@@ -180,7 +184,47 @@ def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> dict[str, float]:
             f"({100 * idle / (workers * wall):3.0f} %)"
         )
     CPU.clear()
+    _schedules(tmp / "l1")
     return walls
+
+
+def _schedules(out: Path) -> None:
+    """The tail without the machine's load: the 1-worker sweep's runs, each costing its
+    report's CPU seconds, scheduled on 2 workers as the driver does (each run to the first
+    free worker) in sweep order and in the dispatch order (:mod:`sim.sweep_order`)."""
+    import heapq
+
+    try:
+        from sim.sweep_order import dispatch_order, run_estimate, window
+    except ImportError:  # a release before the dispatch order (comparing against it)
+        return
+    from sim.sweep_work import Task
+    from visplan.scenario import load_scenario
+
+    scenarios = {load_scenario(s).name: load_scenario(s) for s in SCENARIOS}
+    cost: dict[tuple[str, int], float] = {}
+    for path in out.glob("*/seed-*/report.json"):
+        report = json.loads(path.read_text())
+        cost[(report["scenario"], report["seed"])] = float(report["timing"]["cpu_s"])
+    seeds = sorted({s for _, s in cost})
+    tasks = [Task(i, n, n, s) for i, (n, s) in enumerate((n, s) for n in scenarios for s in seeds)]
+
+    def estimate(t: Task) -> float:
+        return run_estimate(scenarios[t.name], t.seed)
+
+    orders = {
+        "sweep order": tasks,
+        "dispatch order": list(dispatch_order(iter(tasks), estimate, window(2))),
+    }
+    total = sum(cost.values())
+    print(f"  the runs' CPU seconds ({total:.1f} s in all) scheduled on 2 workers:")
+    for label, order in orders.items():
+        free = [0.0, 0.0]
+        for t in order:
+            start = heapq.heappop(free)
+            heapq.heappush(free, start + cost[(t.name, t.seed)])
+        end, idle = max(free), max(free) - min(free)
+        print(f"    {label:14s}: ends at {end:5.1f} s, the tail {idle:4.2f} s, {total / end:.2f}x")
 
 
 _DRIVER = """
