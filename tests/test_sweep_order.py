@@ -173,7 +173,7 @@ def test_a_sweep_hands_out_its_runs_longest_first_and_writes_them_in_sweep_order
     assert [tuple(x.split(",")[:2]) for x in lines] == [(n, str(s)) for n, s in sweep_order]
 
 
-def test_a_sweep_stopped_in_its_tail_and_resumed_runs_each_run_once(
+def test_a_sweep_stopped_midway_and_resumed_runs_each_run_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     log = tmp_path / "calls.txt"
