@@ -10,15 +10,23 @@ Prints, measured on this machine:
    --ray-address`` in a new process each, whose start (about 1.5 s of imports, matplotlib's
    0.4 s among them) is in their figures. Every figure includes the workers' start (each imports
    the simulator, builds its scenarios and calibrates LILY's model once) and the summary files;
-   the reports of all four sweeps are compared (a sweep is deterministic: they must be equal);
+   the reports of all four sweeps are compared (a sweep is deterministic: they must be equal).
+   For the local sweeps it also prints the CPU seconds of the workers and of the driver
+   (``getrusage``), and the workers' seconds not spent in CPU (``workers x wall - their CPU``:
+   starting, waiting for the driver, idling in the tail): on a shared machine these say more
+   than the wall clock (other processes' load inflates the wall, not the CPU a run needs);
 2. the driver's memory over a sweep of M runs (default 1,000) of a short scenario made in the
    temporary folder (LILY never comes, 0.5 s of watching: about half a second a run): its
    resident set size sampled from ``/proc`` while it runs, at each quarter of the runs, and its
    peak (``ru_maxrss``); flat means the last quarter's figure is that of the first.
 
-How busy the machine was is printed first (load average and the share of CPU time other
+How busy the machine was is printed first and last (``uptime``, and the share of CPU time other
 processes used over two seconds): the 2-worker figures need two idle cores.
 
+   It then schedules the 1-worker sweep's runs, each costing its report's CPU seconds, on two
+   workers as the driver does, in sweep order and in the dispatch order of
+   :mod:`sim.sweep_order`: where the sweep would end and how long one worker would idle at the
+   end (the tail), with no other process's load in the figure;
 3. the fixed cost of a sweep, fitted as ``wall = fixed + runs x per run`` from the smallest and
    the largest size: the start-up and the tail that keep a short sweep below linear.
 
@@ -74,11 +82,26 @@ def _reports(out: Path) -> list[Any]:
     return got
 
 
+#: CPU accounting of the local sweeps: label -> (driver CPU s, workers' CPU s, wall s, workers)
+CPU: dict[str, tuple[float, float, float, int]] = {}
+
+
+def _cpu_s(who: int) -> float:
+    use = resource.getrusage(who)
+    return use.ru_utime + use.ru_stime
+
+
 def _local(n_runs: int, workers: int, out: Path) -> float:
     seeds = tuple(range(max(1, n_runs // len(SCENARIOS))))
+    self0, kids0 = _cpu_s(resource.RUSAGE_SELF), _cpu_s(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     run_sweep(SweepSpec(SCENARIOS, seeds, out, workers=workers), progress=False)
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    # the workers are this process's children, joined by the end of the sweep
+    driver = _cpu_s(resource.RUSAGE_SELF) - self0
+    kids = _cpu_s(resource.RUSAGE_CHILDREN) - kids0
+    CPU[f"local {workers}"] = (driver, kids, wall, workers)
+    return wall
 
 
 def _ray(n_runs: int, workers: int, out: Path, address: str, env: dict[str, str]) -> float:
@@ -151,7 +174,57 @@ def _throughput(n_runs: int, tmp: Path, with_ray: bool) -> dict[str, float]:
         cli = walls["ray cli 1"] / walls["ray cli 2"]
         print(f"  ratio ray through `visplan sweep` (a new driver process each): {cli:.2f}x")
     print(f"  same reports (timing aside) in every sweep: {same}")
+    # Load-independent where the wall clock is not: CPU seconds spent, and how many of the
+    # workers' seconds went unused (starting, waiting for the driver, the tail)
+    for label, (driver, kids, wall, workers) in CPU.items():
+        idle = workers * wall - kids
+        print(
+            f"  {label} worker(s), CPU: workers {kids:5.1f} s ({kids / n:4.2f} s a run), "
+            f"driver {driver:4.1f} s; worker time not spent in CPU {idle:4.1f} s "
+            f"({100 * idle / (workers * wall):3.0f} %)"
+        )
+    CPU.clear()
+    _schedules(tmp / "l1")
     return walls
+
+
+def _schedules(out: Path) -> None:
+    """The tail without the machine's load: the 1-worker sweep's runs, each costing its
+    report's CPU seconds, scheduled on 2 workers as the driver does (each run to the first
+    free worker) in sweep order and in the dispatch order (:mod:`sim.sweep_order`)."""
+    import heapq
+
+    try:
+        from sim.sweep_order import dispatch_order, run_estimate, window
+    except ImportError:  # a release before the dispatch order (comparing against it)
+        return
+    from sim.sweep_work import Task
+    from visplan.scenario import load_scenario
+
+    scenarios = {load_scenario(s).name: load_scenario(s) for s in SCENARIOS}
+    cost: dict[tuple[str, int], float] = {}
+    for path in out.glob("*/seed-*/report.json"):
+        report = json.loads(path.read_text())
+        cost[(report["scenario"], report["seed"])] = float(report["timing"]["cpu_s"])
+    seeds = sorted({s for _, s in cost})
+    tasks = [Task(i, n, n, s) for i, (n, s) in enumerate((n, s) for n in scenarios for s in seeds)]
+
+    def estimate(t: Task) -> float:
+        return run_estimate(scenarios[t.name], t.seed)
+
+    orders = {
+        "sweep order": tasks,
+        "dispatch order": list(dispatch_order(iter(tasks), estimate, window(2))),
+    }
+    total = sum(cost.values())
+    print(f"  the runs' CPU seconds ({total:.1f} s in all) scheduled on 2 workers:")
+    for label, order in orders.items():
+        free = [0.0, 0.0]
+        for t in order:
+            start = heapq.heappop(free)
+            heapq.heappush(free, start + cost[(t.name, t.seed)])
+        end, idle = max(free), max(free) - min(free)
+        print(f"    {label:14s}: ends at {end:5.1f} s, the tail {idle:4.2f} s, {total / end:.2f}x")
 
 
 _DRIVER = """
@@ -235,6 +308,7 @@ def parse(argv: list[str]) -> argparse.Namespace:
 def main(argv: list[str]) -> None:
     args = parse(argv)
     load = os.getloadavg()
+    print(f"uptime: {_uptime()}")
     busy = _cpu_busy()
     print(f"{os.cpu_count()} CPUs; load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; ")
     print(f"CPU busy over 2 s before the benchmark: {100 * busy:.0f} % (other processes)")
@@ -248,7 +322,12 @@ def main(argv: list[str]) -> None:
             _memory(args.memory_runs, Path(tmp))
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"\nthis process's peak RSS: {peak:.0f} MiB")
-    print(f"load average after: {os.getloadavg()[0]:.2f}")
+    print(f"load average after: {os.getloadavg()[0]:.2f}; uptime: {_uptime()}")
+
+
+def _uptime() -> str:
+    done = subprocess.run(["uptime"], capture_output=True, text=True, check=False)
+    return done.stdout.strip() or "(uptime not available)"
 
 
 def _fixed_cost(walls: dict[int, dict[str, float]]) -> None:
