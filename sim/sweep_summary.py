@@ -234,19 +234,18 @@ def prepare_drawing() -> None:
     """Import what :func:`write_summary` draws with (matplotlib: 0.4 s), ahead of time: a sweep
     calls this once its last runs are handed out, while a worker would otherwise idle, so that
     after the last run only the drawing itself remains."""
-    import matplotlib
+    import importlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot
-    import matplotlib.ticker
+    for name in ("matplotlib.backends.backend_agg", "matplotlib.figure", "matplotlib.ticker"):
+        importlib.import_module(name)
 
 
 def _draw(counts: dict[str, dict[str, int]], latencies: dict[str, list[float]], path: Path) -> None:
     """Outcome counts per scenario (stacked bars) and the detection latencies [s]."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # A plain Figure on an Agg canvas, not pyplot: the caller's backend is left as it was and
+    # nothing stays registered in pyplot's figure manager (the figure goes with its reference).
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
     from matplotlib.ticker import MaxNLocator
 
     names = list(counts)
@@ -257,35 +256,34 @@ def _draw(counts: dict[str, dict[str, int]], latencies: dict[str, list[float]], 
         "error": "#e76f51",
         "interrupted": "#8d99ae",
     }
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
-    try:
-        bottom = [0] * len(names)
-        for outcome in ALL_OUTCOMES:
-            heights = [counts[n].get(outcome, 0) for n in names]
-            if outcome == "interrupted" and not any(heights):
-                continue
-            ax1.bar(names, heights, bottom=bottom, label=outcome, color=colours.get(outcome))
-            bottom = [b + h for b, h in zip(bottom, heights, strict=True)]
-        ax1.set_ylabel("runs")
-        ax1.set_ylim(0, 1.3 * max([*bottom, 1]))  # room for the legend
-        ax1.yaxis.set_major_locator(MaxNLocator(integer=True))
-        ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
-        ax1.set_title("outcomes per scenario")
-        ax1.legend(fontsize=8, loc="upper center", ncol=3)  # above the bars (ylim 1.3x)
-        ax1.tick_params(axis="x", labelrotation=20)
-        shown = {n: latencies[n] for n in names if latencies.get(n)}
-        if shown:
-            ax2.hist(list(shown.values()), bins=12, label=list(shown), stacked=True)
-            ax2.legend(fontsize=8)
-        else:
-            ax2.text(0.5, 0.5, "no detections", ha="center", va="center", transform=ax2.transAxes)
-        ax2.set_xlabel("detection latency [s] (the reports' detection.latency)")
-        ax2.set_ylabel("runs")
-        ax2.set_title("latency distribution")
-        fig.tight_layout()
-        save_figure(fig, path, dpi=100)
-    finally:
-        plt.close(fig)
+    fig = Figure(figsize=(10, 4))
+    FigureCanvasAgg(fig)
+    ax1, ax2 = fig.subplots(1, 2)
+    bottom = [0] * len(names)
+    for outcome in ALL_OUTCOMES:
+        heights = [counts[n].get(outcome, 0) for n in names]
+        if outcome == "interrupted" and not any(heights):
+            continue
+        ax1.bar(names, heights, bottom=bottom, label=outcome, color=colours.get(outcome))
+        bottom = [b + h for b, h in zip(bottom, heights, strict=True)]
+    ax1.set_ylabel("runs")
+    ax1.set_ylim(0, 1.3 * max([*bottom, 1]))  # room for the legend
+    ax1.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax1.set_title("outcomes per scenario")
+    ax1.legend(fontsize=8, loc="upper center", ncol=3)  # above the bars (ylim 1.3x)
+    ax1.tick_params(axis="x", labelrotation=20)
+    shown = {n: latencies[n] for n in names if latencies.get(n)}
+    if shown:
+        ax2.hist(list(shown.values()), bins=12, label=list(shown), stacked=True)
+        ax2.legend(fontsize=8)
+    else:
+        ax2.text(0.5, 0.5, "no detections", ha="center", va="center", transform=ax2.transAxes)
+    ax2.set_xlabel("detection latency [s] (the reports' detection.latency)")
+    ax2.set_ylabel("runs")
+    ax2.set_title("latency distribution")
+    fig.tight_layout()
+    save_figure(fig, path, dpi=100)
 
 
 def format_table(counts: dict[str, dict[str, int]], medians: dict[str, float]) -> str:

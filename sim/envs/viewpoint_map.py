@@ -29,20 +29,16 @@ def render_map(
     pose : (x, y, theta)
         TOMMY's true pose [m, m, rad].
     """
-    import matplotlib.pyplot as plt
-
     from visplan.drawing.scene import draw_polygon, draw_pose, draw_scene, frame, new_figure
 
     bounds = scene.environment.bounds
+    # new_figure's figure is not pyplot's: nothing to close, it goes with its last reference.
     fig, ax = new_figure(bounds, width_in=5.0)
-    try:
-        draw_scene(ax, scene, labels=False, poses=False)
-        draw_polygon(ax, region, facecolor="#2ca02c", alpha=0.25, edgecolor="none")
-        draw_polygon(ax, goal_region, facecolor="#d62728", alpha=0.6, edgecolor="none")
-        draw_pose(ax, pose, colour="#1f77b4")
-        frame(ax, bounds)
-        fig.canvas.draw()
-        rgba = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
-        return np.ascontiguousarray(rgba[:, :, :3], dtype=np.uint8)
-    finally:
-        plt.close(fig)
+    draw_scene(ax, scene, labels=False, poses=False)
+    draw_polygon(ax, region, facecolor="#2ca02c", alpha=0.25, edgecolor="none")
+    draw_polygon(ax, goal_region, facecolor="#d62728", alpha=0.6, edgecolor="none")
+    draw_pose(ax, pose, colour="#1f77b4")
+    frame(ax, bounds)
+    fig.canvas.draw()
+    rgba = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]
+    return np.ascontiguousarray(rgba[:, :, :3], dtype=np.uint8)
