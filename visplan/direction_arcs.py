@@ -289,25 +289,4 @@ def outside_arc(lo: float, hi: float) -> list[tuple[float, float]]:
     ends = [*cuts[1:], cuts[0] + TWO_PI]
     width = hi - lo
     keep = [not ((0.5 * (c + e) - lo) % TWO_PI < width) for c, e in zip(cuts, ends, strict=True)]
-    if all(keep):
-        return [(cuts[0], cuts[0] + TWO_PI)]
-    # As _arcs_from_mask: scan from just after a dropped piece.
-    k = len(cuts)
-    start = keep.index(False) + 1
-    arcs: list[tuple[float, float]] = []
-    cur: list[float] | None = None
-    for step in range(k):
-        i = (start + step) % k
-        c0 = cuts[i] + (TWO_PI if i < start else 0.0)
-        c1 = ends[i] + (TWO_PI if i < start else 0.0)
-        if keep[i]:
-            if cur is None:
-                cur = [c0, c1]
-            else:
-                cur[1] = c1
-        elif cur is not None:
-            arcs.append((cur[0], cur[1]))
-            cur = None
-    if cur is not None:
-        arcs.append((cur[0], cur[1]))
-    return [(math.remainder(x, TWO_PI), math.remainder(x, TWO_PI) + y - x) for x, y in arcs]
+    return _arcs_from_mask(cuts, keep)
