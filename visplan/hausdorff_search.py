@@ -27,7 +27,9 @@ import dataclasses
 import functools
 import math
 import weakref
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import cv2
 import numpy as np
@@ -70,9 +72,19 @@ _FEW = 8
 #: ``{(step, width): flat offsets of its cells}``, ``{("quarters", width): _Quarters}`` and
 #: ``{("corners", width): _Corners}``
 #: (benign if two threads fill one entry at once).
-_PYRAMIDS: weakref.WeakKeyDictionary[
-    EdgeModel, dict[object, _Level | _Quarters | _Corners | np.ndarray]
-] = weakref.WeakKeyDictionary()
+_PYRAMIDS: weakref.WeakKeyDictionary[EdgeModel, dict[object, object]] = weakref.WeakKeyDictionary()
+
+_D = TypeVar("_D")
+
+
+def _derived(model: EdgeModel, key: object, kind: type[_D], make: Callable[[], _D]) -> _D:
+    """The model's entry ``key`` of :data:`_PYRAMIDS`, made by ``make`` on first use."""
+    levels = _PYRAMIDS.setdefault(model, {})
+    out = levels.get(key)
+    if out is None:
+        out = levels[key] = make()
+    assert isinstance(out, kind)  # each key holds one kind (see _PYRAMIDS)
+    return out
 
 
 def _limit(threshold: float) -> int:
@@ -128,18 +140,14 @@ class _Level:
 
 
 def _level(model: EdgeModel, step: int) -> _Level:
-    levels = _PYRAMIDS.setdefault(model, {})
-    if step not in levels:
+    def make() -> _Level:
         cells, weights = np.unique(model.points // step, axis=0, return_counts=True)
         x, y = cells[:, 0].astype(np.int64), cells[:, 1].astype(np.int64)
         template = np.zeros((int(y.max()) + 1, int(x.max()) + 1), np.uint8)
         template[y, x] = weights  # at most step^2 <= 255 points share a cell
-        levels[step] = _Level(
-            x, y, weights.astype(np.float32), template, template.astype(np.float32)
-        )
-    out = levels[step]
-    assert isinstance(out, _Level)
-    return out
+        return _Level(x, y, weights.astype(np.float32), template, template.astype(np.float32))
+
+    return _derived(model, step, _Level, make)
 
 
 def _grow(m: np.ndarray) -> np.ndarray:
@@ -223,15 +231,12 @@ class _Quarters:
 
 
 def _quarters(model: EdgeModel, width: int) -> _Quarters:
-    levels = _PYRAMIDS.setdefault(model, {})
-    key = ("quarters", width)
-    if key not in levels:
+    def make() -> _Quarters:
         lv = _level(model, 2)
         cells, weights = _union(lv.x, lv.y, lv.weights, width)
-        levels[key] = _Quarters(2 * cells, weights, 2 * (_DV * width + _DU))
-    out = levels[key]
-    assert isinstance(out, _Quarters)
-    return out
+        return _Quarters(2 * cells, weights, 2 * (_DV * width + _DU))
+
+    return _derived(model, ("quarters", width), _Quarters, make)
 
 
 @dataclass(frozen=True)
@@ -246,15 +251,12 @@ class _Corners:
 
 
 def _corners(model: EdgeModel, width: int) -> _Corners:
-    levels = _PYRAMIDS.setdefault(model, {})
-    key = ("corners", width)
-    if key not in levels:
+    def make() -> _Corners:
         lv = _level(model, 1)
         points, hits = _union(lv.x, lv.y, lv.weights, width)
-        levels[key] = _Corners(points, hits, _DV * width + _DU)
-    out = levels[key]
-    assert isinstance(out, _Corners)
-    return out
+        return _Corners(points, hits, _DV * width + _DU)
+
+    return _derived(model, ("corners", width), _Corners, make)
 
 
 @functools.lru_cache(maxsize=16)
@@ -383,14 +385,12 @@ def _starts(shape: tuple[int, int], step: int, width: int) -> np.ndarray:
 def _offsets(model: EdgeModel, step: int, width: int) -> np.ndarray:
     """Flat offsets of the model's cells at ``step`` in a map ``width`` px wide sampled every
     ``step`` pixels (at step 1: of its points in the image); kept across frames."""
-    levels = _PYRAMIDS.setdefault(model, {})
-    key = (step, width)
-    if key not in levels:
+
+    def make() -> np.ndarray:
         lv = _level(model, step)
-        levels[key] = lv.y * width + lv.x
-    out = levels[key]
-    assert isinstance(out, np.ndarray)
-    return out
+        return lv.y * width + lv.x
+
+    return _derived(model, (step, width), np.ndarray, make)
 
 
 def _bound(sampled: np.ndarray, level: _Level) -> np.ndarray:
